@@ -1,0 +1,79 @@
+#include "calib/example_rigs.h"
+
+#include <stdexcept>
+
+namespace calib {
+
+namespace {
+
+const Eigen::Vector3d kTarget(0, 1, 0);  // the subject's centre, 1 m above the floor
+
+RigCamera MakeCamera(const std::string& name, const Eigen::Vector3d& eye, double fx, double fy, double cx, double cy,
+                     double k1, double k2, double p1, double p2) {
+  RigCamera rc;
+  rc.camera.name = name;
+  rc.camera.model = CameraModel::kPinholeRadtan;
+  rc.camera.width = 1280;
+  rc.camera.height = 720;
+  rc.camera.intrinsics = {fx, fy, cx, cy};
+  rc.camera.distortion = {k1, k2, p1, p2, 0};
+  rc.T_world_cam = LookAt(eye, kTarget);
+  return rc;
+}
+
+constexpr const char* kCreatedBy = "hanimcap calib::ExampleRig";
+
+Rig Studio4() {
+  Rig rig;
+  rig.created_by = kCreatedBy;
+  rig.description =
+      "Example: 4 cameras at the corners of a 3 x 3 m area (x, z = +-1.5 m), 2 m high, each looking at "
+      "(0, 1, 0); 1280x720, f about 800 px. World = H-Anim frame.";
+  // Around the subject: front-left, front-right, back-right, back-left (the subject's left is +X).
+  rig.cameras = {
+      MakeCamera("cam0", {1.5, 2, 1.5}, 801.2, 800.6, 642.3, 358.1, -0.05, 0.01, 0.0004, -0.0003),
+      MakeCamera("cam1", {-1.5, 2, 1.5}, 798.5, 798.9, 637.8, 361.4, -0.048, 0.0095, -0.0002, 0.0005),
+      MakeCamera("cam2", {-1.5, 2, -1.5}, 803.0, 802.2, 640.9, 356.7, -0.052, 0.011, 0.0003, 0.0001),
+      MakeCamera("cam3", {1.5, 2, -1.5}, 799.4, 799.9, 638.6, 362.2, -0.049, 0.0105, -0.0004, -0.0002),
+  };
+  return rig;
+}
+
+Rig Desk2() {
+  Rig rig;
+  rig.created_by = kCreatedBy;
+  rig.description =
+      "Example: 2 cameras 0.6 m apart on a desk 2.5 m in front of the subject (+Z), 1.2 m high, converging "
+      "on (0, 1, 0); 1280x720, f about 800 px. World = H-Anim frame.";
+  rig.cameras = {
+      MakeCamera("cam0", {-0.3, 1.2, 2.5}, 800.8, 800.3, 641.1, 359.0, -0.05, 0.01, 0.0002, -0.0001),
+      MakeCamera("cam1", {0.3, 1.2, 2.5}, 799.6, 799.2, 638.4, 360.6, -0.051, 0.0102, -0.0003, 0.0002),
+  };
+  return rig;
+}
+
+Rig Mono1() {
+  Rig rig;
+  rig.created_by = kCreatedBy;
+  rig.description =
+      "Example: 1 camera at (0, 1.2, 3) in front of the subject, looking at (0, 1, 0); 1280x720, f about "
+      "900 px. World = H-Anim frame.";
+  rig.cameras = {MakeCamera("cam0", {0, 1.2, 3}, 900.5, 900.1, 640.7, 358.9, -0.05, 0.01, 0, 0)};
+  return rig;
+}
+
+}  // namespace
+
+const std::vector<std::string>& ExampleRigNames() {
+  static const std::vector<std::string> names = {"studio4", "desk2", "mono1"};
+  return names;
+}
+
+Rig ExampleRig(std::string_view name) {
+  if (name == "studio4") return Studio4();
+  if (name == "desk2") return Desk2();
+  if (name == "mono1") return Mono1();
+  throw std::invalid_argument("no example rig '" + std::string(name) + "'; expected studio4, desk2 or mono1");
+}
+
+}  // namespace calib

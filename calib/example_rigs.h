@@ -1,0 +1,26 @@
+// The example rigs shipped in calib/rigs/*.yaml, built in code: the files are this code's output
+// (tests/calib/example_rigs_test.cc checks that they match, and rewrites them when
+// HANIMCAP_WRITE_EXAMPLE_RIGS=1 is set).
+//   studio4: 4 cameras at the corners of a 3 x 3 m area (x, z = +-1.5 m), 2 m high, looking at (0, 1, 0)
+//   desk2:   2 cameras 0.6 m apart on a desk 2.5 m in front of the subject (+Z), 1.2 m high,
+//            converging on (0, 1, 0)
+//   mono1:   1 camera at (0, 1.2, 3) looking at (0, 1, 0)
+// All 1280x720 with mild radial-tangential distortion, each camera's intrinsics a little different
+// as real units are. studio4 and desk2 have f about 800 px rather than a C920's 900: at 900 px the
+// feet of a standing person leave the image from these positions.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "calib/rig.h"
+
+namespace calib {
+
+const std::vector<std::string>& ExampleRigNames();  // {"studio4", "desk2", "mono1"}
+
+// Throws std::invalid_argument for a name not in ExampleRigNames().
+Rig ExampleRig(std::string_view name);
+
+}  // namespace calib

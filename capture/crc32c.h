@@ -1,0 +1,14 @@
+// CRC-32C (Castagnoli), the checksum of session frame records. Chosen over zlib's CRC-32 because
+// it detects more error patterns at the same cost and needs no extra dependency.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace capture {
+
+// The CRC-32C of `size` bytes. Pass a previous result as `crc` to continue over more bytes:
+// Crc32c(b, nb, Crc32c(a, na)) == Crc32c(a followed by b). Crc32c("123456789") == 0xE3069283.
+uint32_t Crc32c(const void* data, size_t size, uint32_t crc = 0);
+
+}  // namespace capture

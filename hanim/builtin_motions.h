@@ -1,0 +1,25 @@
+// Procedural motions for tests and demos. Each works at any LOA: joints the skeleton lacks are
+// skipped.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "hanim/motion.h"
+#include "hanim/skeleton.h"
+
+namespace hanim {
+
+// Every frame the default pose (the subject-calibration hold).
+Motion HoldMotion(const Skeleton& skeleton, double seconds, double fps);
+// The right arm raised sideways, the forearm waving, the head following it.
+Motion WaveMotion(const Skeleton& skeleton, double seconds, double fps);
+// Every joint in turn swept about its own x, y and z axes and back, within anatomical limits.
+Motion RangeOfMotion(const Skeleton& skeleton, double seconds_per_joint, double fps);
+
+// By name: "hold", "wave", "rom" (`seconds` is the total; rom divides it among the joints).
+// Throws std::invalid_argument naming the known motions for anything else.
+Motion BuiltinMotion(const std::string& name, const Skeleton& skeleton, double seconds, double fps);
+std::vector<std::string> BuiltinMotionNames();
+
+}  // namespace hanim

@@ -1,0 +1,35 @@
+include(GoogleTest)
+
+# Where ../shared (the specs, the X3D schema) is; tests that need it skip when it is absent.
+set(HANIMCAP_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "The shared spec folder")
+
+# One GoogleTest executable per module; each test case becomes a ctest test.
+function(hanimcap_test_suite name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    HANIMCAP_SHARED_DIR="${HANIMCAP_SHARED_DIR}"
+    HANIMCAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    HANIMCAP_BINARY="$<TARGET_FILE:hanimcap>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_RETURN_CODE 77)
+endfunction()
+
+file(GLOB HANIM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hanim/*_test.cc)
+hanimcap_test_suite(hanim_tests SOURCES ${HANIM_TESTS} LIBS hanimcap_hanim nlohmann_json::nlohmann_json)
+add_dependencies(hanim_tests hanimcap)
+
+file(GLOB TOOLS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*_test.cc)
+hanimcap_test_suite(tools_tests SOURCES ${TOOLS_TESTS} LIBS)
+add_dependencies(tools_tests hanimcap)
+
+file(GLOB CAPTURE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/capture/*_test.cc)
+if(CAPTURE_TESTS)
+  hanimcap_test_suite(capture_tests SOURCES ${CAPTURE_TESTS} LIBS hanimcap_capture)
+  add_dependencies(capture_tests hanimcap)
+endif()
+
+file(GLOB CALIB_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/calib/*_test.cc)
+if(CALIB_TESTS)
+  hanimcap_test_suite(calib_tests SOURCES ${CALIB_TESTS} LIBS hanimcap_calib)
+endif()

@@ -1,0 +1,23 @@
+// The hanimcap subcommands. Each Add*Command registers one subcommand whose callback does the job.
+#pragma once
+
+#include <stdexcept>
+
+#include <CLI/CLI.hpp>
+
+namespace hanimcap {
+
+// A mistake in how the command was called (exit code 2), as opposed to a failure while running
+// it (exit code 1).
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+void AddSkeletonCommand(CLI::App& app);
+void AddConvertCommand(CLI::App& app);
+void AddValidateCommand(CLI::App& app);
+void AddDemoCommand(CLI::App& app);
+void AddInfoCommand(CLI::App& app);
+void AddExtractCommand(CLI::App& app);
+
+}  // namespace hanimcap
