@@ -37,6 +37,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 
 # Modules, in the design's order: each may use only those above it.
+add_subdirectory(util)
 add_subdirectory(hanim)
 add_subdirectory(capture)
 add_subdirectory(calib)

@@ -7,5 +7,4 @@ add_library(hanimcap_calib
   example_rigs.cc)
 target_include_directories(hanimcap_calib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_calib
-  PUBLIC Eigen3::Eigen Ceres::ceres opencv_core opencv_calib3d
-  PRIVATE yaml-cpp)
+  PUBLIC hanimcap_util Eigen3::Eigen Ceres::ceres opencv_core opencv_calib3d)

@@ -14,6 +14,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "util/text_file.h"
+#include "util/yaml_reader.h"
+
 namespace calib {
 
 bool RigCamera::operator==(const RigCamera& other) const {
@@ -60,19 +63,10 @@ Eigen::Isometry3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& targ
 
 namespace {
 
-std::string ErrorText(const std::string& source, int line, const std::string& field, const std::string& message) {
-  std::string text = source + ":" + std::to_string(line) + ": ";
-  if (!field.empty()) text += field + ": ";
-  return text + message;
-}
-
-}  // namespace
-
-RigFormatError::RigFormatError(const std::string& source, int line, const std::string& field,
-                               const std::string& message)
-    : std::runtime_error(ErrorText(source, line, field, message)), source_(source), line_(line), field_(field) {}
-
-namespace {
+using util::Describe;
+using util::Field;
+using util::Index;
+using util::LineOf;
 
 constexpr const char* kFormatName = "hanimcap-rig";
 constexpr int kFormatVersion = 1;
@@ -83,49 +77,13 @@ const char* DistortionNames(CameraModel model) {
   return model == CameraModel::kPinholeRadtan ? "[k1, k2, p1, p2, k3]" : "[k1, k2, k3, k4]";
 }
 
-int LineOf(const YAML::Node& node) { return node.Mark().is_null() ? 0 : node.Mark().line + 1; }
-
-std::string Describe(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Scalar:
-      return "'" + node.Scalar() + "'";
-    case YAML::NodeType::Sequence:
-      return "a list of " + std::to_string(node.size());
-    case YAML::NodeType::Map:
-      return "a map";
-    case YAML::NodeType::Null:
-      return "nothing";
-    case YAML::NodeType::Undefined:
-      break;
-  }
-  return "nothing";
-}
-
-std::string Field(const std::string& parent, const std::string& key) {
-  return parent.empty() ? key : parent + "." + key;
-}
-
-std::string Index(const std::string& field, size_t i) { return field + "[" + std::to_string(i) + "]"; }
-
 // Reads one rig document; every error names the source, the field and the line.
-class RigParser {
+class RigParser : public util::YamlReader {
  public:
-  explicit RigParser(std::string source) : source_(std::move(source)) {}
+  using util::YamlReader::YamlReader;
 
   Rig Parse(const YAML::Node& root) const {
-    const std::string expected_root = "expected a map starting with 'format: " + std::string(kFormatName) + "'";
-    if (root.IsNull()) Fail(root, "", "the rig is empty; " + expected_root);
-    if (!root.IsMap()) Fail(root, "", expected_root + ", got " + Describe(root));
-    const std::string format = String(Required(root, "", "format", kFormatName), "format");
-    if (format != kFormatName) {
-      Fail(root["format"], "format", "expected '" + std::string(kFormatName) + "', got '" + format + "'");
-    }
-    const YAML::Node version_node = Required(root, "", "version", "1");
-    const int version = Integer(version_node, "version");
-    if (version != kFormatVersion) {
-      Fail(version_node, "version",
-           std::to_string(version) + " is not supported; expected " + std::to_string(kFormatVersion));
-    }
+    ExpectFormat(root, kFormatName, kFormatVersion);
     CheckKeys(root, "", {"format", "version", "created_by", "description", "rms_px", "cameras"});
 
     Rig rig;
@@ -154,92 +112,6 @@ class RigParser {
   }
 
  private:
-  [[noreturn]] void Fail(const YAML::Node& node, const std::string& field, const std::string& message) const {
-    throw RigFormatError(source_, LineOf(node), field, message);
-  }
-
-  // Unknown keys are errors, and so are repeated ones (yaml-cpp would silently keep one of them).
-  void CheckKeys(const YAML::Node& map, const std::string& field, std::initializer_list<const char*> allowed) const {
-    std::string allowed_list;
-    for (const char* key : allowed) allowed_list += std::string(allowed_list.empty() ? "" : ", ") + key;
-    std::map<std::string, int> seen;
-    for (const auto& entry : map) {
-      const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : "";
-      bool known = false;
-      for (const char* a : allowed) known = known || key == a;
-      if (!known) {
-        Fail(entry.first, Field(field, key),
-             "unknown key " + Describe(entry.first) + "; expected one of " + allowed_list);
-      }
-      if (!seen.emplace(key, LineOf(entry.first)).second) {
-        Fail(entry.first, Field(field, key), "repeated key (first on line " + std::to_string(seen[key]) + ")");
-      }
-    }
-  }
-
-  YAML::Node Required(const YAML::Node& map, const std::string& parent, const char* key,
-                      const std::string& expected) const {
-    const YAML::Node node = map[key];
-    if (!node.IsDefined()) Fail(map, Field(parent, key), "missing; expected " + expected);
-    return node;
-  }
-
-  std::string String(const YAML::Node& node, const std::string& field) const {
-    if (!node.IsScalar()) Fail(node, field, "expected a string, got " + Describe(node));
-    return node.Scalar();
-  }
-
-  // std::from_chars, not yaml-cpp's stream conversion: exact, and independent of the C++ locale.
-  double Number(const YAML::Node& node, const std::string& field) const {
-    if (!node.IsScalar()) Fail(node, field, "expected a number, got " + Describe(node));
-    const std::string& text = node.Scalar();
-    const char* begin = text.data();
-    const char* end = text.data() + text.size();
-    if (begin != end && *begin == '+') ++begin;
-    double value = 0;
-    const auto [ptr, ec] = std::from_chars(begin, end, value);
-    if (ec != std::errc() || ptr != end || begin == end || !std::isfinite(value)) {
-      Fail(node, field, "expected a finite number, got " + Describe(node));
-    }
-    return value;
-  }
-
-  double Positive(const YAML::Node& node, const std::string& field) const {
-    const double value = Number(node, field);
-    if (!(value > 0)) Fail(node, field, "expected a positive number, got " + Describe(node));
-    return value;
-  }
-
-  double NonNegative(const YAML::Node& node, const std::string& field) const {
-    const double value = Number(node, field);
-    if (!(value >= 0)) Fail(node, field, "expected a number >= 0, got " + Describe(node));
-    return value;
-  }
-
-  int Integer(const YAML::Node& node, const std::string& field) const {
-    if (!node.IsScalar()) Fail(node, field, "expected an integer, got " + Describe(node));
-    const std::string& text = node.Scalar();
-    int value = 0;
-    const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-    if (ec != std::errc() || ptr != text.data() + text.size() || text.empty()) {
-      Fail(node, field, "expected an integer, got " + Describe(node));
-    }
-    return value;
-  }
-
-  // A list of exactly `count` numbers, e.g. "4 numbers [fx, fy, cx, cy]".
-  std::vector<double> Numbers(const YAML::Node& node, const std::string& field, size_t count, const char* names,
-                              bool non_negative = false) const {
-    const std::string expected = "expected a list of " + std::to_string(count) + " numbers " + names;
-    if (!node.IsSequence()) Fail(node, field, expected + ", got " + Describe(node));
-    if (node.size() != count) Fail(node, field, expected + ", got a list of " + std::to_string(node.size()));
-    std::vector<double> values;
-    for (size_t i = 0; i < count; ++i) {
-      values.push_back(non_negative ? NonNegative(node[i], Index(field, i)) : Number(node[i], Index(field, i)));
-    }
-    return values;
-  }
-
   Eigen::Isometry3d Pose(const YAML::Node& node, const std::string& field) const {
     const char* expected = "expected a 4x4 matrix as 4 rows of 4 numbers, [[r00, r01, r02, tx], ..., [0, 0, 0, 1]]";
     if (!node.IsSequence() || node.size() != 4) Fail(node, field, std::string(expected) + ", got " + Describe(node));
@@ -331,49 +203,7 @@ class RigParser {
     return rc;
   }
 
-  std::string source_;
 };
-
-// The shortest text that reads back to the same double ("900", "0.0004", "0.7071067811865476").
-// Fixed notation where it is short, for people; scientific otherwise, always with a '.' in the
-// mantissa ("1.0e-20"), which YAML 1.1 readers (PyYAML) need to see a float rather than a string.
-std::string FormatNumber(double value) {
-  const double magnitude = std::abs(value);
-  const bool fixed = value == 0 || (magnitude >= 1e-5 && magnitude < 1e15);
-  char text[64];
-  const auto result =
-      std::to_chars(text, text + sizeof(text), value, fixed ? std::chars_format::fixed : std::chars_format::scientific);
-  std::string out(text, result.ptr);
-  const size_t exponent = out.find('e');
-  if (!fixed && exponent != std::string::npos && out.find('.') == std::string::npos) out.insert(exponent, ".0");
-  return out;
-}
-
-template <typename Container>
-std::string FormatList(const Container& values, size_t count) {
-  std::string text = "[";
-  for (size_t i = 0; i < count; ++i) text += (i ? ", " : "") + FormatNumber(values[i]);
-  return text + "]";
-}
-
-// A YAML double-quoted scalar: safe for any name (colons, '#', quotes, leading spaces, UTF-8).
-std::string Quote(const std::string& text) {
-  std::string out = "\"";
-  for (const char ch : text) {
-    const unsigned char c = static_cast<unsigned char>(ch);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (c < 0x20 || c == 0x7f) {
-      char escape[8];
-      std::snprintf(escape, sizeof(escape), "\\x%02x", c);
-      out += escape;
-    } else {
-      out += ch;
-    }
-  }
-  return out + "\"";
-}
 
 std::string SerializeRig(const Rig& rig) {
   std::ostringstream out;
@@ -383,27 +213,27 @@ std::string SerializeRig(const Rig& rig) {
          "# Pixels follow OpenCV: the centre of the top-left pixel is (0, 0).\n";
   out << "format: " << kFormatName << "\n";
   out << "version: " << kFormatVersion << "\n";
-  if (!rig.created_by.empty()) out << "created_by: " << Quote(rig.created_by) << "\n";
-  if (!rig.description.empty()) out << "description: " << Quote(rig.description) << "\n";
-  if (rig.rms_px) out << "rms_px: " << FormatNumber(*rig.rms_px) << "\n";
+  if (!rig.created_by.empty()) out << "created_by: " << util::QuoteYaml(rig.created_by) << "\n";
+  if (!rig.description.empty()) out << "description: " << util::QuoteYaml(rig.description) << "\n";
+  if (rig.rms_px) out << "rms_px: " << util::FormatNumber(*rig.rms_px) << "\n";
   out << "cameras:\n";
   for (const RigCamera& rc : rig.cameras) {
     const Camera& c = rc.camera;
     const size_t num_distortion = c.num_distortion();
-    out << "  - name: " << Quote(c.name) << "\n";
+    out << "  - name: " << util::QuoteYaml(c.name) << "\n";
     out << "    model: " << CameraModelName(c.model) << "\n";
     out << "    image_size: [" << c.width << ", " << c.height << "]\n";
-    out << "    intrinsics: " << FormatList(c.intrinsics, 4) << "\n";
-    out << "    distortion: " << FormatList(c.distortion, num_distortion) << "\n";
+    out << "    intrinsics: " << util::FormatNumbers(c.intrinsics.data(), 4) << "\n";
+    out << "    distortion: " << util::FormatNumbers(c.distortion.data(), num_distortion) << "\n";
     out << "    T_world_cam:\n";
     const Eigen::Matrix4d m = rc.T_world_cam.matrix();
     for (int r = 0; r < 4; ++r) {
-      out << "      - [" << FormatNumber(m(r, 0)) << ", " << FormatNumber(m(r, 1)) << ", " << FormatNumber(m(r, 2))
-          << ", " << FormatNumber(m(r, 3)) << "]\n";
+      out << "      - [" << util::FormatNumber(m(r, 0)) << ", " << util::FormatNumber(m(r, 1)) << ", " << util::FormatNumber(m(r, 2))
+          << ", " << util::FormatNumber(m(r, 3)) << "]\n";
     }
-    if (rc.intrinsics_std) out << "    intrinsics_std: " << FormatList(*rc.intrinsics_std, 4) << "\n";
-    if (rc.distortion_std) out << "    distortion_std: " << FormatList(*rc.distortion_std, num_distortion) << "\n";
-    if (rc.rms_px) out << "    rms_px: " << FormatNumber(*rc.rms_px) << "\n";
+    if (rc.intrinsics_std) out << "    intrinsics_std: " << util::FormatNumbers(rc.intrinsics_std->data(), 4) << "\n";
+    if (rc.distortion_std) out << "    distortion_std: " << util::FormatNumbers(rc.distortion_std->data(), num_distortion) << "\n";
+    if (rc.rms_px) out << "    rms_px: " << util::FormatNumber(*rc.rms_px) << "\n";
   }
   return out.str();
 }
@@ -411,29 +241,15 @@ std::string SerializeRig(const Rig& rig) {
 }  // namespace
 
 Rig ParseRig(const std::string& yaml, const std::string& source_name) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw RigFormatError(source_name, e.mark.is_null() ? 0 : e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  const YAML::Node root = util::LoadYaml(yaml, source_name);
   try {
     return RigParser(source_name).Parse(root);
   } catch (const YAML::Exception& e) {  // not expected: the parser checks types before it converts
-    throw RigFormatError(source_name, e.mark.is_null() ? 0 : e.mark.line + 1, "", e.msg);
+    throw RigFormatError(source_name, util::LineOf(root), e.msg);
   }
 }
 
-Rig ReadRig(const std::string& path) {
-  std::error_code error;
-  if (std::filesystem::is_directory(path, error)) throw RigFormatError(path, 0, "", "is a directory, not a rig file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw RigFormatError(path, 0, "", std::string("cannot open the rig file: ") + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw RigFormatError(path, 0, "", std::string("cannot read the rig file: ") + std::strerror(errno));
-  return ParseRig(text.str(), path);
-}
+Rig ReadRig(const std::string& path) { return ParseRig(util::ReadTextFile(path), path); }
 
 std::string RigToYaml(const Rig& rig) {
   std::string text = SerializeRig(rig);
@@ -443,25 +259,6 @@ std::string RigToYaml(const Rig& rig) {
   return text;
 }
 
-void WriteRig(const Rig& rig, const std::string& path) {
-  const std::string text = RigToYaml(rig);
-  // Write a temporary file and rename it over the target, so that a failure never leaves half a rig.
-  const std::string temporary = path + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(path + ": cannot write the rig file: " + std::strerror(errno));
-    out << text;
-    out.close();
-    if (!out) {
-      std::remove(temporary.c_str());
-      throw std::runtime_error(path + ": cannot write the rig file: " + std::strerror(errno));
-    }
-  }
-  if (std::rename(temporary.c_str(), path.c_str()) != 0) {
-    const std::string reason = std::strerror(errno);
-    std::remove(temporary.c_str());
-    throw std::runtime_error(path + ": cannot write the rig file: " + reason);
-  }
-}
+void WriteRig(const Rig& rig, const std::string& path) { util::WriteTextFileAtomically(path, RigToYaml(rig)); }
 
 }  // namespace calib

@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 
 #include "calib/camera.h"
+#include "util/format_error.h"
 
 namespace calib {
 
@@ -56,19 +57,7 @@ Eigen::Isometry3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& targ
 
 // Bad rig input: names the file, the field (e.g. "cameras[2].intrinsics") and the line, and says
 // what was expected. what() = "<source>:<line>: <field>: <message>".
-class RigFormatError : public std::runtime_error {
- public:
-  RigFormatError(const std::string& source, int line, const std::string& field, const std::string& message);
-
-  const std::string& source() const { return source_; }
-  int line() const { return line_; }  // 1-based; 0 when the error concerns the whole file
-  const std::string& field() const { return field_; }
-
- private:
-  std::string source_;
-  int line_;
-  std::string field_;
-};
+using RigFormatError = util::FormatError;
 
 // rig.yaml:
 //   format: hanimcap-rig

@@ -27,6 +27,9 @@ add_library(hanimcap_hanim
   scene_geometry.cc
   bvh.cc
   motion_json.cc
+  markers.cc
+  default_markers.cc
+  subject.cc
   ${HANIM_DATA_CC})
 target_include_directories(hanimcap_hanim PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(hanimcap_hanim PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(hanimcap_hanim PUBLIC hanimcap_util Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json fmt::fmt)

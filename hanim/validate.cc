@@ -1,8 +1,8 @@
 #include "hanim/validate.h"
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
-#include <regex>
 #include <set>
 
 #include "hanim/skeleton.h"
@@ -83,14 +83,20 @@ void CheckSides(Table table, const ValidationOptions& o, std::vector<ValidationI
   }
 }
 
+// "l_index2", "r_thumb1", ...: a joint of a finger chain (not the wrist).
+bool IsFingerJoint(const std::string& name) {
+  if (!(IsLeft(name) || IsRight(name)) || name.size() < 4 || !std::isdigit(static_cast<unsigned char>(name.back()))) return false;
+  const std::string finger = name.substr(2, name.size() - 3);
+  return finger == "thumb" || finger == "index" || finger == "middle" || finger == "ring" || finger == "pinky";
+}
+
 void CheckFingers(Table table, std::vector<ValidationIssue>* out) {
   // Fingers hang down at rest, so each distal joint of a finger lies below its proximal one.
   const Skeleton s = Skeleton::Build(3, table);
   for (const Joint& j : s.joints()) {
     if (j.parent < 0) continue;
     const Joint& p = s.joints()[j.parent];
-    static const std::regex kFingerJoint("[lr]_(thumb|index|middle|ring|pinky)[0-9]");
-    const bool finger = std::regex_match(j.name, kFingerJoint) && std::regex_match(p.name, kFingerJoint);
+    const bool finger = IsFingerJoint(j.name) && IsFingerJoint(p.name);
     if (!finger || j.center.y() <= p.center.y()) continue;
     const double rise = j.center.y() - p.center.y();
     out->push_back({ValidationIssue::Kind::kFingerOrder, 2, {j.name, p.name}, rise,

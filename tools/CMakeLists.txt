@@ -1,6 +1,5 @@
 add_executable(hanimcap
   main.cc
-  file_io.cc
   motion_io.cc
   cmd_skeleton.cc
   cmd_convert.cc

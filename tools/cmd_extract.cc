@@ -56,7 +56,10 @@ void AddExtractCommand(CLI::App& app) {
   cmd->callback([args] {
     size_t first = 0, last = 0;
     ParseRange(args->frames, &first, &last);
-    capture::SessionReader reader(args->session);
+    // Checksums of the frames written are checked as they are read; the rest need not be read.
+    capture::SessionReaderOptions options;
+    options.verify_payloads = false;
+    capture::SessionReader reader(args->session, options);
     const int camera = ResolveCamera(reader, args->camera);
     const capture::CameraInfo& cam = reader.cameras()[camera];
     const size_t n = reader.num_frames(camera);

@@ -6,7 +6,7 @@
 #include "hanim/format_error.h"
 #include "hanim/motion_json.h"
 #include "tools/commands.h"
-#include "tools/file_io.h"
+#include "util/text_file.h"
 
 namespace hanimcap {
 namespace {
@@ -31,34 +31,34 @@ std::optional<hanim::Naming> ParseNaming(const std::string& edition) {
 
 void WriteMotionFile(const std::string& path, const hanim::Body& body, const hanim::Motion* motion,
                      const MotionWriteOptions& options) {
-  const std::string ext = Extension(path);
+  const std::string ext = util::Extension(path);
   const hanim::Motion still = StillMotion(body);
   const hanim::Motion& frames = motion ? *motion : still;
   if (ext == "x3d") {
     if (options.naming == hanim::Naming::kHAnim11) {
       throw UsageError("X3D 4.0 carries HAnim 2.0 names only; write H-Anim 1.1 as .wrl (" + path + ")");
     }
-    WriteFileAtomically(path, [&](std::ostream& out) { hanim::WriteX3d(out, body, motion, options.scene); });
+    util::WriteFileAtomically(path, [&](std::ostream& out) { hanim::WriteX3d(out, body, motion, options.scene); });
   } else if (ext == "wrl") {
     if (options.naming == hanim::Naming::kHAnim20) {
       throw UsageError("VRML97 carries H-Anim 1.1 names only; write HAnim 2.0 as .x3d (" + path + ")");
     }
-    WriteFileAtomically(path, [&](std::ostream& out) { hanim::WriteVrml(out, body, motion, options.scene); });
+    util::WriteFileAtomically(path, [&](std::ostream& out) { hanim::WriteVrml(out, body, motion, options.scene); });
   } else if (ext == "bvh") {
     hanim::BvhOptions bvh;
     bvh.order = options.bvh_order;
     bvh.naming = options.naming.value_or(hanim::Naming::kHAnim11);
-    WriteFileAtomically(path, [&](std::ostream& out) { hanim::WriteBvh(out, body, frames, bvh); });
+    util::WriteFileAtomically(path, [&](std::ostream& out) { hanim::WriteBvh(out, body, frames, bvh); });
   } else if (ext == "json") {
     if (options.naming == hanim::Naming::kHAnim20) throw UsageError("the JSON motion format uses H-Anim 1.1 names");
-    WriteFileAtomically(path, [&](std::ostream& out) { hanim::WriteMotionJson(out, frames); });
+    util::WriteFileAtomically(path, [&](std::ostream& out) { hanim::WriteMotionJson(out, frames); });
   } else {
     throw UsageError("cannot tell the format of " + path + ": use .x3d, .wrl, .bvh or .json");
   }
 }
 
 hanim::Motion ReadMotionFile(const std::string& path) {
-  const std::string ext = Extension(path);
+  const std::string ext = util::Extension(path);
   if (ext != "bvh" && ext != "json") throw UsageError("cannot read motion from " + path + ": use .bvh or .json");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot open " + path);

@@ -282,7 +282,7 @@ TEST(RigErrors, WrongType) {
               "expected a row of 4 numbers, got a map");
   ExpectError(Edited("  - name: cam1", "  - cam1\n  - name: cam1"), "cameras[1]", 14, "expected a camera");
   ExpectError("- 1\n- 2\n", "", 1, "expected a map starting with 'format: hanimcap-rig', got a list of 2");
-  ExpectError("", "", 0, "the rig is empty; expected a map starting with 'format: hanimcap-rig'");
+  ExpectError("", "", 0, "the file is empty; expected a map starting with 'format: hanimcap-rig'");
 }
 
 TEST(RigErrors, WrongListLength) {
@@ -354,7 +354,7 @@ TEST(RigErrors, WritingARigThatWouldNotReadBackFails) {
   rig.cameras[1].camera.name = "cam0";
   EXPECT_THROW(RigToYaml(rig), RigFormatError);
   rig.cameras[1].camera.name = "cam1";
-  EXPECT_THROW(WriteRig(rig, "/nonexistent/dir/rig.yaml"), std::runtime_error);
+  EXPECT_THROW(WriteRig(rig, "/dev/null/rig.yaml"), std::runtime_error);  // a parent that is not a folder
 }
 
 }  // namespace

@@ -22,7 +22,7 @@ class SessionManifestTest : public TempDirTest {
     good_ = json::parse(ReadBytes(dir_ / "s" / "session.json"));
   }
 
-  // Opening must fail with a SessionError whose message contains `expected`.
+  // The SessionError message from opening the session, or "(opened)" when it opens.
   std::string OpenError() {
     try {
       SessionReader reader((dir_ / "s").string());

@@ -1,8 +1,9 @@
 // The compiled-in annex tables against the annex itself, and the skeletons derived from them.
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -13,6 +14,20 @@
 
 namespace hanim {
 namespace {
+
+// The cells of a markdown table row "| a | b | c |" ({"a", "b", "c"}), or nothing for other lines.
+std::vector<std::string> Cells(const std::string& line) {
+  if (line.size() < 2 || line.front() != '|' || line.back() != '|') return {};
+  std::vector<std::string> cells;
+  size_t start = 1;
+  for (size_t bar; (bar = line.find('|', start)) != std::string::npos; start = bar + 1) {
+    std::string cell = line.substr(start, bar - start);
+    cell.erase(0, cell.find_first_not_of(' '));
+    cell.erase(cell.find_last_not_of(' ') + 1);
+    cells.push_back(cell);
+  }
+  return cells;
+}
 
 const std::filesystem::path kAnnex = std::filesystem::path(HANIMCAP_SHARED_DIR) / "spec/hanim-1.1-annex.md";
 const std::filesystem::path kSkeletonSpec = std::filesystem::path(HANIMCAP_SHARED_DIR) / "spec/hanim-skeleton.md";
@@ -25,13 +40,13 @@ TEST(Annex, MatchesTheSpecVerbatim) {
   int loa = -1;
   std::string kind;
   std::vector<std::string> spec;
-  const std::regex row(R"(^\| (\S+) \| (\S+ \S+ \S+) \|$)");
   while (std::getline(in, line)) {
-    std::smatch m;
     if (line.rfind("| Joint |", 0) == 0) { ++loa; kind = "joint"; continue; }
     if (line.rfind("| Site |", 0) == 0) { kind = "site"; continue; }
-    if (!kind.empty() && loa <= 3 && std::regex_match(line, m, row)) {
-      spec.push_back(std::to_string(loa) + " " + kind + " " + m[1].str() + " " + m[2].str());
+    const auto cells = Cells(line);
+    const bool row = cells.size() == 2 && std::count(cells[1].begin(), cells[1].end(), ' ') == 2;
+    if (!kind.empty() && loa <= 3 && row) {
+      spec.push_back(std::to_string(loa) + " " + kind + " " + cells[0] + " " + cells[1]);
     } else if (line.rfind("|---", 0) != 0 && !kind.empty() && line.rfind("LOA", 0) != 0) {
       kind.clear();
     }
@@ -62,23 +77,23 @@ TEST(Skeleton, ParentsMatchTheSpecsLoaColumns) {
   // | joint | parent (LOA 3) | first LOA | segment | 2.0 name | parent at LOA 2 | parent at LOA 1 |
   std::ifstream in(kSkeletonSpec);
   std::string line;
-  const std::regex row(R"(^\| (\w+) \| (\S+) \| (\d) \| (\w+) \| (\w+) \| (\S*) \| (\S*) \|$)");
   const Skeleton s[] = {Skeleton::Build(0), Skeleton::Build(1), Skeleton::Build(2), Skeleton::Build(3)};
   int rows = 0;
   while (std::getline(in, line)) {
-    std::smatch m;
-    if (!std::regex_match(line, m, row)) continue;
+    // | joint | parent (LOA 3) | first LOA | segment | 2.0 name | parent at LOA 2 | parent at LOA 1 |
+    const auto m = Cells(line);
+    if (m.size() != 7 || m[2].size() != 1 || !std::isdigit(static_cast<unsigned char>(m[2][0]))) continue;
     ++rows;
-    const std::string name = m[1];
-    const std::string parent_at[] = {"", m[7], m[6], m[2]};
+    const std::string name = m[0];
+    const std::string parent_at[] = {"", m[6], m[5], m[1]};
     for (int loa = 1; loa <= 3; ++loa) {
       const int j = s[loa].JointIndex(name);
-      ASSERT_EQ(j >= 0, std::stoi(m[3]) <= loa) << name << " at LOA " << loa;
+      ASSERT_EQ(j >= 0, std::stoi(m[2]) <= loa) << name << " at LOA " << loa;
       if (j < 0) continue;
       const int p = s[loa].joints()[j].parent;
       EXPECT_EQ(p < 0 ? std::string("-") : s[loa].joints()[p].name, parent_at[loa]) << name << " at LOA " << loa;
-      EXPECT_EQ(s[loa].joints()[j].name2, m[5].str());
-      EXPECT_EQ(s[loa].joints()[j].segment, m[4].str());
+      EXPECT_EQ(s[loa].joints()[j].name2, m[4]);
+      EXPECT_EQ(s[loa].joints()[j].segment, m[3]);
     }
   }
   EXPECT_EQ(rows, 89);

@@ -1,4 +1,4 @@
-#include "tools/file_io.h"
+#include "util/text_file.h"
 
 #include <algorithm>
 #include <cctype>
@@ -6,9 +6,23 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
-namespace hanimcap {
+#include "util/format_error.h"
+
+namespace util {
+
+std::string ReadTextFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw FormatError(path, 0, "is a directory, not a file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw FormatError(path, 0, std::string("cannot open: ") + std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw FormatError(path, 0, std::string("cannot read: ") + std::strerror(errno));
+  return text.str();
+}
 
 void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
   namespace fs = std::filesystem;
@@ -18,7 +32,7 @@ void WriteFileAtomically(const std::string& path, const std::function<void(std::
   if (ec) throw std::runtime_error("cannot create folder " + target.parent_path().string() + ": " + ec.message());
   const std::string tmp = path + ".tmp";
   {
-    std::ofstream out(tmp, std::ios::binary);
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error("cannot write " + tmp + ": " + std::strerror(errno));
     try {
       write(out);
@@ -27,14 +41,22 @@ void WriteFileAtomically(const std::string& path, const std::function<void(std::
       fs::remove(tmp, ec);
       throw;
     }
-    out.flush();
+    out.close();
     if (!out) {
       fs::remove(tmp, ec);
       throw std::runtime_error("writing " + path + " failed (disk full?)");
     }
   }
   fs::rename(tmp, target, ec);
-  if (ec) throw std::runtime_error("cannot move " + tmp + " to " + path + ": " + ec.message());
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw std::runtime_error("cannot move " + tmp + " to " + path + ": " + ec.message());
+  }
+}
+
+void WriteTextFileAtomically(const std::string& path, const std::string& text) {
+  WriteFileAtomically(path, [&](std::ostream& out) { out << text; });
 }
 
 std::string Extension(const std::string& path) {
@@ -44,4 +66,4 @@ std::string Extension(const std::string& path) {
   return ext;
 }
 
-}  // namespace hanimcap
+}  // namespace util

@@ -1,0 +1,153 @@
+#include "synth/raster.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+namespace synth {
+namespace {
+
+// 0 for "nothing but the room", else object + 1 and the region within it.
+uint32_t RegionId(const Hit& hit) { return hit.object < 0 ? 0 : (uint32_t(hit.object + 1) << 20) | hit.region; }
+
+}  // namespace
+
+std::vector<Eigen::Vector2d> PixelSamples(int n) {
+  if (n < 1) throw std::invalid_argument("need at least one sample per pixel");
+  // Generator g: sample k at ((k + 0.5) / n, frac(k g / n) + 0.5 / n). g coprime to n keeps one
+  // sample per row and column; the best g maximises the smallest distance between samples
+  // (measured on the torus, as neighbouring pixels repeat the pattern).
+  int best_g = 1;
+  double best_d = -1;
+  for (int g = 1; g < n; ++g) {
+    if (std::gcd(g, n) != 1) continue;
+    double dmin = 1e9;
+    for (int k = 1; k < n; ++k) {
+      double dx = double(k) / n, dy = double((k * g) % n) / n;
+      dx = std::min(dx, 1 - dx);
+      dy = std::min(dy, 1 - dy);
+      dmin = std::min(dmin, dx * dx + dy * dy);
+    }
+    if (dmin > best_d + 1e-12) {
+      best_d = dmin;
+      best_g = g;
+    }
+  }
+  std::vector<Eigen::Vector2d> out(n);
+  for (int k = 0; k < n; ++k) out[k] = {(k + 0.5) / n, ((k * best_g) % n + 0.5) / n};
+  return out;
+}
+
+std::vector<float> RenderRoom(const RayMap& map, const calib::RigCamera& camera, const Room& room,
+                              const RasterOptions& options) {
+  const int W = map.width, H = map.height;
+  const Eigen::Matrix3d R = camera.T_world_cam.rotation();
+  const Eigen::Vector3d o = camera.T_world_cam.translation();
+  const auto trace = [&](const Eigen::Vector3d& ray_cam) { return TraceRoom(room, o, R * ray_cam); };
+  std::vector<uint32_t> corner_region(static_cast<size_t>(W + 1) * (H + 1), 0);
+  for (int j = 0; j <= H; ++j) {
+    for (int i = 0; i <= W; ++i) {
+      const Eigen::Vector3f& r = map.Corner(i, j);
+      corner_region[static_cast<size_t>(j) * (W + 1) + i] = std::isfinite(r.x()) ? trace(r.cast<double>()).region : 0;
+    }
+  }
+  const std::vector<Eigen::Vector2d> samples = PixelSamples(options.edge_samples);
+  std::vector<float> image(static_cast<size_t>(W) * H, 0.0f);
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      const uint32_t* row0 = &corner_region[static_cast<size_t>(y) * (W + 1) + x];
+      const uint32_t* row1 = row0 + (W + 1);
+      if (!std::isfinite(map.Corner(x, y).x()) || !std::isfinite(map.Corner(x + 1, y + 1).x()) ||
+          !std::isfinite(map.Corner(x + 1, y).x()) || !std::isfinite(map.Corner(x, y + 1).x())) {
+        continue;  // no ray: the lens shows nothing there
+      }
+      float value;
+      if (row0[0] == row0[1] && row0[0] == row1[0] && row0[0] == row1[1]) {
+        value = trace(InterpolateRay(map, x, y, 0.5, 0.5)).radiance;
+      } else {
+        double sum = 0;
+        for (const Eigen::Vector2d& s : samples) sum += trace(InterpolateRay(map, x, y, s.x(), s.y())).radiance;
+        value = static_cast<float>(sum / samples.size());
+      }
+      image[static_cast<size_t>(y) * W + x] = value;
+    }
+  }
+  return image;
+}
+
+void RenderScene(const RayMap& map, const std::vector<float>& background, const CameraScene& scene,
+                 const RasterOptions& options, std::vector<float>* image) {
+  const int W = map.width, H = map.height, T = RayMap::kTile;
+  image->assign(background.begin(), background.end());
+  const std::vector<Eigen::Vector2d> samples = PixelSamples(options.edge_samples);
+  const int num_solids = static_cast<int>(scene.solids.size());
+  std::vector<int> objects;
+  objects.reserve(scene.num_objects());
+  uint32_t ids[(T + 1) * (T + 1)];
+
+  // The whole figure's bounds first: most tiles are far from it.
+  NormBox all = NormBox::Empty();
+  for (const SolidView& s : scene.solids) {
+    all.x0 = std::min(all.x0, s.box.x0), all.y0 = std::min(all.y0, s.box.y0);
+    all.x1 = std::max(all.x1, s.box.x1), all.y1 = std::max(all.y1, s.box.y1);
+  }
+  for (const TagView& t : scene.tags) {
+    all.x0 = std::min(all.x0, t.box.x0), all.y0 = std::min(all.y0, t.box.y0);
+    all.x1 = std::max(all.x1, t.box.x1), all.y1 = std::max(all.y1, t.box.y1);
+  }
+
+  for (int ty = 0; ty < map.tiles_y; ++ty) {
+    for (int tx = 0; tx < map.tiles_x; ++tx) {
+      const NormBox& tile = map.tile_bounds[static_cast<size_t>(ty) * map.tiles_x + tx];
+      if (!tile.Overlaps(all)) continue;
+      objects.clear();
+      for (int k = 0; k < num_solids; ++k) {
+        if (scene.solids[k].box.Overlaps(tile)) objects.push_back(k);
+      }
+      for (int k = 0; k < static_cast<int>(scene.tags.size()); ++k) {
+        if (scene.tags[k].box.Overlaps(tile)) objects.push_back(num_solids + k);
+      }
+      if (objects.empty()) continue;
+      const int n = static_cast<int>(objects.size());
+      const int x0 = tx * T, y0 = ty * T;
+      const int x1 = std::min(W, x0 + T), y1 = std::min(H, y0 + T);
+      const int cw = x1 - x0 + 1;
+      bool any = false;
+      for (int j = y0; j <= y1; ++j) {
+        for (int i = x0; i <= x1; ++i) {
+          const Eigen::Vector3f& r = map.Corner(i, j);
+          const uint32_t id = std::isfinite(r.x()) ? RegionId(Trace(scene, r.cast<double>(), objects.data(), n)) : 0;
+          ids[(j - y0) * cw + (i - x0)] = id;
+          any = any || id != 0;
+        }
+      }
+      // Nothing at any corner: the objects at most graze the tile between its corners, and a
+      // sub-pixel sliver is not worth supersampling every pixel for.
+      if (!any) continue;
+      for (int y = y0; y < y1; ++y) {
+        for (int x = x0; x < x1; ++x) {
+          const uint32_t* c0 = &ids[(y - y0) * cw + (x - x0)];
+          const uint32_t* c1 = c0 + cw;
+          const float bg = background[static_cast<size_t>(y) * W + x];
+          float value;
+          if (c0[0] == c0[1] && c0[0] == c1[0] && c0[0] == c1[1]) {
+            if (c0[0] == 0) continue;
+            const Hit hit = Trace(scene, InterpolateRay(map, x, y, 0.5, 0.5).normalized(), objects.data(), n);
+            value = hit.object < 0 ? bg : Shade(scene, hit);
+          } else {
+            double sum = 0;
+            for (const Eigen::Vector2d& s : samples) {
+              const Hit hit = Trace(scene, InterpolateRay(map, x, y, s.x(), s.y()).normalized(), objects.data(), n);
+              sum += hit.object < 0 ? bg : Shade(scene, hit);
+            }
+            value = static_cast<float>(sum / samples.size());
+          }
+          (*image)[static_cast<size_t>(y) * W + x] = value;
+        }
+      }
+    }
+  }
+}
+
+}  // namespace synth

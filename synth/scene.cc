@@ -1,0 +1,162 @@
+#include "synth/scene.h"
+
+#include <cmath>
+
+namespace synth {
+namespace {
+
+NormBox ConeBox(const SolidView& s) {
+  NormBox box = NormBox::Empty();
+  const Eigen::Vector3d lo = (s.a.array() - s.ra).min(s.b.array() - s.rb);
+  const Eigen::Vector3d hi = (s.a.array() + s.ra).max(s.b.array() + s.rb);
+  for (int k = 0; k < 8; ++k) AddPoint(&box, Eigen::Vector3d(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z()));
+  return box;
+}
+
+NormBox EllipsoidBox(const SolidView& s) {
+  NormBox box = NormBox::Empty();
+  // Half extents of the ellipsoid's axis-aligned bounding box.
+  const Eigen::Vector3d half = (s.axes * s.radii.asDiagonal()).rowwise().norm();
+  const Eigen::Vector3d lo = s.center - half, hi = s.center + half;
+  for (int k = 0; k < 8; ++k) AddPoint(&box, Eigen::Vector3d(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z()));
+  return box;
+}
+
+double IntersectTag(const TagView& v, const Eigen::Vector3d& d, Hit* hit) {
+  const double denom = v.ez.dot(d);
+  if (std::abs(denom) < 1e-12) return kMiss;
+  const double t = v.ez.dot(v.origin) / denom;
+  if (!(t > 0)) return kMiss;
+  const Eigen::Vector3d q = t * d - v.origin;
+  const double x = v.ex.dot(q), y = v.ey.dot(q);
+  const double h = v.pattern->half_extent;
+  if (std::abs(x) > h || std::abs(y) > h) return kMiss;
+  if (hit) {
+    int column, row;
+    v.pattern->CellAt(x, y, &column, &row);
+    hit->region = (uint32_t(column + 512) & 0x3ff) << 10 | (uint32_t(row + 512) & 0x3ff);
+    hit->white = v.pattern->IsWhite(column, row);
+    hit->front = denom < 0;
+  }
+  return t;
+}
+
+double IntersectSolid(const SolidView& s, const Eigen::Vector3d& d, Eigen::Vector3d* normal) {
+  const Eigen::Vector3d o = Eigen::Vector3d::Zero();
+  if (s.kind == Solid::Kind::kRoundCone) return IntersectRoundCone(o, d, s.a, s.b, s.ra, s.rb, normal);
+  return IntersectEllipsoid(o, d, s.center, s.axes, s.radii, normal);
+}
+
+}  // namespace
+
+CameraScene MakeCameraScene(const Figure& figure, const std::vector<hanim::Rigid>& world, const calib::RigCamera& camera,
+                            const Lighting& lighting, const TagMaterials& materials) {
+  CameraScene scene;
+  scene.lighting = lighting;
+  scene.materials = materials;
+  const Eigen::Isometry3d T_cam_world = camera.T_world_cam.inverse();
+  const Eigen::Matrix3d R_cam_world = T_cam_world.rotation();
+  scene.to_light_cam = R_cam_world * lighting.to_light;
+
+  for (const Solid& s : figure.solids) {
+    const hanim::Rigid& W = world[s.joint];
+    const Eigen::Matrix3d R = R_cam_world * W.rotation.toRotationMatrix();
+    const auto to_cam = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d { return T_cam_world * (W * p); };
+    SolidView v;
+    v.kind = s.kind;
+    v.albedo = s.albedo;
+    if (s.kind == Solid::Kind::kRoundCone) {
+      v.a = to_cam(s.a);
+      v.b = to_cam(s.b);
+      v.ra = s.ra;
+      v.rb = s.rb;
+      v.box = ConeBox(v);
+    } else {
+      v.center = to_cam(s.center);
+      v.axes = R * s.axes;
+      v.radii = s.radii;
+      v.box = EllipsoidBox(v);
+    }
+    scene.solids.push_back(v);
+  }
+
+  for (size_t i = 0; i < figure.tags.size(); ++i) {
+    const hanim::PlacedTag& tag = figure.tags[i];
+    const hanim::Rigid T_world_tag = world[tag.joint] * tag.T_rest_tag;
+    const Eigen::Matrix3d R = R_cam_world * T_world_tag.rotation.toRotationMatrix();
+    TagView v;
+    v.tag = static_cast<int>(i);
+    v.pattern = &figure.patterns[i];
+    v.half_size = tag.size / 2;
+    v.origin = T_cam_world * T_world_tag.translation;
+    v.ex = R.col(0);
+    v.ey = R.col(1);
+    v.ez = R.col(2);
+    v.box = NormBox::Empty();
+    const double h = v.pattern->half_extent;
+    for (int k = 0; k < 4; ++k) AddPoint(&v.box, v.origin + (k & 1 ? h : -h) * v.ex + (k & 2 ? h : -h) * v.ey);
+    scene.tags.push_back(v);
+  }
+  return scene;
+}
+
+Hit Trace(const CameraScene& scene, const Eigen::Vector3d& d, const int* objects, int count) {
+  Hit best;
+  const int num_solids = static_cast<int>(scene.solids.size());
+  for (int k = 0; k < count; ++k) {
+    const int obj = objects[k];
+    if (obj < num_solids) {
+      Eigen::Vector3d n;
+      const double t = IntersectSolid(scene.solids[obj], d, &n);
+      if (t < best.t) {
+        best.t = t;
+        best.object = obj;
+        best.region = 0;
+        best.normal = n;
+      }
+    } else {
+      Hit h;
+      const double t = IntersectTag(scene.tags[obj - num_solids], d, &h);
+      if (t < best.t) {
+        h.t = t;
+        h.object = obj;
+        best = h;
+      }
+    }
+  }
+  return best;
+}
+
+float Shade(const CameraScene& scene, const Hit& hit) {
+  const int num_solids = static_cast<int>(scene.solids.size());
+  double albedo;
+  Eigen::Vector3d n;
+  if (hit.object < num_solids) {
+    albedo = scene.solids[hit.object].albedo;
+    n = hit.normal;
+  } else {
+    const TagView& v = scene.tags[hit.object - num_solids];
+    albedo = hit.front ? (hit.white ? scene.materials.paper : scene.materials.ink) : scene.materials.backing;
+    n = hit.front ? v.ez : Eigen::Vector3d(-v.ez);
+  }
+  const double c = n.dot(scene.to_light_cam);
+  return static_cast<float>(albedo * (scene.lighting.ambient + scene.lighting.diffuse * (c > 0 ? c : 0)));
+}
+
+bool Occluded(const CameraScene& scene, const Eigen::Vector3d& p, const int* objects, int count, int skip) {
+  const double dist = p.norm();
+  const Eigen::Vector3d d = p / dist;
+  // A hit within a micrometre of p is p's own surface, not an occluder in front of it.
+  const double limit = dist - 1e-6;
+  const int num_solids = static_cast<int>(scene.solids.size());
+  for (int k = 0; k < count; ++k) {
+    const int obj = objects[k];
+    if (obj == skip) continue;
+    const double t = obj < num_solids ? IntersectSolid(scene.solids[obj], d, nullptr)
+                                      : IntersectTag(scene.tags[obj - num_solids], d, nullptr);
+    if (t < limit) return true;
+  }
+  return false;
+}
+
+}  // namespace synth
