@@ -9,12 +9,12 @@ namespace {
 const Eigen::Vector3d kTarget(0, 1, 0);  // the subject's centre, 1 m above the floor
 
 RigCamera MakeCamera(const std::string& name, const Eigen::Vector3d& eye, double fx, double fy, double cx, double cy,
-                     double k1, double k2, double p1, double p2) {
+                     double k1, double k2, double p1, double p2, int width = 1280, int height = 720) {
   RigCamera rc;
   rc.camera.name = name;
   rc.camera.model = CameraModel::kPinholeRadtan;
-  rc.camera.width = 1280;
-  rc.camera.height = 720;
+  rc.camera.width = width;
+  rc.camera.height = height;
   rc.camera.intrinsics = {fx, fy, cx, cy};
   rc.camera.distortion = {k1, k2, p1, p2, 0};
   rc.T_world_cam = LookAt(eye, kTarget);
@@ -62,10 +62,26 @@ Rig Mono1() {
   return rig;
 }
 
+// The bundled recordings' rig: small images keep tests/recordings/ small.
+Rig Trio640() {
+  Rig rig;
+  rig.created_by = kCreatedBy;
+  rig.description =
+      "Example: 3 cameras 120 degrees apart, 2.3 m from the centre, 1.8 m high, looking at (0, 1, 0); "
+      "640x480, f about 430 px (the bundled recordings' rig). World = H-Anim frame.";
+  const double r = 2.3;
+  rig.cameras = {
+      MakeCamera("cam0", {0, 1.8, r}, 431.2, 430.8, 321.4, 239.1, -0.06, 0.012, 0.0003, -0.0002, 640, 480),
+      MakeCamera("cam1", {r * 0.8660254037844386, 1.8, -r / 2}, 429.5, 429.9, 318.7, 241.2, -0.058, 0.011, -0.0002, 0.0004, 640, 480),
+      MakeCamera("cam2", {-r * 0.8660254037844386, 1.8, -r / 2}, 430.6, 430.1, 320.2, 238.4, -0.061, 0.0125, 0.0001, 0.0002, 640, 480),
+  };
+  return rig;
+}
+
 }  // namespace
 
 const std::vector<std::string>& ExampleRigNames() {
-  static const std::vector<std::string> names = {"studio4", "desk2", "mono1"};
+  static const std::vector<std::string> names = {"studio4", "desk2", "mono1", "trio640"};
   return names;
 }
 
@@ -73,7 +89,8 @@ Rig ExampleRig(std::string_view name) {
   if (name == "studio4") return Studio4();
   if (name == "desk2") return Desk2();
   if (name == "mono1") return Mono1();
-  throw std::invalid_argument("no example rig '" + std::string(name) + "'; expected studio4, desk2 or mono1");
+  if (name == "trio640") return Trio640();
+  throw std::invalid_argument("no example rig '" + std::string(name) + "'; expected studio4, desk2, mono1 or trio640");
 }
 
 }  // namespace calib

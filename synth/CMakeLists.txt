@@ -1,2 +1,24 @@
-add_library(hanimcap_synth INTERFACE)
-target_include_directories(hanimcap_synth INTERFACE ${PROJECT_SOURCE_DIR})
+# Synthetic sessions: a tagged humanoid rendered by a virtual rig, with ground truth.
+add_library(hanimcap_synth
+  random.cc
+  value_noise.cc
+  ray_map.cc
+  intersect.cc
+  body_surface.cc
+  tag_pattern.cc
+  figure.cc
+  room.cc
+  scene.cc
+  raster.cc
+  sensor.cc
+  jpeg.cc
+  frame_timing.cc
+  motion_sampling.cc
+  subject_variation.cc
+  tag_truth.cc
+  studio.cc
+  session_render.cc)
+target_include_directories(hanimcap_synth PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hanimcap_synth
+  PUBLIC hanimcap_hanim hanimcap_calib hanimcap_capture Eigen3::Eigen
+  PRIVATE apriltag::apriltag apriltag::apriltag-utils PkgConfig::TURBOJPEG nlohmann_json::nlohmann_json)

@@ -282,10 +282,11 @@ std::vector<Eigen::Vector3d> FootprintPoints(const TagFootprint& t, double clear
   return out;
 }
 
-// Shrinks a round cone (both radii by one factor) until p is outside. Returns the factor.
+// The factor (<= 1) by which a round cone's radii must shrink to put p outside: found by
+// bisection, as the distance grows monotonically as the radii shrink.
 double ConeShrink(const Solid& s, const Eigen::Vector3d& p) {
   if (RoundConeDistance(p, s.a, s.b, s.ra, s.rb) >= 0) return 1;
-  double lo = 0, hi = 1;  // distance >= 0 at lo (radius 0 would put p on the axis: then lo stays 0)
+  double lo = 0, hi = 1;
   for (int it = 0; it < 50; ++it) {
     const double mid = 0.5 * (lo + hi);
     if (RoundConeDistance(p, s.a, s.b, mid * s.ra, mid * s.rb) >= 0) lo = mid; else hi = mid;
@@ -293,18 +294,19 @@ double ConeShrink(const Solid& s, const Eigen::Vector3d& p) {
   return lo;
 }
 
-// New semi-axes that put p on or outside the ellipsoid, changing as little as possible: only the
-// axis along which p lies furthest out, or all of them when that is not enough.
-Eigen::Vector3d EllipsoidShrink(const Solid& s, const Eigen::Vector3d& p) {
+// New semi-axes that put p on the ellipsoid, changing as little as possible: the semi-axis
+// closest to the tag's normal (the skin under a tag is flat across it, so it is the depth there
+// that is too large), or all of them alike when that one alone is not enough.
+Eigen::Vector3d EllipsoidShrink(const Solid& s, const Eigen::Vector3d& p, const Eigen::Vector3d& normal) {
   const Eigen::Vector3d local = s.axes.transpose() * (p - s.center);
   const Eigen::Vector3d q = local.cwiseQuotient(s.radii).cwiseAbs2();
   const double level = q.sum();
   if (level >= 1) return s.radii;
   int i = 0;
-  q.maxCoeff(&i);
+  (s.axes.transpose() * normal).cwiseAbs().maxCoeff(&i);
   Eigen::Vector3d r = s.radii;
   const double rest = level - q[i];
-  if (rest < 0.95) {
+  if (rest < 0.9) {
     r[i] = std::abs(local[i]) / std::sqrt(1 - rest) * (1 - 1e-9);
   } else {
     r *= std::sqrt(level) * (1 - 1e-9);
@@ -312,39 +314,76 @@ Eigen::Vector3d EllipsoidShrink(const Solid& s, const Eigen::Vector3d& p) {
   return r;
 }
 
-void FitToTags(const std::vector<TagFootprint>& tags, const BodySurfaceOptions& o, std::vector<Solid>* solids) {
+// Shrinks the solids under the tags, never below min_fraction of their size (what the tags of
+// the solid's own segment still need beyond that, LiftTags provides).
+// Tags of neighbouring segments (parent or child) count too: a tag near a joint must not sink into
+// the next segment's solid at rest. Tags of other segments that touch at rest (a hand on the
+// thigh) do not: in that pose the body covers them.
+void FitToTags(const hanim::Skeleton& skeleton, const std::vector<TagFootprint>& tags, const BodySurfaceOptions& o,
+               std::vector<Solid>* solids) {
   std::vector<std::vector<Eigen::Vector3d>> points;
   for (const TagFootprint& t : tags) points.push_back(FootprintPoints(t, o.clearance));
+  const auto parent = [&](int j) { return skeleton.joints()[j].parent; };
   for (Solid& s : *solids) {
     const Solid nominal = s;
-    // Shrinking only ever decreases sizes, so a few passes settle every point.
-    for (int pass = 0; pass < 8; ++pass) {
-      bool changed = false;
-      for (size_t t = 0; t < tags.size(); ++t) {
-        const bool own = tags[t].joint == s.joint;
-        for (const Eigen::Vector3d& p : points[t]) {
-          if (s.kind == Solid::Kind::kRoundCone) {
-            const double k = ConeShrink(s, p);
-            if (k >= 1) continue;
-            if (!own && std::min(k * s.ra / nominal.ra, k * s.rb / nominal.rb) < o.min_fraction_for_other_tags) continue;
-            s.ra *= k;
-            s.rb *= k;
-            changed = true;
-          } else {
-            const Eigen::Vector3d r = EllipsoidShrink(s, p);
-            if (r == s.radii) continue;
-            if (!own && r.cwiseQuotient(nominal.radii).minCoeff() < o.min_fraction_for_other_tags) continue;
-            s.radii = r;
-            changed = true;
+    for (size_t t = 0; t < tags.size(); ++t) {
+      const Eigen::Vector3d normal = tags[t].T_rest_tag.rotation * Eigen::Vector3d::UnitZ();
+      const bool own = tags[t].joint == s.joint;
+      if (!own && parent(tags[t].joint) != s.joint && parent(s.joint) != tags[t].joint) continue;
+      for (const Eigen::Vector3d& p : points[t]) {
+        if (s.kind == Solid::Kind::kRoundCone) {
+          double k = ConeShrink(s, p);
+          if (k >= 1) continue;
+          const double floor = o.min_fraction * nominal.ra / s.ra;  // the factor that reaches the floor
+          if (k < floor) {
+            if (!own) continue;  // a tag a real body would cover
+            k = std::min(1.0, floor);
           }
+          s.ra *= k;
+          s.rb *= k;
+        } else {
+          Eigen::Vector3d r = EllipsoidShrink(s, p, normal);
+          if (r == s.radii) continue;
+          const Eigen::Vector3d floor = o.min_fraction * nominal.radii;
+          if ((r.array() < floor.array()).any()) {
+            if (!own) continue;
+            r = r.cwiseMax(floor);
+          }
+          s.radii = r;
         }
       }
-      if (!changed) break;
     }
   }
 }
 
 }  // namespace
+
+std::vector<double> LiftTags(const std::vector<Solid>& solids, const std::vector<TagFootprint>& tags,
+                             const BodySurfaceOptions& options) {
+  std::vector<double> lifts(tags.size(), 0.0);
+  for (size_t t = 0; t < tags.size(); ++t) {
+    const std::vector<Eigen::Vector3d> points = FootprintPoints(tags[t], options.clearance);
+    const Eigen::Vector3d normal = tags[t].T_rest_tag.rotation * Eigen::Vector3d::UnitZ();
+    const auto clear = [&](double lift) {
+      for (const Solid& s : solids) {
+        if (s.joint != tags[t].joint) continue;
+        for (const Eigen::Vector3d& p : points) {
+          if (SolidDistance(s, p + lift * normal) < 0) return false;
+        }
+      }
+      return true;
+    };
+    if (clear(0)) continue;
+    double lo = 0, hi = 0.01;
+    while (!clear(hi) && hi < 1) hi *= 2;
+    for (int it = 0; it < 40; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      if (clear(mid)) hi = mid; else lo = mid;
+    }
+    lifts[t] = hi;
+  }
+  return lifts;
+}
 
 double SolidDistance(const Solid& s, const Eigen::Vector3d& p) {
   if (s.kind == Solid::Kind::kRoundCone) return RoundConeDistance(p, s.a, s.b, s.ra, s.rb);
@@ -363,7 +402,7 @@ std::vector<Solid> MakeBodySurface(const hanim::Body& body, const std::vector<Ta
   std::vector<bool> covered(body.num_joints(), false);
   for (const Solid& s : solids) covered[s.joint] = true;
   AddBones(body, options, covered, &solids);
-  FitToTags(tags, options, &solids);
+  FitToTags(body.skeleton(), tags, options, &solids);
   return solids;
 }
 

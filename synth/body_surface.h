@@ -1,8 +1,10 @@
 // The body's surface for rendering: a few solids per segment (round cones along the limbs,
 // ellipsoids for pelvis, abdomen, chest, head, hands and feet), rigid with their segment, placed
 // from the body's landmarks (joint centres and H-Anim sites) so that they follow the subject's
-// proportions. The solids are then fitted to the tags: every tag's printed square sits on or just
-// above the surface at rest, never inside its own segment (a real tag is stuck on the skin).
+// proportions. The solids are then fitted to the tags: they shrink where a tag's printed square
+// would sink into them at rest, down to a floor that keeps the figure human; a tag that a marker
+// set puts deeper into its own segment than that is lifted onto the surface (LiftTags), so no tag
+// is ever hidden inside its own segment (a real tag is stuck on the skin).
 #pragma once
 
 #include <vector>
@@ -43,10 +45,10 @@ struct TagFootprint {
 
 struct BodySurfaceOptions {
   double clearance = 0.0005;  // each printed square stays this far outside the solids at rest, metres
-  // A solid shrinks for the tags of its own segment as far as needed; for another segment's tag
-  // (a hip tag under the top of the thigh) only down to this fraction of its size: beyond that the
-  // tag is one a real body would cover, and stays covered.
-  double min_fraction_for_other_tags = 0.6;
+  // A solid shrinks under tags down to this fraction of its size. Beyond it, a tag of another
+  // segment (a hip tag under the top of the thigh) is one a real body would cover, and stays
+  // covered; a tag of the solid's own segment is lifted (LiftTags).
+  double min_fraction = 0.7;
   // Diffuse reflectances (white paper 0.85): skin, shirt (trunk and upper arms), trousers, shoes.
   float skin_albedo = 0.55f;
   float shirt_albedo = 0.42f;
@@ -59,5 +61,10 @@ struct BodySurfaceOptions {
 // every other segment (the vertebrae and fingers of LOA 2 and 3) a round cone along each bone.
 std::vector<Solid> MakeBodySurface(const hanim::Body& body, const std::vector<TagFootprint>& tags,
                                    const BodySurfaceOptions& options = {});
+
+// Per tag, how far (metres, along its normal) it must move out to clear the solids of its own
+// segment by the clearance; 0 for a tag that sits on or above them.
+std::vector<double> LiftTags(const std::vector<Solid>& solids, const std::vector<TagFootprint>& tags,
+                             const BodySurfaceOptions& options = {});
 
 }  // namespace synth

@@ -13,11 +13,15 @@
 namespace synth {
 
 struct Figure {
+  // The subject as rendered: the given one, except that a tag its marker set puts inside its own
+  // segment's surface sits on the surface instead (its standoff grows by `lifts`). This is the
+  // subject the truth stores.
   hanim::Subject subject;
   hanim::Body body;
   std::vector<hanim::PlacedTag> tags;  // in the order of subject.markers.tags
   std::vector<TagPattern> patterns;    // one per tag
   std::vector<Solid> solids;
+  std::vector<double> lifts;           // per tag, metres; 0 for a tag that was on the surface
 };
 
 // Throws std::invalid_argument for a subject whose body or tags cannot be built (naming the tag).

@@ -44,12 +44,12 @@ std::vector<float> RenderRoom(const RayMap& map, const calib::RigCamera& camera,
   const int W = map.width, H = map.height;
   const Eigen::Matrix3d R = camera.T_world_cam.rotation();
   const Eigen::Vector3d o = camera.T_world_cam.translation();
-  const auto trace = [&](const Eigen::Vector3d& ray_cam) { return TraceRoom(room, o, R * ray_cam); };
+  const auto trace = [&](const Eigen::Vector3d& ray_cam, bool shade = true) { return TraceRoom(room, o, R * ray_cam, shade); };
   std::vector<uint32_t> corner_region(static_cast<size_t>(W + 1) * (H + 1), 0);
   for (int j = 0; j <= H; ++j) {
     for (int i = 0; i <= W; ++i) {
       const Eigen::Vector3f& r = map.Corner(i, j);
-      corner_region[static_cast<size_t>(j) * (W + 1) + i] = std::isfinite(r.x()) ? trace(r.cast<double>()).region : 0;
+      corner_region[static_cast<size_t>(j) * (W + 1) + i] = std::isfinite(r.x()) ? trace(r.cast<double>(), false).region : 0;
     }
   }
   const std::vector<Eigen::Vector2d> samples = PixelSamples(options.edge_samples);
@@ -135,6 +135,25 @@ void RenderScene(const RayMap& map, const std::vector<float>& background, const 
             if (c0[0] == 0) continue;
             const Hit hit = Trace(scene, InterpolateRay(map, x, y, 0.5, 0.5).normalized(), objects.data(), n);
             value = hit.object < 0 ? bg : Shade(scene, hit);
+          } else if ((c0[0] >> 20) == (c0[1] >> 20) && (c0[0] >> 20) == (c1[0] >> 20) && (c0[0] >> 20) == (c1[1] >> 20) &&
+                     int(c0[0] >> 20) - 1 >= num_solids) {
+            // Inside one tag, across its cells (most of the pixels that need samples): only that
+            // tag's plane needs tracing, and its face has two shades.
+            const int tag = int(c0[0] >> 20) - 1;
+            const Hit probe = Trace(scene, InterpolateRay(map, x, y, 0.5, 0.5).normalized(), &tag, 1);
+            int white = 0, hits = 0;
+            for (const Eigen::Vector2d& s : samples) {
+              const Hit hit = Trace(scene, InterpolateRay(map, x, y, s.x(), s.y()), &tag, 1);
+              hits += hit.object >= 0;
+              white += hit.object >= 0 && hit.white;
+            }
+            Hit shade = probe;
+            shade.object = tag;
+            shade.white = true;
+            const double w = Shade(scene, shade);
+            shade.white = false;
+            const double b = Shade(scene, shade);
+            value = static_cast<float>((w * white + b * (hits - white) + bg * (int(samples.size()) - hits)) / samples.size());
           } else {
             double sum = 0;
             for (const Eigen::Vector2d& s : samples) {

@@ -21,9 +21,11 @@ namespace synth {
 
 struct RasterOptions {
   // Samples for a pixel an edge crosses, on a rank-1 lattice: every sample has its own row and
-  // its own column of an N x N grid, so an edge at any angle changes the pixel in steps of 1/N
-  // (a plain 4 x 4 grid would give steps of 1/4 for edges along the pixel rows). At least 16.
-  int edge_samples = 16;
+  // its own column of an N x N grid, so an edge at any angle changes the pixel in steps of 1/N (a
+  // plain 4 x 4 grid would give steps of 1/4 for edges along the pixel rows). An edge along the
+  // rows or columns is then off by up to 1/(2N) px along its whole length: 32 samples keep that
+  // at 0.016 px (16 would allow 0.031), for about 10 ms more per 1280x720 image.
+  int edge_samples = 32;
 };
 
 // Sample offsets within a pixel, in [0, 1)^2 from its top-left corner: the rank-1 lattice of n

@@ -48,7 +48,7 @@ Room MakeRoom(const RoomOptions& options, const calib::Rig& rig, uint64_t seed, 
   return room;
 }
 
-RoomSample TraceRoom(const Room& room, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+RoomSample TraceRoom(const Room& room, const Eigen::Vector3d& o, const Eigen::Vector3d& d, bool shade) {
   const double h = room.half_size;
   // The nearest of the six inner faces in front of the ray.
   double t = std::numeric_limits<double>::infinity();
@@ -81,20 +81,23 @@ RoomSample TraceRoom(const Room& room, const Eigen::Vector3d& o, const Eigen::Ve
     const double ix = std::floor(tx), iz = std::floor(tz);
     const double gx = (tx - ix) * opt.floor_tile, gz = (tz - iz) * opt.floor_tile;
     const bool grout = gx < opt.grout_width || gz < opt.grout_width;
+    s.region = grout ? Region(kFloor, 0xffffff) : Region(kFloor, (uint32_t(int64_t(ix) & 0xfff) << 12) | uint32_t(int64_t(iz) & 0xfff));
+    if (!shade) return s;
     const double tile_shade = 0.85 + 0.3 * ValueNoise(seed ^ 0x5bd1e995, ix * 7.31, iz * 3.77);
     albedo = grout ? 0.6 * opt.floor_albedo : opt.floor_albedo * tile_shade;
     albedo *= 1 + opt.texture_contrast * (FractalNoise(seed, p.x(), p.z(), fine) - 0.5) * 2;
-    s.region = grout ? Region(kFloor, 0xffffff) : Region(kFloor, (uint32_t(int64_t(ix) & 0xfff) << 12) | uint32_t(int64_t(iz) & 0xfff));
   } else if (face == 5) {
     normal = -Eigen::Vector3d::UnitY();
-    albedo = opt.ceiling_albedo * (1 + 0.5 * opt.texture_contrast * (FractalNoise(seed, p.x(), p.z(), fine) - 0.5));
     s.region = Region(kCeiling, 0);
+    if (!shade) return s;
+    albedo = opt.ceiling_albedo * (1 + 0.5 * opt.texture_contrast * (FractalNoise(seed, p.x(), p.z(), fine) - 0.5));
   } else {
     // Walls: u along the wall, v up. Skirting board at the bottom, pictures, plaster noise.
     const double u = face <= 1 ? p.z() : p.x();
     const double v = p.y();
-    normal = face == 0 ? -Eigen::Vector3d::UnitX() : face == 1 ? Eigen::Vector3d::UnitX()
-             : face == 2 ? -Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d inward[4] = {-Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitZ(),
+                                       Eigen::Vector3d::UnitZ()};
+    normal = inward[face];
     albedo = opt.wall_albedo;
     uint32_t sub = 0;
     if (v < 0.1) {
@@ -108,8 +111,9 @@ RoomSample TraceRoom(const Room& room, const Eigen::Vector3d& o, const Eigen::Ve
         sub = 2 + static_cast<uint32_t>(k);
       }
     }
-    albedo *= 1 + opt.texture_contrast * (FractalNoise(seed, u, v, fine) - 0.5) * 2;
     s.region = Region(kWall + face, sub);
+    if (!shade) return s;
+    albedo *= 1 + opt.texture_contrast * (FractalNoise(seed, u, v, fine) - 0.5) * 2;
   }
   s.radiance = static_cast<float>(room.lighting.Shade(std::clamp(albedo, 0.0, 1.0), normal));
   return s;

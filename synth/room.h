@@ -59,7 +59,8 @@ struct RoomSample {
   uint32_t region = 0;  // which flat piece was hit (surface, tile, picture): for anti-aliasing
 };
 
-// What the ray from `origin` (inside the room) along `dir` sees.
-RoomSample TraceRoom(const Room& room, const Eigen::Vector3d& origin, const Eigen::Vector3d& dir);
+// What the ray from `origin` (inside the room) along `dir` sees. Without `shade` only the region
+// (the texture is what costs).
+RoomSample TraceRoom(const Room& room, const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, bool shade = true);
 
 }  // namespace synth

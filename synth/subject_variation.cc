@@ -33,6 +33,9 @@ hanim::Subject NominalSubject(const hanim::MarkerSet& markers, int loa, hanim::T
   s.loa = loa;
   s.table = table;
   s.markers = markers;
+  // Every scale written out (all 1): the file then says what body it is without knowing the default.
+  const hanim::Skeleton skeleton = hanim::Skeleton::Build(loa, table);
+  for (const hanim::Joint& j : skeleton.joints()) s.segment_scales[j.segment] = 1.0;
   return s;
 }
 

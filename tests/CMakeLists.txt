@@ -33,3 +33,10 @@ file(GLOB CALIB_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/calib/*_test
 if(CALIB_TESTS)
   hanimcap_test_suite(calib_tests SOURCES ${CALIB_TESTS} LIBS hanimcap_calib)
 endif()
+
+file(GLOB SYNTH_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/synth/*_test.cc)
+if(SYNTH_TESTS)
+  hanimcap_test_suite(synth_tests SOURCES ${SYNTH_TESTS}
+                      LIBS hanimcap_synth apriltag::apriltag apriltag::apriltag-utils nlohmann_json::nlohmann_json)
+  add_dependencies(synth_tests hanimcap)
+endif()

@@ -19,5 +19,6 @@ void AddValidateCommand(CLI::App& app);
 void AddDemoCommand(CLI::App& app);
 void AddInfoCommand(CLI::App& app);
 void AddExtractCommand(CLI::App& app);
+void AddRenderCommand(CLI::App& app);
 
 }  // namespace hanimcap

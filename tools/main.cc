@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   hanimcap::AddDemoCommand(app);
   hanimcap::AddInfoCommand(app);
   hanimcap::AddExtractCommand(app);
+  hanimcap::AddRenderCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -56,8 +56,8 @@ TEST(ExampleRigs, TargetProjectsNearTheImageCentre) {
   for (const std::string& name : ExampleRigNames()) {
     for (const RigCamera& rc : Shipped(name).cameras) {
       const Camera& c = rc.camera;
-      EXPECT_EQ(c.width, 1280);
-      EXPECT_EQ(c.height, 720);
+      EXPECT_EQ(c.width, name == "trio640" ? 640 : 1280);
+      EXPECT_EQ(c.height, name == "trio640" ? 480 : 720);
       Eigen::Vector2d uv;
       ASSERT_TRUE(ProjectWorldPoint(rc, kTarget, &uv));
       // On the optical axis, so exactly at the principal point, which is near the centre.

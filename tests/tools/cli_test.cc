@@ -51,7 +51,7 @@ class Cli : public ::testing::Test {
 };
 
 TEST_F(Cli, HelpOnEverySubcommand) {
-  for (const char* sub : {"", "skeleton", "convert", "validate", "demo"}) {
+  for (const char* sub : {"", "skeleton", "convert", "validate", "demo", "info", "extract"}) {
     const Result r = Hanimcap(std::string(sub) + " --help");
     EXPECT_EQ(r.exit_code, 0) << sub;
     EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub;
