@@ -52,7 +52,8 @@ std::vector<float> RenderRoom(const RayMap& map, const calib::RigCamera& camera,
       corner_region[static_cast<size_t>(j) * (W + 1) + i] = std::isfinite(r.x()) ? trace(r.cast<double>(), false).region : 0;
     }
   }
-  const std::vector<Eigen::Vector2d> samples = PixelSamples(options.edge_samples);
+  // The room's edges (grout, skirting, pictures) carry no truth: 16 samples are plenty there.
+  const std::vector<Eigen::Vector2d> samples = PixelSamples(std::min(16, options.edge_samples));
   std::vector<float> image(static_cast<size_t>(W) * H, 0.0f);
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 
 #include "capture/frame.h"
@@ -155,7 +157,10 @@ SessionRenderSummary RenderSession(const std::string& folder, const hanim::Motio
       for (const TagTruth& tt : TruthAt(studio, c, pose)) {
         const hanim::TagMount& m = subject.markers.tags[tt.tag];
         json corners = json::array();
-        for (const Eigen::Vector2d& p : tt.corners) corners.push_back({p.x(), p.y()});
+        // Rounded to 1e-7 px: exact for any use of the truth (a detector's error is 1e-2 px), and
+        // the file shrinks by half.
+        const auto round7 = [](double v) { return std::round(v * 1e7) / 1e7; };
+        for (const Eigen::Vector2d& p : tt.corners) corners.push_back({round7(p.x()), round7(p.y())});
         tags.push_back({{"family", m.family}, {"id", m.id}, {"corners", corners}, {"visibility", tt.visibility}});
       }
       line["tags"] = tags;

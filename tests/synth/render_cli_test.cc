@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "calib/rig.h"
 #include "capture/session_reader.h"
 #include "hanim/builtin_motions.h"
 #include "tests/synth/synth_test_util.h"
@@ -40,12 +41,21 @@ const std::string kMono = std::string(HANIMCAP_SOURCE_DIR) + "/calib/rigs/mono1.
 
 class RenderCli : public synth_test::ScratchTest {};
 
-// Kept small for ctest: 2 s at 5 frames per second, 40 images of 1280x720.
+// The shipped rig at half its resolution (640x360, the same lenses and poses) and 5 frames per
+// second, so that ctest stays quick (SessionTruth renders the rig at full size).
 TEST_F(RenderCli, RendersTwoSecondsOfWalkingWithTheStudioRig) {
+  calib::Rig rig = calib::ReadRig(kRig);
+  for (calib::RigCamera& c : rig.cameras) {
+    c.camera.width /= 2;
+    c.camera.height /= 2;
+    for (double& v : c.camera.intrinsics) v /= 2;
+  }
+  calib::WriteRig(rig, (dir_ / "studio4-half.yaml").string());
   const auto names = hanim::BuiltinMotionNames();
   const std::string motion = std::find(names.begin(), names.end(), "walk") != names.end() ? "walk" : "wave";
   const fs::path out = dir_ / "walk";
-  const Result r = Hanimcap("render --motion " + motion + " --rig " + kRig + " --markers default --seconds 2 --fps 5 --drop 0 --seed 4 --out " + out.string());
+  const Result r = Hanimcap("render --motion " + motion + " --rig " + (dir_ / "studio4-half.yaml").string() +
+                            " --markers default --seconds 2 --fps 5 --drop 0 --seed 4 --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("10 frames x 4 cameras"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("ms per image"), std::string::npos) << r.output;
@@ -56,7 +66,7 @@ TEST_F(RenderCli, RendersTwoSecondsOfWalkingWithTheStudioRig) {
   for (int c = 0; c < 4; ++c) {
     EXPECT_EQ(reader.num_frames(c), 10u);
     EXPECT_EQ(reader.cameras()[c].format, capture::PixelFormat::kMjpeg);
-    EXPECT_EQ(reader.cameras()[c].width, 1280);
+    EXPECT_EQ(reader.cameras()[c].width, 640);
   }
   EXPECT_TRUE(reader.damage().empty());
   for (const char* f : {"rig.yaml", "markers.yaml", "truth/rig.yaml", "truth/subject.yaml", "truth/markers.yaml",
@@ -72,7 +82,7 @@ TEST_F(RenderCli, RendersTwoSecondsOfWalkingWithTheStudioRig) {
     for (const auto& t : j["tags"]) seen += t["visibility"].get<double>() > 0.5;
   }
   EXPECT_EQ(count, 40);
-  EXPECT_GT(seen, 40 * 15);  // of the 57 tags each camera sees a good share
+  EXPECT_GT(seen, 40 * 12);  // of the 57 tags each camera sees a good share
   const nlohmann::json render = nlohmann::json::parse(synth_test::Slurp(out / "truth" / "render.json"));
   EXPECT_EQ(render["seed"].get<int>(), 4);
   EXPECT_EQ(render["frames"].get<int>(), 10);

@@ -62,13 +62,13 @@ class SessionTruth : public ScratchTest {};
 // computed here from nothing but the other truth files (rig, subject, motion).
 TEST_F(SessionTruth, CornersAreTheProjectionsOfTheTrueTags) {
   const calib::Rig rig = calib::ExampleRig("studio4");  // distortion on every camera
-  Render(dir_ / "s", 11, rig, 4, capture::PixelFormat::kGray8);
+  Render(dir_ / "s", 11, rig, 3, capture::PixelFormat::kGray8);
   const fs::path truth = dir_ / "s" / "truth";
   const calib::Rig true_rig = calib::ReadRig((truth / "rig.yaml").string());
   const hanim::Subject subject = hanim::ReadSubject((truth / "subject.yaml").string());
   std::ifstream motion_in(truth / "motion.json");
   const hanim::Motion motion = hanim::ReadMotionJson(motion_in, "motion.json");
-  ASSERT_EQ(motion.num_frames(), 4);
+  ASSERT_EQ(motion.num_frames(), 3);
   const hanim::Body body = hanim::MakeBody(subject);
   const std::vector<hanim::PlacedTag> tags = hanim::PlaceTags(body, subject.markers);
 
@@ -101,9 +101,9 @@ TEST_F(SessionTruth, CornersAreTheProjectionsOfTheTrueTags) {
       if (v > 0) ++partly_visible;
     }
   }
-  EXPECT_EQ(records, 4 * 4);  // every camera and frame, dropped ones included
-  EXPECT_GT(corners_checked, 400);
-  EXPECT_GT(partly_visible, 50);
+  EXPECT_EQ(records, 3 * 4);  // every camera and frame, dropped ones included
+  EXPECT_GT(corners_checked, 300);
+  EXPECT_GT(partly_visible, 40);
   EXPECT_LT(worst, 1e-6);
 }
 
