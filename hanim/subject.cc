@@ -65,7 +65,7 @@ std::string SubjectToYaml(const Subject& s) {
   out << "format: hanimcap-subject\nversion: 1\n";
   out << "name: " << util::QuoteYaml(s.name) << "\n";
   out << "loa: " << s.loa << "\ntable: " << TableName(s.table) << "\n";
-  out << "segment_scales:\n";
+  out << "segment_scales:" << (s.segment_scales.empty() ? " {}" : "") << "\n";
   for (const auto& [segment, scale] : s.segment_scales) out << "  " << segment << ": " << util::FormatNumber(scale) << "\n";
   if (!s.markers.tags.empty()) {
     out << "markers:\n";

@@ -181,6 +181,7 @@ TEST(SubjectYaml, RoundTripAndBody) {
   s.markers.tags[2].offset.x() += 0.004;
   const Subject back = ParseSubject(SubjectToYaml(s));
   EXPECT_EQ(back, s);
+  EXPECT_EQ(ParseSubject(SubjectToYaml(Subject{})), Subject{});  // no scales, no markers
   const Body body = MakeBody(back);
   EXPECT_EQ(body.segment_scales()[body.skeleton().JointIndex("l_hip")], 1.07);
   EXPECT_GT(body.Height(), Body(Skeleton::Build(1)).Height());

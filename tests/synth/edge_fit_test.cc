@@ -84,12 +84,6 @@ TEST(EdgeFit, FindsEveryTagEdgeWithinFiveHundredthsOfAPixel) {
     synth::Rng unused(0);
     Image im{1280, 720, {}};
     synth::Expose(radiance, noiseless, unused, &im.pixels);
-    if (getenv("EDGE_DEBUG")) {
-      FILE* f = std::fopen(("/tmp/edge" + std::to_string(cam) + ".pgm").c_str(), "wb");
-      std::fprintf(f, "P5 1280 720 255\n");
-      std::fwrite(im.pixels.data(), 1, im.pixels.size(), f);
-      std::fclose(f);
-    }
     for (const synth::TagTruth& t : synth::TruthAt(studio, cam, pose)) {
       if (t.visibility < 1) continue;
       const double cell_fraction = studio.figure.patterns[t.tag].cell_size / studio.figure.tags[t.tag].size;
@@ -110,7 +104,6 @@ TEST(EdgeFit, FindsEveryTagEdgeWithinFiveHundredthsOfAPixel) {
         if (e < 0) continue;
         ++edges;
         worst = std::max(worst, e);
-        if (getenv("EDGE_DEBUG")) std::printf("cam %d tag %d edge %d: e %.3f p0 %.2f %.2f p1 %.2f %.2f cell %.1f\n", cam, studio.figure.subject.markers.tags[t.tag].id, k, e, p0.x(), p0.y(), p1.x(), p1.y(), cell_px);
         EXPECT_LT(e, 0.05) << "camera " << cam << " tag " << studio.figure.subject.markers.tags[t.tag].id << " edge " << k;
       }
     }

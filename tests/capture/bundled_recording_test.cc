@@ -1,0 +1,39 @@
+// The bundled recording tests/recordings/walk3 opens whole: what later replay tests and the demo use.
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "capture/session_reader.h"
+
+namespace capture {
+namespace {
+
+const std::string kWalk3 = std::string(HANIMCAP_SOURCE_DIR) + "/tests/recordings/walk3";
+
+TEST(BundledRecording, Walk3OpensWithoutDamage) {
+  SessionReader reader(kWalk3);
+  ASSERT_EQ(reader.cameras().size(), 3u);
+  EXPECT_TRUE(reader.damage().empty());
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_EQ(reader.cameras()[c].width, 640);
+    EXPECT_EQ(reader.cameras()[c].height, 480);
+    EXPECT_EQ(reader.records(c).size(), 60u);
+  }
+  int frames = 0;
+  while (auto frame = reader.Next()) {
+    ASSERT_EQ(frame->gray.cols, 640);
+    ASSERT_EQ(frame->gray.rows, 480);
+    ++frames;
+  }
+  EXPECT_EQ(frames, 180);
+  EXPECT_TRUE(reader.decode_failures().empty());
+  // One truth line per frame and camera.
+  std::ifstream truth(kWalk3 + "/truth/tags.jsonl");
+  int lines = 0;
+  for (std::string line; std::getline(truth, line);) lines += !line.empty();
+  EXPECT_EQ(lines, 180);
+}
+
+}  // namespace
+}  // namespace capture
