@@ -3,6 +3,9 @@
 // writers only add their encoding's syntax around these.
 #pragma once
 
+#include <ostream>
+#include <set>
+
 #include <string>
 #include <string_view>
 #include <vector>
@@ -115,5 +118,18 @@ Animation MakeAnimation(const Motion& motion);
 std::string Keys(const Animation& animation);
 std::string RotationKeyValues(const Motion& motion, int joint);
 std::string TranslationKeyValues(const Motion& motion);
+
+// What a scene writer carries while it walks the humanoid: the same for X3D and VRML.
+struct WriterState {
+  std::ostream& out;
+  const Body& body;
+  const Motion* motion;
+  const SceneOptions& options;
+  Pose still;                 // the pose written into the joints' fields
+  std::set<Finish> defined;   // appearances already DEF'd
+};
+
+// Indentation for nesting depth `depth` (two spaces a level).
+inline std::string Pad(int depth) { return std::string(2 * depth, ' '); }
 
 }  // namespace hanim::scene

@@ -136,16 +136,8 @@ PROTO Humanoid [
 }
 )";
 
-struct VrmlScene {
-  std::ostream& out;
-  const Body& body;
-  const Motion* motion;
-  const SceneOptions& options;
-  Pose still;                       // the pose written into the joints' fields
-  std::set<scene::Finish> defined;  // appearances already DEF'd
-};
-
-std::string Pad(int depth) { return std::string(2 * depth, ' '); }
+using VrmlScene = scene::WriterState;
+using scene::Pad;
 
 void WriteAppearance(VrmlScene& s, scene::Finish finish, int depth) {
   const std::string def = DefName(s.options, scene::FinishName(finish));

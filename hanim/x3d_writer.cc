@@ -20,16 +20,8 @@ using scene::Exact;
 // in the order listed (R = Rz * Rx * Ry here), which is hanim::FromEuler's convention.
 const EulerOrder kMotionOrder{{2, 0, 1}};
 
-struct X3dScene {
-  std::ostream& out;
-  const Body& body;
-  const Motion* motion;
-  const SceneOptions& options;
-  Pose still;                       // the pose written into the joints' fields
-  std::set<scene::Finish> defined;  // appearances already DEF'd
-};
-
-std::string Pad(int depth) { return std::string(2 * depth, ' '); }
+using X3dScene = scene::WriterState;
+using scene::Pad;
 
 // Escapes text for a single- or double-quoted attribute value.
 std::string Xml(std::string_view s) {

@@ -8,6 +8,7 @@ function(hanimcap_test_suite name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     HANIMCAP_SHARED_DIR="${HANIMCAP_SHARED_DIR}"
     HANIMCAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

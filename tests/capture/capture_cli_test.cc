@@ -15,23 +15,8 @@ namespace {
 
 using namespace capture::testing;
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout, then stderr when asked for
-};
-
-Result Hanimcap(const std::string& args, bool with_stderr = true) {
-  const std::string cmd = std::string(HANIMCAP_BINARY) + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
-  Result r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = ::pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Result = test_util::CommandResult;
+using test_util::Hanimcap;
 
 bool Has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 

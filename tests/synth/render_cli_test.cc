@@ -18,23 +18,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
-
-Result Hanimcap(const std::string& args) {
-  const std::string cmd = std::string(HANIMCAP_BINARY) + " " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Result = test_util::CommandResult;
+using test_util::Hanimcap;
 
 const std::string kRig = std::string(HANIMCAP_SOURCE_DIR) + "/calib/rigs/studio4.yaml";
 const std::string kMono = std::string(HANIMCAP_SOURCE_DIR) + "/calib/rigs/mono1.yaml";

@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/test_util.h"
+
 #include "calib/rig.h"
 #include "hanim/markers.h"
 #include "hanim/subject.h"
@@ -19,18 +21,7 @@ namespace synth_test {
 
 namespace fs = std::filesystem;
 
-// A fresh folder per test, removed afterwards.
-class ScratchTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("hanimcap_synth_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
-};
+using ScratchTest = test_util::TempDirTest;
 
 inline std::string Slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);

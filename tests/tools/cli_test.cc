@@ -9,27 +9,14 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/test_util.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-Result Hanimcap(const std::string& args) {
-  const std::string cmd = std::string(HANIMCAP_BINARY) + " " + args + " 2>&1";
-  Result r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Result = test_util::CommandResult;
+using test_util::Hanimcap;
 
 std::string Slurp(const fs::path& p) {
   std::ifstream in(p);
@@ -38,17 +25,7 @@ std::string Slurp(const fs::path& p) {
   return ss.str();
 }
 
-class Cli : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("hanimcap_cli_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
-};
+class Cli : public test_util::TempDirTest {};
 
 TEST_F(Cli, HelpOnEverySubcommand) {
   for (const char* sub : {"", "skeleton", "convert", "validate", "demo", "info", "extract"}) {
