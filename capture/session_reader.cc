@@ -206,7 +206,10 @@ void SessionReader::Scan(int camera) {
         continue;
       }
     }
-    s.records.push_back({pos, h.seq, h.t_ns, h.host_t_ns, h.flags, h.payload_size, h.payload_crc});
+    RecordInfo record;
+    static_cast<RecordHeader&>(record) = h;
+    record.offset = pos;
+    s.records.push_back(record);
     pos = end;
   }
   s.payload_checked.assign(s.records.size(), options_.verify_payloads);

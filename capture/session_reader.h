@@ -32,15 +32,9 @@ struct DecodeFailure {
   std::string what;
 };
 
-// One good record: where it is and what its header says.
-struct RecordInfo {
+// One good record: what its header says, and where it is.
+struct RecordInfo : RecordHeader {
   uint64_t offset = 0;  // of the record header
-  uint64_t seq = 0;
-  int64_t t_ns = 0;
-  int64_t host_t_ns = 0;
-  uint32_t flags = 0;
-  uint32_t payload_size = 0;
-  uint32_t payload_crc = 0;
 };
 
 struct SessionReaderOptions {
