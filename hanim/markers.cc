@@ -1,8 +1,6 @@
 #include "hanim/markers.h"
 
-#include <charconv>
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <numbers>
 #include <sstream>

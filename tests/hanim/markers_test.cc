@@ -148,15 +148,21 @@ TEST(MarkerSetYaml, RoundTrip) {
   EXPECT_EQ(m2, m);
 }
 
-void ExpectError(const std::string& yaml, const std::string& field, int line) {
+// `parse(yaml, source)` must throw a FormatError naming `field` on `line`.
+template <typename Parse>
+void ExpectErrorIn(Parse parse, const std::string& yaml, const std::string& field, int line) {
   try {
-    ParseMarkerSet(yaml, "m.yaml");
+    parse(yaml, "m.yaml");
     ADD_FAILURE() << "no error for " << field;
   } catch (const FormatError& e) {
     EXPECT_EQ(e.field(), field) << e.what();
     EXPECT_EQ(e.line(), line) << e.what();
     EXPECT_NE(std::string(e.what()).find("m.yaml:" + std::to_string(line) + ": "), std::string::npos) << e.what();
   }
+}
+
+void ExpectError(const std::string& yaml, const std::string& field, int line) {
+  ExpectErrorIn(ParseMarkerSet, yaml, field, line);
 }
 
 TEST(MarkerSetYaml, ErrorsNameFieldAndLine) {
@@ -187,20 +193,10 @@ TEST(SubjectYaml, RoundTripAndBody) {
   EXPECT_GT(body.Height(), Body(Skeleton::Build(1)).Height());
   s.segment_scales["l_wing"] = 1;
   EXPECT_THROW(MakeBody(s), std::invalid_argument);
-  try {
-    ParseSubject("format: hanimcap-subject\nversion: 1\nsegment_scales:\n  l_thigh: 1.1\n  pelvis: 0\n", "s.yaml");
-    ADD_FAILURE();
-  } catch (const FormatError& e) {
-    EXPECT_EQ(e.field(), "segment_scales.pelvis");
-    EXPECT_EQ(e.line(), 5);
-  }
-  try {
-    ParseSubject("format: hanimcap-subject\nversion: 1\nmarkers:\n  tags:\n    - {id: 0, size: 0.05, site: navel}\n", "s.yaml");
-    ADD_FAILURE();
-  } catch (const FormatError& e) {
-    EXPECT_EQ(e.field(), "markers.tags[0].normal");
-    EXPECT_EQ(e.line(), 5);
-  }
+  ExpectErrorIn(ParseSubject, "format: hanimcap-subject\nversion: 1\nsegment_scales:\n  l_thigh: 1.1\n  pelvis: 0\n",
+                "segment_scales.pelvis", 5);
+  ExpectErrorIn(ParseSubject, "format: hanimcap-subject\nversion: 1\nmarkers:\n  tags:\n    - {id: 0, size: 0.05, site: navel}\n",
+                "markers.tags[0].normal", 5);
 }
 
 }  // namespace
