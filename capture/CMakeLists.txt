@@ -6,8 +6,14 @@ add_library(hanimcap_capture
   session_format.cc
   session_writer.cc
   session_reader.cc
-  session_stats.cc)
+  session_stats.cc
+  tag_observation.cc
+  corner_refine.cc
+  tag_code.cc
+  tag_detector.cc
+  tag_tracker.cc
+  detect_pipeline.cc)
 target_include_directories(hanimcap_capture PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_capture
-  PUBLIC opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE PkgConfig::TURBOJPEG)
+  PUBLIC hanimcap_util Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE apriltag::apriltag PkgConfig::TURBOJPEG)

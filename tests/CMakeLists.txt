@@ -26,7 +26,7 @@ add_dependencies(tools_tests hanimcap)
 
 file(GLOB CAPTURE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/capture/*_test.cc)
 if(CAPTURE_TESTS)
-  hanimcap_test_suite(capture_tests SOURCES ${CAPTURE_TESTS} LIBS hanimcap_capture)
+  hanimcap_test_suite(capture_tests SOURCES ${CAPTURE_TESTS} LIBS hanimcap_capture hanimcap_synth)
   add_dependencies(capture_tests hanimcap)
 endif()
 

@@ -1,0 +1,1 @@
+#include "capture/corner_refine.h"

@@ -1,0 +1,1 @@
+#include "capture/detect_pipeline.h"

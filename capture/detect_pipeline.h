@@ -1,0 +1,42 @@
+// Tag detection over a whole session: one worker thread per camera (decode, then its TagTracker),
+// fed through bounded queues, results delivered in the session's frame order.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "capture/session_reader.h"
+#include "capture/tag_tracker.h"
+
+namespace capture {
+
+struct DetectPipelineOptions {
+  TagTrackerOptions tracker;
+  int queue_depth = 8;  // frames waiting per camera; the reader blocks beyond it
+  // Hand the decoded gray image to the callback (for overlays); off saves nothing but a move.
+  bool keep_gray = false;
+};
+
+struct DetectPipelineStats {
+  int frames = 0;
+  int undecodable = 0;  // corrupt or truncated frames reported and skipped
+  int observations = 0;
+  int duplicate_ids = 0;
+  std::array<int, kNumRejections> rejected{};
+  std::vector<TagTrackerStats> per_camera;
+  double seconds = 0;  // wall time
+};
+
+// Called in session order (SessionReader::Next's) for every frame: its detections, and the frame
+// itself (gray filled when keep_gray, data always).
+using DetectionSink = std::function<void(const FrameDetections&, const Frame&)>;
+// Called after every delivered frame with the frames done and the total.
+using DetectProgress = std::function<void(int done, int total)>;
+
+// Runs the detection over every frame of `session` (opened with decode off: the workers decode).
+// A frame that does not decode is delivered with decoded=false, never thrown.
+DetectPipelineStats DetectSession(SessionReader& session, const DetectPipelineOptions& options,
+                                  const DetectionSink& sink, const DetectProgress& progress = {});
+
+}  // namespace capture

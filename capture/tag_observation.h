@@ -1,0 +1,70 @@
+// What the tag detector reports: one observed AprilTag in one frame, and everything found (or
+// refused) in one frame of one camera. The detector's output file, tags.jsonl, is one
+// FrameDetections per line.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace capture {
+
+struct TagObservation {
+  int camera = 0;  // index into the session's cameras
+  uint64_t seq = 0;
+  int64_t t_ns = 0;
+  std::string family = "tag36h11";
+  int id = 0;
+  // The black square's corners in pixels, OpenCV's convention (the centre of the top-left pixel is
+  // (0, 0)), in apriltag's order: bottom-left of the printed tag first, then counter-clockwise as
+  // printed (docs/SYNTH.md). Refined to sub-pixel accuracy by capture::RefineTagCorners.
+  std::array<Eigen::Vector2d, 4> corners;
+  // Covariance of each corner in px^2, from the edge fits that made it. A solver weights the corner
+  // by its inverse; a corner that was not refined gets a large isotropic covariance.
+  std::array<Eigen::Matrix2d, 4> corner_cov;
+  double margin = 0;  // apriltag's decision_margin (for tracked tags: the margin of our code check)
+  int hamming = 0;    // bits corrected in the decode
+  bool tracked = false;  // found by following the tag from the last frame, not by a full search
+};
+
+// Why a candidate was not reported as a TagObservation.
+enum class Rejection {
+  kBorder,      // the quad touches or leaves the image border
+  kWeakDecode,  // decision margin too low or too many bits corrected
+  kShape,       // not a plausible projection of a square: too small, not convex, too skewed
+  kRefineFailed,  // the edges could not be fitted (blur, occlusion of an edge)
+  kDuplicate,   // the same id twice in one frame: both are reported in `duplicate_ids`, neither kept
+};
+const char* RejectionName(Rejection rejection);  // "border", "weak-decode", "shape", "refine-failed", "duplicate"
+constexpr int kNumRejections = 5;
+
+struct FrameDetections {
+  int camera = 0;
+  uint64_t seq = 0;
+  int64_t t_ns = 0;
+  // False when the frame could not be decoded (corrupt or truncated JPEG): no tags, and `error`
+  // says what was wrong.
+  bool decoded = true;
+  std::string error;
+  bool full_search = true;  // the whole image was searched (not only around tracked tags)
+  std::vector<TagObservation> tags;  // sorted by id
+  std::vector<int> duplicate_ids;    // ids seen more than once (not in `tags`)
+  std::array<int, kNumRejections> rejected{};  // candidates refused, by Rejection
+};
+
+// One JSON object (one line, no newline) for a FrameDetections; `camera_name` names the camera.
+// {"camera":"cam0","seq":12,"t_ns":...,"decoded":true,"full_search":true,
+//  "tags":[{"family":"tag36h11","id":5,"corners":[[u,v],...],"cov":[[xx,xy,yy],...],
+//           "margin":81.2,"hamming":0,"tracked":false}],"duplicate_ids":[],"rejected":{"border":1,...}}
+std::string DetectionsToJsonLine(const FrameDetections& frame, const std::string& camera_name);
+
+// Reads a tags.jsonl written by DetectionsToJsonLine. `cameras` maps names to indices (the
+// session's camera order). Throws util::FormatError naming the file, line and field for anything
+// malformed or an unknown camera name.
+std::vector<FrameDetections> ReadDetections(const std::string& path, const std::vector<std::string>& cameras);
+
+}  // namespace capture

@@ -1,0 +1,1 @@
+#include "capture/tag_tracker.h"

@@ -1,0 +1,72 @@
+// Following tags from frame to frame, so that most frames cost a few small checks instead of a
+// full detection: each tag's quad is predicted (constant velocity), refined at the prediction and
+// its code re-read there; tags that fail get a detection in a small region around the prediction;
+// a full-frame detection every few frames (and whenever too few tags follow) finds new tags.
+#pragma once
+
+#include <map>
+
+#include "capture/frame.h"
+#include "capture/tag_detector.h"
+#include "capture/tag_observation.h"
+
+namespace capture {
+
+struct TagTrackerOptions {
+  TagDetectorOptions detector;
+  bool tracking = true;  // false: a full detection in every frame
+  // A full-frame detection at least every this many frames (new tags appear within this delay).
+  int full_search_every = 8;
+  // Also a full search when fewer tags were followed than this fraction of the last full search's.
+  double min_tracked_fraction = 0.8;
+  // Prediction search: the refinement looks this far across each predicted edge, px.
+  double track_search_px = 3.0;
+  // Region searched around a tag whose prediction failed: the predicted quad's box grown by this
+  // fraction of its size on each side, plus track_search_px.
+  double region_growth = 0.5;
+  int lost_after = 3;  // a tag not found for this many frames is forgotten until a full search
+  // A followed tag's code must read with at most this many wrong bits and this margin.
+  int max_track_hamming = 1;
+  double min_track_margin = 15;
+};
+
+struct TagTrackerStats {
+  int frames = 0;
+  int full_searches = 0;
+  int tracked = 0;         // observations found by prediction and code check
+  int region_searches = 0;  // regions detected in after a failed prediction
+  int region_found = 0;
+  int lost = 0;            // tracks given up
+};
+
+// One camera's tags over time. Not thread-safe: one tracker (and its detector) per camera thread.
+class TagTracker {
+ public:
+  explicit TagTracker(const TagTrackerOptions& options = {});
+
+  // Detects the tags in `frame` (gray decoded; an empty gray or a decode-flagged frame gives
+  // decoded=false and leaves the tracks as they were). Frames must come in order.
+  FrameDetections Process(const Frame& frame);
+
+  const TagTrackerStats& stats() const { return stats_; }
+  const TagTrackerOptions& options() const { return options_; }
+
+ private:
+  struct Track {
+    std::array<Eigen::Vector2d, 4> corners;   // last seen
+    std::array<Eigen::Vector2d, 4> velocity;  // px per frame
+    uint64_t last_seq = 0;
+    int misses = 0;
+  };
+
+  TagTrackerOptions options_;
+  TagDetector detector_;
+  std::map<int, Track> tracks_;  // by id
+  TagTrackerStats stats_;
+  int frames_since_full_ = 0;
+  size_t last_full_count_ = 0;
+  bool have_last_ = false;
+  uint64_t last_seq_ = 0;
+};
+
+}  // namespace capture
