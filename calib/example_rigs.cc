@@ -62,6 +62,24 @@ Rig Mono1() {
   return rig;
 }
 
+// Close to the subject, so that the default marker set's 4-6 cm tags are 17-40 px: the rig of the
+// detection benchmark, and of a small room.
+Rig Close4() {
+  Rig rig;
+  rig.created_by = kCreatedBy;
+  rig.description =
+      "Example: 4 cameras on the diagonals of a 2.8 x 2.8 m area, 2 m from the centre, 1.3 m high, each "
+      "looking at (0, 1, 0); 1280x720, f about 870 px (tags of 17-40 px). World = H-Anim frame.";
+  const double d = 1.4142135623730951;  // 2 m along each diagonal
+  rig.cameras = {
+      MakeCamera("cam0", {d, 1.3, d}, 871.3, 870.7, 641.6, 358.8, -0.045, 0.009, 0.0003, -0.0002),
+      MakeCamera("cam1", {-d, 1.3, d}, 868.9, 869.4, 638.2, 360.9, -0.047, 0.0098, -0.0002, 0.0004),
+      MakeCamera("cam2", {-d, 1.3, -d}, 872.4, 871.8, 640.5, 357.3, -0.044, 0.0088, 0.0002, 0.0001),
+      MakeCamera("cam3", {d, 1.3, -d}, 869.6, 870.1, 639.1, 361.7, -0.046, 0.0093, -0.0003, -0.0001),
+  };
+  return rig;
+}
+
 // The bundled recordings' rig: small images keep tests/recordings/ small.
 Rig Trio640() {
   Rig rig;
@@ -81,7 +99,7 @@ Rig Trio640() {
 }  // namespace
 
 const std::vector<std::string>& ExampleRigNames() {
-  static const std::vector<std::string> names = {"studio4", "desk2", "mono1", "trio640"};
+  static const std::vector<std::string> names = {"studio4", "desk2", "mono1", "trio640", "close4"};
   return names;
 }
 
@@ -90,7 +108,9 @@ Rig ExampleRig(std::string_view name) {
   if (name == "desk2") return Desk2();
   if (name == "mono1") return Mono1();
   if (name == "trio640") return Trio640();
-  throw std::invalid_argument("no example rig '" + std::string(name) + "'; expected studio4, desk2, mono1 or trio640");
+  if (name == "close4") return Close4();
+  throw std::invalid_argument("no example rig '" + std::string(name) +
+                              "'; expected studio4, desk2, mono1, trio640 or close4");
 }
 
 }  // namespace calib

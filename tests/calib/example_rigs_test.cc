@@ -95,6 +95,8 @@ std::vector<Eigen::Vector3d> HumanoidBox() {
 
 TEST(ExampleRigs, EveryCameraSeesTheWholeStandingHumanoid) {
   for (const std::string& name : ExampleRigNames()) {
+    // close4 trades the feet for tag size: whole-body framing at 1280x720 keeps a 4 cm tag under 16 px.
+    if (name == "close4") continue;
     for (const RigCamera& rc : Shipped(name).cameras) {
       double margin = 1e9;  // closest approach to the image border, pixels
       for (const Eigen::Vector3d& p : HumanoidBox()) {
