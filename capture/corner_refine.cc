@@ -1,1 +1,392 @@
 #include "capture/corner_refine.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <vector>
+
+#include <Eigen/LU>
+
+namespace capture {
+namespace {
+
+using Vec2 = Eigen::Vector2d;
+using Mat2 = Eigen::Matrix2d;
+
+constexpr double kProfileStep = 0.5;  // px between the coarse profile's samples
+constexpr double kMinCrossingSigma = 0.01;  // px, see FitEdge
+
+// Bilinear interpolation; the caller keeps (x, y) within [0, cols - 1) x [0, rows - 1).
+double Bilinear(const cv::Mat& gray, double x, double y) {
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const double fx = x - x0, fy = y - y0;
+  const uint8_t* r0 = gray.ptr<uint8_t>(y0) + x0;
+  const uint8_t* r1 = r0 + gray.step[0];
+  return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+}
+
+bool InsideForBilinear(const cv::Mat& gray, const Vec2& p) {
+  return p.x() >= 0 && p.y() >= 0 && p.x() < gray.cols - 1 && p.y() < gray.rows - 1;
+}
+
+// One side of the quad, from corner p0 to corner p1, with the normal pointing out of the tag.
+struct Side {
+  Vec2 p0, p1, mid, along, normal;
+  double length = 0;
+};
+
+Side MakeSide(const Vec2& p0, const Vec2& p1, const Vec2& centroid) {
+  Side s;
+  s.p0 = p0;
+  s.p1 = p1;
+  s.mid = 0.5 * (p0 + p1);
+  s.length = (p1 - p0).norm();
+  s.along = (p1 - p0) / s.length;
+  s.normal = Vec2(s.along.y(), -s.along.x());
+  if (s.normal.dot(s.mid - centroid) < 0) s.normal = -s.normal;
+  return s;
+}
+
+// A fitted edge: the line through `point` with unit `normal`, and the covariance of (angle of the
+// normal, offset along it) at `point`.
+struct EdgeLine {
+  Vec2 point, normal;
+  Mat2 cov = Mat2::Zero();
+  double contrast = 0;  // signed: positive when the outside is lighter, DN
+  double rms = 0;       // of the crossings about the line, px
+  int crossings = 0;
+};
+
+// Where the edge crosses one pixel column (or row): the centroid of the differences between
+// neighbouring pixels along it, within `reach` of `centre`. For an area-sampled step edge blurred
+// by any symmetric kernel the centroid of the whole difference sequence is exactly the crossing
+// (the pixel's unit extent along the column makes the sampled differences reproduce the first
+// moment); the window is weighted so that it is symmetric about the centre, and re-centred on the
+// crossing until it is symmetric about the edge too, so the tails it cuts off balance.
+struct Crossing {
+  double position = 0;  // along the column, px
+  double step = 0;      // across the edge within the window (the weighted differences' sum), DN
+};
+
+bool CrossColumn(const double* values, int first, int count, double centre, double reach, Crossing* out) {
+  double diff[64];
+  for (int i = 0; i + 1 < count; ++i) diff[i] = values[i + 1] - values[i];
+  const double q0 = first + 0.5;  // where the difference between pixels 0 and 1 sits
+  double c = centre;
+  for (int iteration = 0; iteration < 4; ++iteration) {
+    double sum = 0, moment = 0;
+    for (int i = 0; i + 1 < count; ++i) {
+      const double q = q0 + i;
+      const double wd = std::clamp(reach + 0.5 - std::abs(q - c), 0.0, 1.0) * diff[i];
+      sum += wd;
+      moment += wd * q;
+    }
+    if (std::abs(sum) < 1e-9) return false;
+    const double next = moment / sum;
+    if (!(std::abs(next - centre) < reach)) return false;  // no edge near the line
+    out->step = sum;
+    const bool settled = std::abs(next - c) < 1e-3;
+    c = next;
+    if (settled) break;
+  }
+  out->position = c;
+  return true;
+}
+
+// The side's edge from its crossings of the pixel columns (for a side closer to horizontal) or
+// rows between the ends, each searched within `half_width` px of the side's line (measured across
+// it), then a total least squares line through them. False when the side leaves the image or too
+// few crossings are found.
+bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double end, EdgeLine* line) {
+  const bool columns = std::abs(side.along.x()) >= std::abs(side.along.y());
+  const int a_axis = columns ? 0 : 1, b_axis = 1 - a_axis;  // along the side, across it
+  const Vec2& n = side.normal;
+  const double nb = n(b_axis);  // |nb| >= 0.707: one px along the column is |nb| px across the edge
+  const double reach = half_width / std::abs(nb);
+  const Vec2 from = side.p0 + end * side.along, to = side.p1 - end * side.along;
+  const int a0 = static_cast<int>(std::ceil(std::min(from(a_axis), to(a_axis))));
+  const int a1 = static_cast<int>(std::floor(std::max(from(a_axis), to(a_axis))));
+  const int a_size = columns ? gray.cols : gray.rows, b_size = columns ? gray.rows : gray.cols;
+  if (a0 < 0 || a1 >= a_size) return false;
+  const size_t stride = gray.step[0];
+
+  thread_local std::vector<Vec2> points;
+  thread_local std::vector<double> steps;
+  points.clear();
+  steps.clear();
+  double values[64];
+  for (int a = a0; a <= a1; ++a) {
+    // The side's line at this column: n.(p - mid) = 0.
+    const double centre = side.mid(b_axis) - n(a_axis) * (a - side.mid(a_axis)) / nb;
+    const int first = static_cast<int>(std::floor(centre - reach)) - 1;
+    const int last = static_cast<int>(std::ceil(centre + reach)) + 1;
+    if (first < 0 || last >= b_size) return false;
+    const int count = last - first + 1;
+    if (count > 64) return false;
+    const uint8_t* p = columns ? gray.data + static_cast<size_t>(first) * stride + a : gray.ptr<uint8_t>(a) + first;
+    const size_t step = columns ? stride : 1;
+    for (int i = 0; i < count; ++i) values[i] = p[i * step];
+    Crossing crossing;
+    if (!CrossColumn(values, first, count, centre, reach, &crossing)) continue;
+    Vec2 point;
+    point(a_axis) = a;
+    point(b_axis) = crossing.position;
+    points.push_back(point);
+    // Differences run along +b; the outward normal's sign there makes the step "outside minus inside".
+    steps.push_back(nb > 0 ? crossing.step : -crossing.step);
+  }
+  if (points.size() < 6) return false;
+
+  // The polarity most crossings agree on; crossings of the other sign are some other edge.
+  const int lighter_outside = static_cast<int>(std::count_if(steps.begin(), steps.end(), [](double s) { return s > 0; }));
+  const bool light_outside = 2 * lighter_outside >= static_cast<int>(steps.size());
+
+  // Total least squares, twice: the second time without crossings further than 3 sigma (at least
+  // 0.1 px) from the first line.
+  thread_local std::vector<char> use;
+  use.resize(points.size());
+  for (size_t j = 0; j < points.size(); ++j) use[j] = (steps[j] > 0) == light_outside;
+  Vec2 mean, normal;
+  double sigma = 0;
+  int used = 0;
+  for (int round = 0; round < 2; ++round) {
+    mean.setZero();
+    used = 0;
+    for (size_t j = 0; j < points.size(); ++j) {
+      if (use[j]) mean += points[j], ++used;
+    }
+    if (used < 6) return false;
+    mean /= used;
+    Mat2 scatter = Mat2::Zero();
+    for (size_t j = 0; j < points.size(); ++j) {
+      if (use[j]) scatter += (points[j] - mean) * (points[j] - mean).transpose();
+    }
+    // The normal is the eigenvector of the smaller eigenvalue of the 2x2 scatter.
+    const double sxx = scatter(0, 0), syy = scatter(1, 1), sxy = scatter(0, 1);
+    const double angle = 0.5 * std::atan2(2 * sxy, sxx - syy);  // of the line's direction
+    normal = Vec2(-std::sin(angle), std::cos(angle));
+    if (normal.dot(n) < 0) normal = -normal;
+    double ss = 0;
+    for (size_t j = 0; j < points.size(); ++j) {
+      if (use[j]) ss += std::pow(normal.dot(points[j] - mean), 2);
+    }
+    sigma = std::sqrt(ss / std::max(1, used - 2));
+    if (round == 0) {
+      const double limit = std::max(3 * sigma, 0.1);
+      for (size_t j = 0; j < points.size(); ++j) use[j] = use[j] && std::abs(normal.dot(points[j] - mean)) <= limit;
+    }
+  }
+  const Vec2 tangent(-normal.y(), normal.x());
+  double spread = 0, contrast = 0, lag0 = 0, lag1 = 0, previous = 0;
+  bool have_previous = false;
+  for (size_t j = 0; j < points.size(); ++j) {
+    if (!use[j]) continue;
+    spread += std::pow(tangent.dot(points[j] - mean), 2);
+    contrast += steps[j];
+    const double r = normal.dot(points[j] - mean);
+    lag0 += r * r;
+    if (have_previous) lag1 += r * previous;
+    previous = r;
+    have_previous = true;
+  }
+  // Neighbouring crossings err together (they share pixels of the same compression block and the
+  // same rendering of the edge), so the line is less certain than independent crossings would
+  // make it: the variances grow by (1 + rho) / (1 - rho) for residuals correlated by rho between
+  // neighbours (an AR(1) model).
+  const double rho = lag0 > 0 ? std::clamp(lag1 / lag0, 0.0, 0.8) : 0.0;
+  // The floor: an edge that happens to cross every column at the same phase shows no scatter at
+  // all, yet 8-bit levels and the rendering's sampling still leave ~0.01 px on each crossing.
+  const double variance = std::max(sigma * sigma, kMinCrossingSigma * kMinCrossingSigma) * (1 + rho) / (1 - rho);
+  line->point = mean;
+  line->normal = normal;
+  // About the centroid the angle and the offset are uncorrelated.
+  line->cov << variance / spread, 0, 0, variance / used;
+  line->contrast = contrast / used;
+  line->rms = sigma;
+  line->crossings = used;
+  return true;
+}
+
+// Where two lines cross, and the covariance of that point from theirs. False for lines too close to
+// parallel (less than ~6 degrees apart): no corner.
+bool Intersect(const EdgeLine& a, const EdgeLine& b, Vec2* point, Mat2* cov) {
+  Mat2 normals;
+  normals << a.normal.transpose(), b.normal.transpose();
+  const double det = normals.determinant();
+  if (std::abs(det) < 0.1) return false;
+  const Mat2 inverse = normals.inverse();
+  *point = inverse * Vec2(a.normal.dot(a.point), b.normal.dot(b.point));
+  // n(phi).(x - point) = c: a change (dphi, dc) moves x by n^-1 (dc - n'(phi).(x - point) dphi).
+  const auto jacobian = [&](const EdgeLine& l, int row) -> Mat2 {
+    const Vec2 tangent(-l.normal.y(), l.normal.x());
+    return inverse.col(row) * Eigen::RowVector2d(-tangent.dot(*point - l.point), 1);
+  };
+  const Mat2 ja = jacobian(a, 0), jb = jacobian(b, 1);
+  *cov = ja * a.cov * ja.transpose() + jb * b.cov * jb.transpose();
+  return true;
+}
+
+// A first guess of each side's line when the corners may be several pixels off: profiles across
+// the side (bilinear, every kProfileStep px out to search_px + 1), averaged over each half of the
+// side, and the strongest step in each half; the polarity (dark or light inside) is the one the
+// eight half-profiles agree on most, so a neighbouring edge of the other sign is not taken.
+bool CoarseLines(const cv::Mat& gray, const std::array<Side, 4>& sides, const CornerRefineOptions& options,
+                 std::array<EdgeLine, 4>* lines) {
+  const double reach = options.search_px + 1;
+  const int samples = 2 * static_cast<int>(std::ceil(reach / kProfileStep)) + 1;
+  const double first = -kProfileStep * (samples / 2);
+  thread_local std::vector<double> profile;  // 8 half-profiles of `samples`
+  profile.assign(8 * static_cast<size_t>(samples), 0.0);
+  std::array<double, 8> along{};  // mean position of each half along its side
+  for (int k = 0; k < 4; ++k) {
+    const Side& s = sides[k];
+    const double t0 = options.end_margin * s.length, t1 = (1 - options.end_margin) * s.length;
+    const int count = std::clamp(static_cast<int>((t1 - t0) / 1.5), 4, 16) & ~1;
+    // The sampled region's corners, which bound every sample.
+    for (double t : {t0, t1}) {
+      for (double o : {first, -first}) {
+        if (!InsideForBilinear(gray, s.p0 + t * s.along + o * s.normal)) return false;
+      }
+    }
+    for (int j = 0; j < count; ++j) {
+      const double t = t0 + (t1 - t0) * (j + 0.5) / count;
+      const int half = 2 * k + (2 * j >= count ? 1 : 0);
+      along[half] += t / (count / 2);
+      const Vec2 start = s.p0 + t * s.along + first * s.normal;
+      const Vec2 step = kProfileStep * s.normal;
+      double* out = &profile[half * static_cast<size_t>(samples)];
+      for (int i = 0; i < samples; ++i) out[i] += Bilinear(gray, start.x() + i * step.x(), start.y() + i * step.y());
+    }
+  }
+  // Central differences going outwards; the strongest rise and fall of each half-profile.
+  std::array<int, 8> rise{}, fall{};
+  double rise_sum = 0, fall_sum = 0;
+  const auto gradient = [&](int half, int i) {
+    const double* p = &profile[half * static_cast<size_t>(samples)];
+    return p[i + 1] - p[i - 1];
+  };
+  for (int h = 0; h < 8; ++h) {
+    double best_rise = -1e30, best_fall = 1e30;
+    for (int i = 1; i + 1 < samples; ++i) {
+      const double g = gradient(h, i);
+      if (g > best_rise) best_rise = g, rise[h] = i;
+      if (g < best_fall) best_fall = g, fall[h] = i;
+    }
+    rise_sum += best_rise;
+    fall_sum -= best_fall;
+  }
+  const bool light_outside = rise_sum >= fall_sum;
+  for (int k = 0; k < 4; ++k) {
+    Vec2 points[2];
+    for (int half = 0; half < 2; ++half) {
+      const int h = 2 * k + half;
+      const int i = light_outside ? rise[h] : fall[h];
+      // Sub-sample peak of the gradient by a parabola through its neighbours.
+      double offset = first + i * kProfileStep;
+      if (i >= 2 && i + 2 < samples) {
+        const double gm = gradient(h, i - 1), g0 = gradient(h, i), gp = gradient(h, i + 1);
+        const double curvature = gm - 2 * g0 + gp;
+        if (std::abs(curvature) > 1e-9) offset += std::clamp(0.5 * (gm - gp) / curvature, -0.5, 0.5) * kProfileStep;
+      }
+      points[half] = sides[k].p0 + along[h] * sides[k].along + offset * sides[k].normal;
+    }
+    const Vec2 direction = points[1] - points[0];
+    if (direction.norm() < 1e-6) return false;
+    Vec2 normal = Vec2(direction.y(), -direction.x()).normalized();
+    if (normal.dot(sides[k].normal) < 0) normal = -normal;
+    EdgeLine& l = (*lines)[k];
+    l.point = 0.5 * (points[0] + points[1]);
+    l.normal = normal;
+  }
+  return true;
+}
+
+double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+std::array<Side, 4> MakeSides(const std::array<Vec2, 4>& corners) {
+  const Vec2 centroid = 0.25 * (corners[0] + corners[1] + corners[2] + corners[3]);
+  std::array<Side, 4> sides;
+  for (int k = 0; k < 4; ++k) sides[k] = MakeSide(corners[k], corners[(k + 1) % 4], centroid);
+  return sides;
+}
+
+}  // namespace
+
+CornerRefinement RefineTagCorners(const cv::Mat& gray, const std::array<Eigen::Vector2d, 4>& corners,
+                                  const CornerRefineOptions& options) {
+  if (options.cells_across < 1 || !(options.search_px >= 0) || !(options.end_margin >= 0 && options.end_margin < 0.5)) {
+    throw std::invalid_argument("RefineTagCorners: options need cells_across >= 1, search_px >= 0 and end_margin in [0, 0.5)");
+  }
+  CornerRefinement result;
+  result.corners = corners;
+  for (Mat2& c : result.corner_cov) c.setZero();
+  if (gray.empty() || gray.type() != CV_8UC1) return result;
+  for (const Vec2& c : corners) {
+    if (!c.allFinite()) return result;
+  }
+
+  std::array<Side, 4> sides = MakeSides(corners);
+  for (const Side& s : sides) {
+    if (!(s.length > 4)) return result;
+  }
+  std::array<EdgeLine, 4> lines;
+  if (!CoarseLines(gray, sides, options, &lines)) return result;
+
+  std::array<Vec2, 4> refined;
+  std::array<Mat2, 4> cov;
+  const auto corners_from_lines = [&]() {
+    for (int k = 0; k < 4; ++k) {
+      if (!Intersect(lines[(k + 3) % 4], lines[k], &refined[k], &cov[k])) return false;
+    }
+    return true;
+  };
+  if (!corners_from_lines()) return result;
+
+  for (int pass = 0; pass < std::max(1, options.iterations); ++pass) {
+    sides = MakeSides(refined);
+    double area = 0;  // of the quad (shoelace)
+    for (int k = 0; k < 4; ++k) area += 0.5 * Cross(refined[k], refined[(k + 1) % 4]);
+    for (int k = 0; k < 4; ++k) {
+      const Side& s = sides[k];
+      // Within one cell of the edge on both sides, less the reach of a pixel's footprint into the
+      // neighbouring cell, so the data cells stay out of the window. A cell's width across the
+      // edge is the quad's height over this side (not its length: a slanted tag has narrow cells
+      // across its long sides) by the cells across the tag. At least 1 px, the reach of a sharp
+      // edge's differences; at most 1.5 px, as wider windows only add noise (near tags with JPEG
+      // q90: corner RMS 0.023 px at 1.5, 0.041 px at 2.5).
+      const double cell = std::abs(area) / s.length / options.cells_across;
+      const double half_width = std::clamp(cell - 1.0, 1.0, 1.5);
+      const double end = std::max(options.end_margin * s.length, half_width + 1);
+      if (s.length - 2 * end < 4) return result;
+      if (!FitEdge(gray, s, half_width, end, &lines[k])) return result;
+    }
+    if (!corners_from_lines()) return result;
+  }
+
+  double rms_sq = 0, strongest = 0;
+  int crossings = 0;
+  for (const EdgeLine& l : lines) {
+    strongest = std::max(strongest, std::abs(l.contrast));
+    result.contrast += std::abs(l.contrast) / 4;
+    rms_sq += l.rms * l.rms * l.crossings;
+    crossings += l.crossings;
+  }
+  result.edge_rms = std::sqrt(rms_sq / crossings);
+  for (const EdgeLine& l : lines) {
+    // All four sides must agree on the polarity, each clear enough and straight.
+    if (std::abs(l.contrast) < options.min_contrast || l.contrast * lines[0].contrast <= 0) return result;
+    if (std::abs(l.contrast) < options.min_contrast_ratio * strongest) return result;
+    if (l.rms > options.max_edge_rms_px) return result;
+  }
+  const double max_move = options.search_px + options.max_move_slack_px;
+  for (int k = 0; k < 4; ++k) {
+    if ((refined[k] - corners[k]).norm() > max_move) return result;
+  }
+  result.corners = refined;
+  result.corner_cov = cov;
+  result.ok = true;
+  return result;
+}
+
+}  // namespace capture

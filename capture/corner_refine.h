@@ -1,5 +1,7 @@
 // Sub-pixel tag corners from the image itself: each side of the black square is fitted as a line
-// to the intensity profile across it, and the corners are the intersections of neighbouring lines.
+// through the edge's crossings of the pixel columns (or rows) across it, and the corners are the
+// intersections of neighbouring lines. A crossing is the centroid of the pixel differences, which
+// needs no model of the edge's profile and is unbiased for any symmetric blur (lens, compression).
 // apriltag 3.3's own corners are half a pixel off OpenCV's convention and its edge refinement is
 // biased (docs/BENCHMARKS.md measures both); this replaces them.
 #pragma once
@@ -23,6 +25,19 @@ struct CornerRefineOptions {
   // something else): search_px plus this slack.
   double max_move_slack_px = 1.0;
   int iterations = 2;  // refits with the lines of the previous pass (sharper once close)
+  // Cells across the black square (apriltag's width_at_border: tag36h11 8, tagStandard41h12 5).
+  // The window searched across each edge stays within one cell of it, clear of the data cells.
+  int cells_across = 8;
+  // Edges with less contrast than this (white minus black, DN) are refused: too dark, too blurred,
+  // or not an edge at all.
+  double min_contrast = 20;
+  // A side whose contrast is below this fraction of the strongest side's is refused: the printed
+  // margin or ring beside it is hidden, and the edge found there is an occluder's or another
+  // card's (a flat tag is lit evenly: fully visible tags measure 0.90-1.00 with JPEG q90).
+  double min_contrast_ratio = 0.8;
+  // Edges whose crossings scatter about their line by more than this (RMS, px) are refused:
+  // something (an arm, a specular spot) crosses the edge, so the line is not the tag's.
+  double max_edge_rms_px = 0.2;
 };
 
 struct CornerRefinement {
@@ -30,13 +45,15 @@ struct CornerRefinement {
   std::array<Eigen::Vector2d, 4> corners;     // same order as the input
   std::array<Eigen::Matrix2d, 4> corner_cov;  // px^2, from the line fits' residuals
   double contrast = 0;  // mean white minus black level across the edges, DN
-  double edge_rms = 0;  // RMS of the edge fits' residuals, DN
+  double edge_rms = 0;  // RMS distance of the edge crossings from their fitted lines, px
 };
 
 // Refines the corners of one tag's black square in `gray` (CV_8UC1). `corners` are in OpenCV's
-// pixel convention and in apriltag's order (any consistent winding works). Returns ok=false when
-// an edge cannot be fitted: too little contrast, a side leaving the image, a corner that moved too
-// far.
+// pixel convention and in apriltag's order (any consistent winding works; the border may be dark
+// inside, as in tag36h11, or light inside, as in tagStandard41h12's reversed border; set
+// cells_across for the family). Returns ok=false when an edge cannot be fitted: too little
+// contrast, a side leaving the image, a side much weaker than the others, crossings that do not lie
+// on a line, a corner that moved too far.
 CornerRefinement RefineTagCorners(const cv::Mat& gray, const std::array<Eigen::Vector2d, 4>& corners,
                                   const CornerRefineOptions& options = {});
 

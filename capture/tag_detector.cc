@@ -1,1 +1,203 @@
 #include "capture/tag_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include <apriltag/apriltag.h>
+#include <apriltag/tag36h11.h>
+#include <apriltag/tagStandard41h12.h>
+
+#include "capture/corner_refine.h"
+
+namespace capture {
+namespace {
+
+struct Family {
+  const char* name;
+  apriltag_family_t* (*create)();
+  void (*destroy)(apriltag_family_t*);
+};
+constexpr Family kFamilies[] = {
+    {"tag36h11", tag36h11_create, tag36h11_destroy},
+    {"tagStandard41h12", tagStandard41h12_create, tagStandard41h12_destroy},
+};
+
+const Family* FindFamily(const std::string& name) {
+  for (const Family& f : kFamilies)
+    if (name == f.name) return &f;
+  return nullptr;
+}
+
+// What an unrefined corner is worth to a solver: apriltag's corners (shifted to OpenCV's
+// convention) are within a few tenths of a pixel on sharp tags but worse with blur, so 1 px^2
+// keeps them from outweighing refined corners (whose variance is ~1e-3 px^2).
+constexpr double kUnrefinedCornerVariance = 1.0;
+
+}  // namespace
+
+bool IsDetectableFamily(const std::string& family) { return FindFamily(family) != nullptr; }
+
+struct TagDetector::Apriltag {
+  const Family* family_info = nullptr;
+  apriltag_family_t* family = nullptr;
+  apriltag_detector_t* detector = nullptr;
+  ~Apriltag() {
+    if (detector) apriltag_detector_destroy(detector);
+    if (family) family_info->destroy(family);
+  }
+};
+
+TagDetector::TagDetector(const TagDetectorOptions& options) : options_(options), apriltag_(std::make_unique<Apriltag>()) {
+  apriltag_->family_info = FindFamily(options.family);
+  if (!apriltag_->family_info) {
+    std::string names;
+    for (const Family& f : kFamilies) names += std::string(names.empty() ? "" : ", ") + f.name;
+    throw std::invalid_argument("unknown tag family \"" + options.family + "\": hanimcap detects " + names);
+  }
+  if (options.max_hamming < 0 || options.max_hamming > 2)
+    throw std::invalid_argument("tag detector: max_hamming must be 0, 1 or 2 (apriltag 3.3 corrects at most 2 bits), not " +
+                                std::to_string(options.max_hamming));
+  apriltag_->family = apriltag_->family_info->create();
+  // The refinement's band must stay within the family's border cell.
+  options_.refine.cells_across = apriltag_->family->width_at_border;
+  apriltag_->detector = apriltag_detector_create();
+  // Bits corrected in the decode table: what we accept, not apriltag's default of 2, whose table is
+  // larger and whose extra decodes we would refuse anyway.
+  apriltag_detector_add_family_bits(apriltag_->detector, apriltag_->family, options.max_hamming);
+  apriltag_->detector->nthreads = 1;
+  apriltag_->detector->quad_sigma = static_cast<float>(options.quad_sigma);
+  apriltag_->detector->decode_sharpening = options.decode_sharpening;
+  apriltag_->detector->refine_edges = true;
+  apriltag_->detector->qtp.min_white_black_diff = options.min_white_black_diff;
+}
+
+TagDetector::~TagDetector() = default;
+
+void TagDetector::Detect(const cv::Mat& gray, FrameDetections* frame, const cv::Rect& roi) {
+  std::vector<TagObservation> found;
+  DetectInRegion(gray, roi.empty() ? cv::Rect(0, 0, gray.cols, gray.rows) : roi, options_.quad_decimate, &found,
+                 &frame->rejected);
+  frame->duplicate_ids.clear();
+  frame->rejected[static_cast<int>(Rejection::kDuplicate)] += RemoveDuplicateIds(&found, &frame->duplicate_ids);
+  for (TagObservation& t : found) {
+    t.camera = frame->camera;
+    t.seq = frame->seq;
+    t.t_ns = frame->t_ns;
+  }
+  frame->tags = std::move(found);
+}
+
+void TagDetector::DetectInRegion(const cv::Mat& gray, const cv::Rect& roi, double quad_decimate,
+                                 std::vector<TagObservation>* found, std::array<int, kNumRejections>* rejected) {
+  if (gray.type() != CV_8UC1)
+    throw std::invalid_argument("TagDetector: the image must be 8-bit single-channel gray (CV_8UC1)");
+  const cv::Rect r = roi & cv::Rect(0, 0, gray.cols, gray.rows);
+  if (r.empty()) return;
+  // A view of the region, no copy: apriltag walks rows by stride.
+  image_u8_t view{r.width, r.height, static_cast<int32_t>(gray.step[0]), const_cast<uint8_t*>(gray.ptr<uint8_t>(r.y) + r.x)};
+  apriltag_detector_t* td = apriltag_->detector;
+  td->quad_decimate = static_cast<float>(quad_decimate);
+  zarray_t* detections = apriltag_detector_detect(td, &view);
+  const auto reject = [&](Rejection why) { ++(*rejected)[static_cast<int>(why)]; };
+  for (int i = 0; i < zarray_size(detections); ++i) {
+    apriltag_detection_t* det;
+    zarray_get(detections, i, &det);
+    if (det->hamming > options_.max_hamming || det->decision_margin < options_.min_margin) {
+      reject(Rejection::kWeakDecode);
+      continue;
+    }
+    // apriltag puts the centre of the top-left pixel at (0.5, 0.5); ours is at (0, 0).
+    std::array<Eigen::Vector2d, 4> corners;
+    for (int k = 0; k < 4; ++k) corners[k] = {det->p[k][0] + r.x - 0.5, det->p[k][1] + r.y - 0.5};
+    Rejection why;
+    if (!CheckQuadShape(corners, gray.cols, gray.rows, options_, &why)) {
+      reject(why);
+      continue;
+    }
+    TagObservation obs;
+    obs.family = options_.family;
+    obs.id = det->id;
+    obs.margin = det->decision_margin;
+    obs.hamming = det->hamming;
+    if (options_.refine_corners) {
+      const CornerRefinement refined = RefineTagCorners(gray, corners, options_.refine);
+      if (!refined.ok) {
+        reject(Rejection::kRefineFailed);
+        continue;
+      }
+      // The refined quad gets the same checks: the fit may have moved a corner onto the border.
+      if (!CheckQuadShape(refined.corners, gray.cols, gray.rows, options_, &why)) {
+        reject(why);
+        continue;
+      }
+      obs.corners = refined.corners;
+      obs.corner_cov = refined.corner_cov;
+    } else {
+      obs.corners = corners;
+      obs.corner_cov.fill(Eigen::Matrix2d::Identity() * kUnrefinedCornerVariance);
+    }
+    found->push_back(std::move(obs));
+  }
+  apriltag_detections_destroy(detections);
+}
+
+int RemoveDuplicateIds(std::vector<TagObservation>* tags, std::vector<int>* duplicate_ids) {
+  std::stable_sort(tags->begin(), tags->end(), [](const TagObservation& a, const TagObservation& b) { return a.id < b.id; });
+  std::vector<TagObservation> unique;
+  unique.reserve(tags->size());
+  int removed = 0;
+  for (size_t i = 0; i < tags->size();) {
+    size_t j = i;
+    while (j < tags->size() && (*tags)[j].id == (*tags)[i].id) ++j;
+    if (j - i == 1) {
+      unique.push_back(std::move((*tags)[i]));
+    } else {
+      duplicate_ids->push_back((*tags)[i].id);
+      removed += static_cast<int>(j - i);
+    }
+    i = j;
+  }
+  std::sort(duplicate_ids->begin(), duplicate_ids->end());
+  duplicate_ids->erase(std::unique(duplicate_ids->begin(), duplicate_ids->end()), duplicate_ids->end());
+  *tags = std::move(unique);
+  return removed;
+}
+
+bool CheckQuadShape(const std::array<Eigen::Vector2d, 4>& corners, int width, int height, const TagDetectorOptions& options,
+                    Rejection* why) {
+  for (const Eigen::Vector2d& c : corners) {
+    if (!(c.x() >= options.border_px && c.y() >= options.border_px && c.x() <= width - 1 - options.border_px &&
+          c.y() <= height - 1 - options.border_px)) {
+      *why = Rejection::kBorder;
+      return false;
+    }
+  }
+  std::array<double, 4> side;
+  for (int k = 0; k < 4; ++k) side[k] = (corners[(k + 1) % 4] - corners[k]).norm();
+  if (*std::min_element(side.begin(), side.end()) < options.min_side_px ||
+      std::max(side[0], side[2]) > options.max_opposite_side_ratio * std::min(side[0], side[2]) ||
+      std::max(side[1], side[3]) > options.max_opposite_side_ratio * std::min(side[1], side[3])) {
+    *why = Rejection::kShape;
+    return false;
+  }
+  // Convex with every interior angle in range: the turn at each corner has the same sign.
+  const double cos_min = std::cos(options.min_angle_deg * std::numbers::pi / 180);
+  const double cos_max = std::cos(options.max_angle_deg * std::numbers::pi / 180);
+  int sign = 0;
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector2d a = corners[(k + 3) % 4] - corners[k], b = corners[(k + 1) % 4] - corners[k];
+    const double cross = a.x() * b.y() - a.y() * b.x();
+    const int s = cross > 0 ? 1 : -1;
+    const double cos_angle = a.dot(b) / (a.norm() * b.norm());
+    if (cross == 0 || (sign != 0 && s != sign) || cos_angle > cos_min || cos_angle < cos_max) {
+      *why = Rejection::kShape;
+      return false;
+    }
+    sign = s;
+  }
+  return true;
+}
+
+}  // namespace capture

@@ -1,1 +1,203 @@
 #include "capture/tag_tracker.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include "capture/corner_refine.h"
+#include "capture/tag_code.h"
+
+namespace capture {
+namespace {
+
+// Two observations of one id show the same tag when no corner is further apart than a quarter of
+// the shorter side: a tag's neighbour or a second print is always further away than that.
+bool SamePlace(const TagObservation& a, const TagObservation& b) {
+  double side = 1e300;
+  for (int k = 0; k < 4; ++k) side = std::min(side, (a.corners[(k + 1) % 4] - a.corners[k]).norm());
+  for (int k = 0; k < 4; ++k)
+    if ((a.corners[k] - b.corners[k]).norm() > 0.25 * side) return false;
+  return true;
+}
+
+}  // namespace
+
+TagTracker::TagTracker(const TagTrackerOptions& options) : options_(options), detector_(options.detector) {
+  if (options.full_search_every < 1 || options.lost_after < 1 || options.track_search_px <= 0 || options.region_growth < 0)
+    throw std::invalid_argument(
+        "tag tracker: full_search_every and lost_after must be at least 1, track_search_px positive and region_growth "
+        "not negative");
+}
+
+bool TagTracker::Follow(const cv::Mat& gray, int id, const Track& track, uint64_t seq, std::vector<TagObservation>* found,
+                        std::array<int, kNumRejections>* rejected) {
+  const TagDetectorOptions& det = detector_.options();
+  const double frames = static_cast<double>(seq - track.last_seq);
+  std::array<Eigen::Vector2d, 4> predicted;
+  for (int k = 0; k < 4; ++k) predicted[k] = track.corners[k] + frames * track.velocity[k];
+  Rejection why;
+  // A tag predicted onto the border is leaving the view: whatever is found there would be refused.
+  if (!CheckQuadShape(predicted, gray.cols, gray.rows, det, &why) && why == Rejection::kBorder) return false;
+
+  // Refine at the prediction and re-read the code there: a few hundred samples instead of a
+  // detection. Without refinement there is nothing to lock the prediction on to, so such a
+  // tracker goes straight to the region search.
+  if (det.refine_corners) {
+    CornerRefineOptions refine = det.refine;
+    refine.search_px = options_.track_search_px;
+    const CornerRefinement r = RefineTagCorners(gray, predicted, refine);
+    if (r.ok && CheckQuadShape(r.corners, gray.cols, gray.rows, det, &why)) {
+      const CodeCheck code = CheckTagCode(gray, r.corners, det.family, id);
+      if (code.hamming <= options_.max_track_hamming && code.margin >= options_.min_track_margin) {
+        TagObservation obs;
+        obs.family = det.family;
+        obs.id = id;
+        obs.corners = r.corners;
+        obs.corner_cov = r.corner_cov;
+        obs.margin = code.margin;
+        obs.hamming = code.hamming;
+        obs.tracked = true;
+        found->push_back(std::move(obs));
+        ++stats_.tracked;
+        return true;
+      }
+    }
+  }
+
+  // The prediction missed (fast motion, a turn, blur): a full-resolution detection in a box around
+  // it. Other ids found there are left to their own tracks or the next full search.
+  Eigen::Vector2d lo = predicted[0], hi = predicted[0];
+  for (const Eigen::Vector2d& c : predicted) {
+    lo = lo.cwiseMin(c);
+    hi = hi.cwiseMax(c);
+  }
+  const double grow = options_.region_growth * (hi - lo).maxCoeff() + options_.track_search_px;
+  const cv::Rect box(cv::Point(static_cast<int>(std::floor(lo.x() - grow)), static_cast<int>(std::floor(lo.y() - grow))),
+                     cv::Point(static_cast<int>(std::ceil(hi.x() + grow)) + 1, static_cast<int>(std::ceil(hi.y() + grow)) + 1));
+  ++stats_.region_searches;
+  std::vector<TagObservation> candidates;
+  detector_.DetectInRegion(gray, box, det.quad_decimate, &candidates, rejected);
+  bool any = false;
+  for (TagObservation& c : candidates) {
+    if (c.id != id) continue;
+    c.tracked = true;
+    found->push_back(std::move(c));
+    any = true;
+  }
+  stats_.region_found += any;
+  return any;
+}
+
+FrameDetections TagTracker::Process(const Frame& frame) {
+  FrameDetections out;
+  out.camera = frame.camera;
+  out.seq = frame.seq;
+  out.t_ns = frame.t_ns;
+  if (have_last_ && frame.seq <= last_seq_)
+    throw std::invalid_argument("tag tracker of camera " + std::to_string(frame.camera) + ": frame " +
+                                std::to_string(frame.seq) + " after frame " + std::to_string(last_seq_) +
+                                " (frames must come in order)");
+  ++stats_.frames;
+  if (frame.gray.empty() || (frame.flags & kFlagDecodeError)) {
+    out.decoded = false;
+    out.full_search = false;
+    out.error = (frame.flags & kFlagTruncatedJpeg) ? "truncated JPEG (no SOI or EOI marker)"
+                : (frame.flags & kFlagCrcError)   ? "payload does not match its checksum"
+                                                  : "the frame did not decode to a gray image";
+    return out;
+  }
+  have_last_ = true;
+  last_seq_ = frame.seq;
+  const cv::Mat& gray = frame.gray;
+  const TagDetectorOptions& det = detector_.options();
+
+  std::vector<TagObservation> found;
+  int followed = 0;
+  bool tried = false;
+  const auto follow_all = [&](const std::vector<TagObservation>& already) {
+    tried = true;
+    for (const auto& [id, track] : tracks_) {
+      const bool known = std::any_of(already.begin(), already.end(), [&](const TagObservation& o) { return o.id == id; });
+      if (!known) followed += Follow(gray, id, track, frame.seq, &found, &out.rejected);
+    }
+  };
+  const bool global =
+      !options_.tracking || tracks_.empty() || frames_since_global_ + 1 >= options_.global_search_every;
+  bool full = global || frames_since_full_ + 1 >= options_.full_search_every;
+  // The subject's box before following moves the tracks: where this frame's tags can be.
+  const cv::Rect search = global ? cv::Rect(0, 0, gray.cols, gray.rows) : SubjectBox(gray.size());
+  if (!full) {
+    follow_all({});
+    full = followed < options_.min_tracked_fraction * static_cast<double>(last_full_count_);
+  }
+  if (full) {
+    std::vector<TagObservation> all;
+    detector_.DetectInRegion(gray, search, det.quad_decimate, &all, &out.rejected);
+    ++stats_.full_searches;
+    stats_.global_searches += global;
+    if (options_.tracking && !tried) follow_all(all);  // keep what the full pass misses (small tags)
+    // Where the full pass and a track found one tag, the detection's observation is kept.
+    std::erase_if(found, [&](const TagObservation& t) {
+      return std::any_of(all.begin(), all.end(), [&](const TagObservation& a) { return a.id == t.id && SamePlace(a, t); });
+    });
+    found.insert(found.end(), std::make_move_iterator(all.begin()), std::make_move_iterator(all.end()));
+  }
+  out.full_search = full;
+  out.rejected[static_cast<int>(Rejection::kDuplicate)] += RemoveDuplicateIds(&found, &out.duplicate_ids);
+  for (TagObservation& t : found) {
+    t.camera = frame.camera;
+    t.seq = frame.seq;
+    t.t_ns = frame.t_ns;
+  }
+  out.tags = std::move(found);
+
+  // Tracks: constant velocity from the last two sightings; an id seen twice is followed no more.
+  for (const TagObservation& t : out.tags) {
+    auto [it, is_new] = tracks_.try_emplace(t.id);
+    Track& track = it->second;
+    const double frames = static_cast<double>(frame.seq - track.last_seq);
+    for (int k = 0; k < 4; ++k) {
+      track.velocity[k] = is_new ? Eigen::Vector2d::Zero() : Eigen::Vector2d((t.corners[k] - track.corners[k]) / frames);
+      track.corners[k] = t.corners[k];
+    }
+    track.last_seq = frame.seq;
+    track.misses = 0;
+  }
+  for (int id : out.duplicate_ids) tracks_.erase(id);
+  for (auto it = tracks_.begin(); it != tracks_.end();) {
+    if (it->second.last_seq != frame.seq && ++it->second.misses >= options_.lost_after) {
+      it = tracks_.erase(it);
+      ++stats_.lost;
+    } else {
+      ++it;
+    }
+  }
+  if (full) {
+    frames_since_full_ = 0;
+    last_full_count_ = out.tags.size();
+  } else {
+    ++frames_since_full_;
+  }
+  frames_since_global_ = global ? 0 : frames_since_global_ + 1;
+  return out;
+}
+
+cv::Rect TagTracker::SubjectBox(const cv::Size& image) const {
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
+  for (const auto& [id, track] : tracks_) {
+    for (const Eigen::Vector2d& c : track.corners) {
+      lo = lo.cwiseMin(c);
+      hi = hi.cwiseMax(c);
+    }
+  }
+  // Tags turn into view anywhere on the body, and a limb can swing well beyond the tags seen on
+  // it: the margin is a fraction of the whole box, not of a tag.
+  const Eigen::Vector2d grow = options_.subject_margin * (hi - lo) + Eigen::Vector2d::Constant(20);
+  lo -= grow;
+  hi += grow;
+  const cv::Rect box(cv::Point(static_cast<int>(std::floor(lo.x())), static_cast<int>(std::floor(lo.y()))),
+                     cv::Point(static_cast<int>(std::ceil(hi.x())) + 1, static_cast<int>(std::ceil(hi.y())) + 1));
+  return box & cv::Rect(0, 0, image.width, image.height);
+}
+
+}  // namespace capture

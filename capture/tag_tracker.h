@@ -15,16 +15,21 @@ namespace capture {
 struct TagTrackerOptions {
   TagDetectorOptions detector;
   bool tracking = true;  // false: a full detection in every frame
-  // A full-frame detection at least every this many frames (new tags appear within this delay).
-  int full_search_every = 8;
-  // Also a full search when fewer tags were followed than this fraction of the last full search's.
-  double min_tracked_fraction = 0.8;
+  // A detection over the subject (the box around every followed tag, grown by subject_margin of its
+  // size on each side) at least every this many frames: new tags appear within this delay.
+  int full_search_every = 4;
+  double subject_margin = 0.3;
+  // A detection over the whole image at least every this many frames, and whenever nothing is
+  // followed: a subject entering the view, or tags far from the others.
+  int global_search_every = 16;
+  // Also a search when fewer tags were followed than this fraction of the last search's.
+  double min_tracked_fraction = 0.9;
   // Prediction search: the refinement looks this far across each predicted edge, px.
   double track_search_px = 3.0;
   // Region searched around a tag whose prediction failed: the predicted quad's box grown by this
   // fraction of its size on each side, plus track_search_px.
-  double region_growth = 0.5;
-  int lost_after = 3;  // a tag not found for this many frames is forgotten until a full search
+  double region_growth = 1.0;
+  int lost_after = 6;  // a tag not found for this many frames is forgotten until a full search
   // A followed tag's code must read with at most this many wrong bits and this margin.
   int max_track_hamming = 1;
   double min_track_margin = 15;
@@ -32,7 +37,8 @@ struct TagTrackerOptions {
 
 struct TagTrackerStats {
   int frames = 0;
-  int full_searches = 0;
+  int full_searches = 0;    // searches of the subject or the whole image
+  int global_searches = 0;  // of those, of the whole image
   int tracked = 0;         // observations found by prediction and code check
   int region_searches = 0;  // regions detected in after a failed prediction
   int region_found = 0;
@@ -59,11 +65,19 @@ class TagTracker {
     int misses = 0;
   };
 
+  // Looks for the tag `id` of `track` in frame `seq` (prediction, then a region search), appending
+  // it to *found; false when it was not found.
+  // The box around every tracked tag, grown by subject_margin, inside the image.
+  cv::Rect SubjectBox(const cv::Size& image) const;
+  bool Follow(const cv::Mat& gray, int id, const Track& track, uint64_t seq, std::vector<TagObservation>* found,
+              std::array<int, kNumRejections>* rejected);
+
   TagTrackerOptions options_;
   TagDetector detector_;
   std::map<int, Track> tracks_;  // by id
   TagTrackerStats stats_;
   int frames_since_full_ = 0;
+  int frames_since_global_ = 0;
   size_t last_full_count_ = 0;
   bool have_last_ = false;
   uint64_t last_seq_ = 0;
