@@ -35,6 +35,8 @@ find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+find_package(ZLIB REQUIRED)
 
 # Modules, in the design's order: each may use only those above it.
 add_subdirectory(util)

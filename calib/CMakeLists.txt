@@ -1,10 +1,16 @@
 # Cameras, rigs and (later) calibration. Ceres is public: the camera model is templated for its
 # Jets, and calibration's cost functions use it. OpenCV is public for calibration's initial
-# estimates (calibrateCamera, solvePnP); the tests compare the projections against it.
+# estimates (calibrateCamera, solvePnP); the tests compare the projections against it. Cairo prints
+# the boards (SVG, PDF, PNG); zlib gives the PNG's resolution chunk its CRC.
 add_library(hanimcap_calib
   camera.cc
   rig.cc
-  example_rigs.cc)
+  pose_yaml.cc
+  rig_formats.cc
+  example_rigs.cc
+  board.cc
+  board_print.cc)
 target_include_directories(hanimcap_calib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_calib
-  PUBLIC hanimcap_util Eigen3::Eigen Ceres::ceres opencv_core opencv_calib3d)
+  PUBLIC hanimcap_util hanimcap_capture Eigen3::Eigen Ceres::ceres opencv_core opencv_calib3d
+  PRIVATE apriltag::apriltag apriltag::apriltag-utils PkgConfig::CAIRO ZLIB::ZLIB)

@@ -14,6 +14,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "calib/pose_yaml.h"
 #include "util/text_file.h"
 #include "util/yaml_reader.h"
 
@@ -61,6 +62,22 @@ Eigen::Isometry3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& targ
   return T_world_cam;
 }
 
+// A rotation read from a file must be orthonormal to this; files written here are exact to 1e-16.
+constexpr double kRotationTolerance = 1e-6;
+
+std::string RotationError(const Eigen::Matrix3d& R) {
+  const double error = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (!(error <= kRotationTolerance)) {
+    char text[160];
+    std::snprintf(text, sizeof(text),
+                  "the rotation part is not orthonormal (max |R^T R - I| = %.3g); expected at most %.0e", error,
+                  kRotationTolerance);
+    return text;
+  }
+  if (R.determinant() < 0) return "the rotation part is a reflection (det = -1); expected det = +1";
+  return "";
+}
+
 namespace {
 
 using util::Describe;
@@ -70,8 +87,6 @@ using util::LineOf;
 
 constexpr const char* kFormatName = "hanimcap-rig";
 constexpr int kFormatVersion = 1;
-// A rotation read from a file must be orthonormal to this; files written here are exact to 1e-16.
-constexpr double kRotationTolerance = 1e-6;
 
 const char* DistortionNames(CameraModel model) {
   return model == CameraModel::kPinholeRadtan ? "[k1, k2, p1, p2, k3]" : "[k1, k2, k3, k4]";
@@ -112,37 +127,6 @@ class RigParser : public util::YamlReader {
   }
 
  private:
-  Eigen::Isometry3d Pose(const YAML::Node& node, const std::string& field) const {
-    const char* expected = "expected a 4x4 matrix as 4 rows of 4 numbers, [[r00, r01, r02, tx], ..., [0, 0, 0, 1]]";
-    if (!node.IsSequence() || node.size() != 4) Fail(node, field, std::string(expected) + ", got " + Describe(node));
-    Eigen::Matrix4d m;
-    for (int r = 0; r < 4; ++r) {
-      const YAML::Node row = node[r];
-      const std::string row_field = Index(field, r);
-      if (!row.IsSequence() || row.size() != 4) {
-        Fail(row, row_field, "expected a row of 4 numbers, got " + Describe(row));
-      }
-      for (int c = 0; c < 4; ++c) m(r, c) = Number(row[c], Index(row_field, c));
-    }
-    if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-12) {
-      Fail(node[3], Index(field, 3), "expected the last row [0, 0, 0, 1] of a rigid transform");
-    }
-    const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
-    const double error = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-    if (error > kRotationTolerance) {
-      char text[160];
-      std::snprintf(text, sizeof(text),
-                    "the rotation part is not orthonormal (max |R^T R - I| = %.3g); expected at most %.0e", error,
-                    kRotationTolerance);
-      Fail(node, field, text);
-    }
-    if (R.determinant() < 0) Fail(node, field, "the rotation part is a reflection (det = -1); expected det = +1");
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = R;
-    T.translation() = m.topRightCorner<3, 1>();
-    return T;
-  }
-
   RigCamera ParseCamera(const YAML::Node& node, const std::string& field) const {
     if (!node.IsMap()) Fail(node, field, "expected a camera (a map with name, model, ...), got " + Describe(node));
     CheckKeys(node, field,
@@ -185,7 +169,7 @@ class RigParser : public util::YamlReader {
                                           Field(field, "distortion"), num_distortion, DistortionNames(camera.model));
     std::copy(d.begin(), d.end(), camera.distortion.begin());
 
-    rc.T_world_cam = Pose(Required(node, field, "T_world_cam", "a 4x4 matrix"), Field(field, "T_world_cam"));
+    rc.T_world_cam = ParsePose(*this, Required(node, field, "T_world_cam", "a 4x4 matrix"), Field(field, "T_world_cam"));
 
     if (const YAML::Node n = node["intrinsics_std"]) {
       const std::vector<double> s = Numbers(n, Field(field, "intrinsics_std"), 4, "[fx, fy, cx, cy]", true);
@@ -226,11 +210,7 @@ std::string SerializeRig(const Rig& rig) {
     out << "    intrinsics: " << util::FormatNumbers(c.intrinsics.data(), 4) << "\n";
     out << "    distortion: " << util::FormatNumbers(c.distortion.data(), num_distortion) << "\n";
     out << "    T_world_cam:\n";
-    const Eigen::Matrix4d m = rc.T_world_cam.matrix();
-    for (int r = 0; r < 4; ++r) {
-      out << "      - [" << util::FormatNumber(m(r, 0)) << ", " << util::FormatNumber(m(r, 1)) << ", " << util::FormatNumber(m(r, 2))
-          << ", " << util::FormatNumber(m(r, 3)) << "]\n";
-    }
+    out << PoseToYaml(rc.T_world_cam, "      ");
     if (rc.intrinsics_std) out << "    intrinsics_std: " << util::FormatNumbers(rc.intrinsics_std->data(), 4) << "\n";
     if (rc.distortion_std) out << "    distortion_std: " << util::FormatNumbers(rc.distortion_std->data(), num_distortion) << "\n";
     if (rc.rms_px) out << "    rms_px: " << util::FormatNumber(*rc.rms_px) << "\n";

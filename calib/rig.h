@@ -55,6 +55,10 @@ bool ProjectWorldPoint(const RigCamera& camera, const Eigen::Vector3d& p_world, 
 Eigen::Isometry3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
                          const Eigen::Vector3d& up = Eigen::Vector3d::UnitY());
 
+// Empty when R is a rotation (orthonormal to 1e-6, not a reflection), else what is wrong with it,
+// for a reader's message. Every rig file format checks its poses with it.
+std::string RotationError(const Eigen::Matrix3d& R);
+
 // Bad rig input: names the file, the field (e.g. "cameras[2].intrinsics") and the line, and says
 // what was expected. what() = "<source>:<line>: <field>: <message>".
 using RigFormatError = util::FormatError;

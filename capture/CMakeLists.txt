@@ -7,6 +7,7 @@ add_library(hanimcap_capture
   session_writer.cc
   session_reader.cc
   session_stats.cc
+  apriltag_family.cc
   tag_observation.cc
   corner_refine.cc
   tag_code.cc

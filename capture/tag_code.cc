@@ -3,8 +3,9 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
-#include <memory>
+#include <map>
 #include <mutex>
+#include <string>
 #include <stdexcept>
 #include <vector>
 
@@ -12,13 +13,9 @@
 
 extern "C" {
 #include <apriltag/apriltag.h>
-#include <apriltag/tag16h5.h>
-#include <apriltag/tag25h9.h>
-#include <apriltag/tag36h10.h>
-#include <apriltag/tag36h11.h>
-#include <apriltag/tagStandard41h12.h>
-#include <apriltag/tagStandard52h13.h>
 }
+
+#include "capture/apriltag_family.h"
 
 namespace capture {
 namespace {
@@ -28,53 +25,29 @@ using Vec2 = Eigen::Vector2d;
 // A family's codes with the sample positions of its cells in the unit square of the black square:
 // (0, 0) its bottom-left corner as printed (the tag's first corner), (1, 1) the top-right.
 struct Family {
-  std::unique_ptr<apriltag_family_t, void (*)(apriltag_family_t*)> tf{nullptr, nullptr};
+  const apriltag_family_t* tf = nullptr;
   std::vector<Vec2> bits;        // data bit i, most significant first as in apriltag's codes
   std::vector<Vec2> dark_ring;   // cells of the ring that is black (border cells)
   std::vector<Vec2> light_ring;  // cells of the ring that is white
 };
 
-struct FamilyFunctions {
-  const char* name;
-  apriltag_family_t* (*create)();
-  void (*destroy)(apriltag_family_t*);
-};
-
-constexpr FamilyFunctions kFamilies[] = {
-    {"tag16h5", tag16h5_create, tag16h5_destroy},
-    {"tag25h9", tag25h9_create, tag25h9_destroy},
-    {"tag36h10", tag36h10_create, tag36h10_destroy},
-    {"tag36h11", tag36h11_create, tag36h11_destroy},
-    {"tagStandard41h12", tagStandard41h12_create, tagStandard41h12_destroy},
-    {"tagStandard52h13", tagStandard52h13_create, tagStandard52h13_destroy},
-};
-constexpr int kNumFamilies = sizeof(kFamilies) / sizeof(kFamilies[0]);
-
-// Each family is made once, on first use, by whichever thread gets there first.
-struct CachedFamily {
-  std::once_flag once;
-  std::unique_ptr<Family> family;
-};
-CachedFamily cached_families[kNumFamilies];
-
-std::unique_ptr<Family> MakeFamily(const FamilyFunctions& entry) {
-  auto f = std::make_unique<Family>();
-  f->tf = {entry.create(), entry.destroy};
-  const apriltag_family_t& tf = *f->tf;
+Family MakeFamily(const apriltag_family_t& tf) {
+  Family f;
+  f.tf = &tf;
   const double w = tf.width_at_border;
   // Cell (column, row) of apriltag's layout: columns from the black square's left edge, rows from
   // its top as printed (bit_x and bit_y run outside the square for the Standard families, stored as
   // wrapped uint32); its centre in the unit square with +y up.
   const auto cell = [w](int column, int row) { return Vec2((column + 0.5) / w, 1 - (row + 0.5) / w); };
   for (uint32_t i = 0; i < tf.nbits; ++i) {
-    f->bits.push_back(cell(static_cast<int32_t>(tf.bit_x[i]), static_cast<int32_t>(tf.bit_y[i])));
+    f.bits.push_back(cell(static_cast<int32_t>(tf.bit_x[i]), static_cast<int32_t>(tf.bit_y[i])));
   }
   // The rings just inside and just outside the square's edge: black and white (apriltag's
   // "reversed border", white inside black, swaps them).
   const int n = tf.width_at_border;
   for (int ring = 0; ring < 2; ++ring) {
     const int lo = ring == 0 ? 0 : -1, hi = ring == 0 ? n - 1 : n;
-    std::vector<Vec2>& out = (ring == 0) != tf.reversed_border ? f->dark_ring : f->light_ring;
+    std::vector<Vec2>& out = (ring == 0) != tf.reversed_border ? f.dark_ring : f.light_ring;
     for (int i = lo; i < hi; ++i) {
       out.push_back(cell(i, lo));
       out.push_back(cell(hi, i));
@@ -85,17 +58,14 @@ std::unique_ptr<Family> MakeFamily(const FamilyFunctions& entry) {
   return f;
 }
 
+// Made on first use of each family, by whichever thread gets there first.
 const Family& FindFamily(const std::string& name) {
-  for (int i = 0; i < kNumFamilies; ++i) {
-    if (name == kFamilies[i].name) {
-      CachedFamily& c = cached_families[i];
-      std::call_once(c.once, [&] { c.family = MakeFamily(kFamilies[i]); });
-      return *c.family;
-    }
-  }
-  std::string known;
-  for (const FamilyFunctions& f : kFamilies) known += std::string(known.empty() ? "" : ", ") + f.name;
-  throw std::invalid_argument("CheckTagCode: unknown tag family '" + name + "' (known: " + known + ")");
+  static std::mutex mutex;
+  static std::map<std::string, Family> families;
+  const std::lock_guard<std::mutex> lock(mutex);
+  auto it = families.find(name);
+  if (it == families.end()) it = families.emplace(name, MakeFamily(SharedApriltagFamily(name))).first;
+  return it->second;
 }
 
 // The projective map of the unit square onto the quad (Heckbert's closed form): (0,0) -> q0,

@@ -6,29 +6,11 @@
 #include <stdexcept>
 
 #include <apriltag/apriltag.h>
-#include <apriltag/tag36h11.h>
-#include <apriltag/tagStandard41h12.h>
 
 #include "capture/corner_refine.h"
 
 namespace capture {
 namespace {
-
-struct Family {
-  const char* name;
-  apriltag_family_t* (*create)();
-  void (*destroy)(apriltag_family_t*);
-};
-constexpr Family kFamilies[] = {
-    {"tag36h11", tag36h11_create, tag36h11_destroy},
-    {"tagStandard41h12", tagStandard41h12_create, tagStandard41h12_destroy},
-};
-
-const Family* FindFamily(const std::string& name) {
-  for (const Family& f : kFamilies)
-    if (name == f.name) return &f;
-  return nullptr;
-}
 
 // What an unrefined corner is worth to a solver: apriltag's corners (shifted to OpenCV's
 // convention) are within a few tenths of a pixel on sharp tags but worse with blur, so 1 px^2
@@ -37,35 +19,27 @@ constexpr double kUnrefinedCornerVariance = 1.0;
 
 }  // namespace
 
-bool IsDetectableFamily(const std::string& family) { return FindFamily(family) != nullptr; }
-
 struct TagDetector::Apriltag {
-  const Family* family_info = nullptr;
-  apriltag_family_t* family = nullptr;
+  ApriltagFamilyPtr family{nullptr, nullptr};
   apriltag_detector_t* detector = nullptr;
   ~Apriltag() {
-    if (detector) apriltag_detector_destroy(detector);
-    if (family) family_info->destroy(family);
+    if (detector) apriltag_detector_destroy(detector);  // before the family it points to
   }
 };
 
 TagDetector::TagDetector(const TagDetectorOptions& options) : options_(options), apriltag_(std::make_unique<Apriltag>()) {
-  apriltag_->family_info = FindFamily(options.family);
-  if (!apriltag_->family_info) {
-    std::string names;
-    for (const Family& f : kFamilies) names += std::string(names.empty() ? "" : ", ") + f.name;
-    throw std::invalid_argument("unknown tag family \"" + options.family + "\": hanimcap detects " + names);
-  }
+  if (!IsDetectableFamily(options.family))
+    throw std::invalid_argument("unknown tag family \"" + options.family + "\": hanimcap detects " + DetectableFamilyNames());
   if (options.max_hamming < 0 || options.max_hamming > 2)
     throw std::invalid_argument("tag detector: max_hamming must be 0, 1 or 2 (apriltag 3.3 corrects at most 2 bits), not " +
                                 std::to_string(options.max_hamming));
-  apriltag_->family = apriltag_->family_info->create();
+  apriltag_->family = CreateApriltagFamily(options.family);
   // The refinement's band must stay within the family's border cell.
   options_.refine.cells_across = apriltag_->family->width_at_border;
   apriltag_->detector = apriltag_detector_create();
   // Bits corrected in the decode table: what we accept, not apriltag's default of 2, whose table is
   // larger and whose extra decodes we would refuse anyway.
-  apriltag_detector_add_family_bits(apriltag_->detector, apriltag_->family, options.max_hamming);
+  apriltag_detector_add_family_bits(apriltag_->detector, apriltag_->family.get(), options.max_hamming);
   apriltag_->detector->nthreads = 1;
   apriltag_->detector->quad_sigma = static_cast<float>(options.quad_sigma);
   apriltag_->detector->decode_sharpening = options.decode_sharpening;

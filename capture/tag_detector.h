@@ -9,14 +9,11 @@
 #include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>
 
+#include "capture/apriltag_family.h"
 #include "capture/corner_refine.h"
 #include "capture/tag_observation.h"
 
 namespace capture {
-
-// The families hanimcap detects: "tag36h11" (the default; OpenCV and Kalibr read it too) and
-// "tagStandard41h12".
-bool IsDetectableFamily(const std::string& family);
 
 struct TagDetectorOptions {
   std::string family = "tag36h11";

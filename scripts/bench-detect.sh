@@ -12,17 +12,17 @@ render() {  # name, then render flags
   shift
   [ -f "out/bench/$name/truth/tags.jsonl" ] || { rm -rf "out/bench/$name"; "$hanimcap" render --seed 1 --out "out/bench/$name" "$@"; }
 }
-# 4 cameras 1280x720 at 60 fps, 2 m from the subject (tags of 16-40 px), range of motion (fast limbs).
-render rom-close4 --motion rom --rig calib/rigs/close4.yaml --markers default --fps 60 --seconds 4 \
+# 4 cameras 1280x720 at 60 fps, 2 m from the subject (tags of 16-40 px), arms raised and lowered.
+render arms-close4 --motion arms --rig calib/rigs/close4.yaml --markers default --fps 60 --seconds 4 \
   --noise 2 --shot-noise 0 --jpeg-quality 90
 # The same frames without noise or compression: the refinement's own accuracy.
-render rom-close4-clean --motion rom --rig calib/rigs/close4.yaml --markers default --fps 60 --seconds 4 \
+render arms-close4-clean --motion arms --rig calib/rigs/close4.yaml --markers default --fps 60 --seconds 4 \
   --noise 0 --shot-noise 0 --raw
 # The motion-capture room of the solver benchmark: 3 x 3 m, tags of 9-16 px (mostly under the
 # benchmark's 16 px visibility threshold).
 render walk-studio4 --motion walk --rig calib/rigs/studio4.yaml --markers default --fps 60 --seconds 4 \
   --noise 2 --shot-noise 0 --jpeg-quality 90
-for s in rom-close4 rom-close4-clean walk-studio4; do
+for s in arms-close4 arms-close4-clean walk-studio4; do
   echo "== $s" >&2
   "$hanimcap" bench detect "out/bench/$s" --table "$@"
 done

@@ -21,7 +21,8 @@ hanimcap_test_suite(hanim_tests SOURCES ${HANIM_TESTS} LIBS hanimcap_hanim nlohm
 add_dependencies(hanim_tests hanimcap)
 
 file(GLOB TOOLS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*_test.cc)
-hanimcap_test_suite(tools_tests SOURCES ${TOOLS_TESTS} LIBS)
+hanimcap_test_suite(tools_tests SOURCES ${TOOLS_TESTS}
+                    LIBS hanimcap_bench hanimcap_synth opencv_videoio nlohmann_json::nlohmann_json)
 add_dependencies(tools_tests hanimcap)
 
 file(GLOB CAPTURE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/capture/*_test.cc)
@@ -32,7 +33,8 @@ endif()
 
 file(GLOB CALIB_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/calib/*_test.cc)
 if(CALIB_TESTS)
-  hanimcap_test_suite(calib_tests SOURCES ${CALIB_TESTS} LIBS hanimcap_calib)
+  hanimcap_test_suite(calib_tests SOURCES ${CALIB_TESTS} LIBS hanimcap_calib apriltag::apriltag opencv_imgcodecs)
+  add_dependencies(calib_tests hanimcap)
 endif()
 
 file(GLOB SYNTH_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/synth/*_test.cc)

@@ -1,5 +1,14 @@
+# What `hanimcap bench` measures, a library so that the tests can check its parts (scoring, the
+# peers' corner orders).
+add_library(hanimcap_bench bench_detect.cc)
+target_include_directories(hanimcap_bench PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hanimcap_bench
+  PUBLIC hanimcap_capture
+  PRIVATE apriltag::apriltag opencv_aruco nlohmann_json::nlohmann_json)
+
 add_executable(hanimcap
   main.cc
+  progress.cc
   motion_io.cc
   cmd_skeleton.cc
   cmd_convert.cc
@@ -7,8 +16,13 @@ add_executable(hanimcap
   cmd_demo.cc
   cmd_info.cc
   cmd_extract.cc
-  cmd_render.cc)
-target_link_libraries(hanimcap PRIVATE hanimcap_hanim hanimcap_capture hanimcap_synth CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+  cmd_render.cc
+  cmd_board.cc
+  cmd_rig.cc
+  cmd_detect.cc
+  cmd_bench.cc)
+target_link_libraries(hanimcap PRIVATE hanimcap_hanim hanimcap_capture hanimcap_calib hanimcap_synth hanimcap_bench opencv_videoio
+  CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 
 # Micro-benchmarks (Google Benchmark); the headline figures go to docs/BENCHMARKS.md.
 find_package(benchmark REQUIRED)

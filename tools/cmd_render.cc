@@ -1,9 +1,6 @@
 // hanimcap render: a synthetic session of a tagged humanoid moving in front of a rig, with ground
 // truth (docs/SYNTH.md).
-#include <unistd.h>
-
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -20,6 +17,7 @@
 #include "synth/subject_variation.h"
 #include "tools/commands.h"
 #include "tools/motion_io.h"
+#include "tools/progress.h"
 
 namespace hanimcap {
 namespace {
@@ -32,32 +30,6 @@ std::string Join(const std::vector<std::string>& names) {
   for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
   return out;
 }
-
-// "frames done/total, rate, ETA" on one line of the terminal, rewritten in place. The rate is
-// measured from the first frame on: the cameras' setup before it would skew it.
-class Progress {
- public:
-  explicit Progress(bool enabled) : enabled_(enabled) {}
-
-  void Update(int done, int total) {
-    if (!enabled_) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (done == 1) first_ = now;
-    const double elapsed = std::chrono::duration<double>(now - first_).count();
-    const double rate = done > 1 && elapsed > 0 ? (done - 1) / elapsed : 0;
-    if (rate > 0) {
-      std::fprintf(stderr, "\rrender: %d/%d frames  %.1f frames/s  ETA %.0f s   ", done, total, rate, (total - done) / rate);
-    } else {
-      std::fprintf(stderr, "\rrender: %d/%d frames   ", done, total);
-    }
-    if (done == total) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
-  }
-
- private:
-  bool enabled_;
-  std::chrono::steady_clock::time_point first_;
-};
 
 }  // namespace
 
@@ -160,8 +132,7 @@ void AddRenderCommand(CLI::App& app) {
     options.timing.drop_probability = args->drop;
     options.studio.print.margin_cells = args->margin;
     options.created_by = "hanimcap 0.1.0 render";
-    const bool show = !args->quiet && ::isatty(STDERR_FILENO);
-    auto progress = std::make_shared<Progress>(show);
+    auto progress = std::make_shared<Progress>("render", args->quiet);
     options.progress = [progress](int done, int total) { progress->Update(done, total); };
 
     const synth::SessionRenderSummary s = synth::RenderSession(args->out, motion, rig, markers, subject, options);

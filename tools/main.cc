@@ -19,6 +19,10 @@ int main(int argc, char** argv) {
   hanimcap::AddInfoCommand(app);
   hanimcap::AddExtractCommand(app);
   hanimcap::AddRenderCommand(app);
+  hanimcap::AddBoardCommand(app);
+  hanimcap::AddRigCommand(app);
+  hanimcap::AddDetectCommand(app);
+  hanimcap::AddBenchCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

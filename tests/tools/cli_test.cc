@@ -28,7 +28,8 @@ std::string Slurp(const fs::path& p) {
 class Cli : public test_util::TempDirTest {};
 
 TEST_F(Cli, HelpOnEverySubcommand) {
-  for (const char* sub : {"", "skeleton", "convert", "validate", "demo", "info", "extract"}) {
+  for (const char* sub : {"", "skeleton", "convert", "validate", "demo", "info", "extract", "render", "detect", "bench",
+                          "bench detect", "board", "rig", "rig convert"}) {
     const Result r = Hanimcap(std::string(sub) + " --help");
     EXPECT_EQ(r.exit_code, 0) << sub;
     EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub;
