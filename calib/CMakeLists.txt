@@ -9,6 +9,7 @@ add_library(hanimcap_calib
   rig_formats.cc
   example_rigs.cc
   board.cc
+  board_view.cc
   board_print.cc)
 target_include_directories(hanimcap_calib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_calib
