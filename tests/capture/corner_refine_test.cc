@@ -18,12 +18,6 @@
 
 namespace {
 
-tag_test::RenderSettings Standard41h12() {
-  tag_test::RenderSettings settings;
-  settings.family = "tagStandard41h12";
-  return settings;
-}
-
 using capture::CornerRefineOptions;
 using capture::CornerRefinement;
 using capture::RefineTagCorners;
@@ -164,7 +158,8 @@ TEST(CornerRefine, ReversedBorderOfTagStandard41h12) {
   // visibility 0.95) has its left side partly hidden by the arm, and is refused by
   // min_contrast_ratio (its sides' contrasts 84 vs 111 DN; without the check a corner was 1.46 px
   // off).
-  const tag_test::RenderedFrame f = tag_test::Render(tag_test::FrontCamera(), {tag_test::MotionPose("walk", 0)}, Standard41h12());
+  const tag_test::RenderedFrame f = tag_test::Render(tag_test::FrontCamera(), {tag_test::MotionPose("walk", 0)},
+                                                     tag_test::RenderSettings{.family = "tagStandard41h12"});
   CornerRefineOptions options;
   options.cells_across = 5;
   const Stats s = RefinePerturbed({f}, 1.0, options);

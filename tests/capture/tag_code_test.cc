@@ -13,12 +13,6 @@
 
 namespace {
 
-tag_test::RenderSettings Standard41h12() {
-  tag_test::RenderSettings settings;
-  settings.family = "tagStandard41h12";
-  return settings;
-}
-
 using capture::CheckTagCode;
 using capture::CodeCheck;
 using Corners = std::array<Eigen::Vector2d, 4>;
@@ -88,7 +82,8 @@ TEST(TagCode, ReadsTagStandard41h12) {
   // black square). Measured: 8 of 12 read exactly, the 4 covered ones with 3-5 bits wrong, weakest
   // margin 35 DN; any other id or corner order >= 8 bits wrong.
   const tag_test::RenderedFrame frame =
-      tag_test::Render(tag_test::FrontCamera(), {tag_test::MotionPose("walk", 0)}, Standard41h12());
+      tag_test::Render(tag_test::FrontCamera(), {tag_test::MotionPose("walk", 0)},
+                       tag_test::RenderSettings{.family = "tagStandard41h12"});
   ExpectReadsTrueIdOnly(frame, "tagStandard41h12", 60, 5, 8, 8);
 }
 

@@ -21,6 +21,7 @@
 #include "synth/sensor.h"
 #include "synth/studio.h"
 #include "synth/subject_variation.h"
+#include "tests/synth/synth_test_util.h"
 
 namespace tag_test {
 
@@ -51,14 +52,7 @@ struct RenderSettings {
 // A camera at `eye` looking at `target` (f in px, no distortion unless k1).
 inline calib::RigCamera Camera(int width, int height, double f, const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
                                double k1 = 0) {
-  calib::RigCamera c;
-  c.camera.name = "cam0";
-  c.camera.width = width;
-  c.camera.height = height;
-  c.camera.intrinsics = {f, f, (width - 1) / 2.0 + 0.3, (height - 1) / 2.0 - 0.2};
-  c.camera.distortion = {k1, 0, 0, 0, 0};
-  c.T_world_cam = calib::LookAt(eye, target);
-  return c;
+  return synth_test::LookingCamera("cam0", width, height, f, eye, target, k1);
 }
 
 // A webcam 1.8 m in front of the subject's chest: 1280x720, tags of about 20-40 px.
