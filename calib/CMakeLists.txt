@@ -10,8 +10,11 @@ add_library(hanimcap_calib
   example_rigs.cc
   board.cc
   board_view.cc
-  board_print.cc)
+  board_print.cc
+  intrinsics.cc
+  rig_calibration.cc
+  rig_eval.cc)
 target_include_directories(hanimcap_calib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_calib
   PUBLIC hanimcap_util hanimcap_capture Eigen3::Eigen Ceres::ceres opencv_core opencv_calib3d
-  PRIVATE apriltag::apriltag apriltag::apriltag-utils PkgConfig::CAIRO ZLIB::ZLIB)
+  PRIVATE opencv_imgproc opencv_imgcodecs fmt::fmt apriltag::apriltag apriltag::apriltag-utils PkgConfig::CAIRO ZLIB::ZLIB)

@@ -17,7 +17,10 @@ add_library(hanimcap_synth
   subject_variation.cc
   tag_truth.cc
   studio.cc
-  session_render.cc)
+  session_output.cc
+  session_render.cc
+  board_motion.cc
+  board_render.cc)
 target_include_directories(hanimcap_synth PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_synth
   PUBLIC hanimcap_hanim hanimcap_calib hanimcap_capture Eigen3::Eigen

@@ -17,6 +17,7 @@ enum class Stream : uint64_t {
   kBackground,   // the room's texture
   kTiming,       // clock offsets, timestamp jitter, dropped frames
   kNoise,        // sensor noise of one image
+  kBoardMotion,  // a calibration board's poses
 };
 
 // A 64-bit seed for (seed, stream, a, b), mixed by SplitMix64 so nearby inputs give unrelated seeds.

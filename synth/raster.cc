@@ -97,6 +97,11 @@ void RenderScene(const RayMap& map, const std::vector<float>& background, const 
     all.x0 = std::min(all.x0, t.box.x0), all.y0 = std::min(all.y0, t.box.y0);
     all.x1 = std::max(all.x1, t.box.x1), all.y1 = std::max(all.y1, t.box.y1);
   }
+  for (const CardView& c : scene.cards) {
+    all.x0 = std::min(all.x0, c.box.x0), all.y0 = std::min(all.y0, c.box.y0);
+    all.x1 = std::max(all.x1, c.box.x1), all.y1 = std::max(all.y1, c.box.y1);
+  }
+  const int num_tags = static_cast<int>(scene.tags.size());
 
   for (int ty = 0; ty < map.tiles_y; ++ty) {
     for (int tx = 0; tx < map.tiles_x; ++tx) {
@@ -106,8 +111,11 @@ void RenderScene(const RayMap& map, const std::vector<float>& background, const 
       for (int k = 0; k < num_solids; ++k) {
         if (scene.solids[k].box.Overlaps(tile)) objects.push_back(k);
       }
-      for (int k = 0; k < static_cast<int>(scene.tags.size()); ++k) {
+      for (int k = 0; k < num_tags; ++k) {
         if (scene.tags[k].box.Overlaps(tile)) objects.push_back(num_solids + k);
+      }
+      for (int k = 0; k < static_cast<int>(scene.cards.size()); ++k) {
+        if (scene.cards[k].box.Overlaps(tile)) objects.push_back(num_solids + num_tags + k);
       }
       if (objects.empty()) continue;
       const int n = static_cast<int>(objects.size());
@@ -137,7 +145,7 @@ void RenderScene(const RayMap& map, const std::vector<float>& background, const 
             const Hit hit = Trace(scene, InterpolateRay(map, x, y, 0.5, 0.5).normalized(), objects.data(), n);
             value = hit.object < 0 ? bg : Shade(scene, hit);
           } else if ((c0[0] >> 20) == (c0[1] >> 20) && (c0[0] >> 20) == (c1[0] >> 20) && (c0[0] >> 20) == (c1[1] >> 20) &&
-                     int(c0[0] >> 20) - 1 >= num_solids) {
+                     int(c0[0] >> 20) - 1 >= num_solids && int(c0[0] >> 20) - 1 < num_solids + num_tags) {
             // Inside one tag, across its cells (most of the pixels that need samples): only that
             // tag's plane needs tracing, and its face has two shades.
             const int tag = int(c0[0] >> 20) - 1;

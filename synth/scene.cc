@@ -41,6 +41,21 @@ double IntersectTag(const TagView& v, const Eigen::Vector3d& d, Hit* hit) {
   return t;
 }
 
+double IntersectCard(const CardView& v, const Eigen::Vector3d& d, Hit* hit) {
+  const double denom = v.ez.dot(d);
+  if (std::abs(denom) < 1e-12) return kMiss;
+  const double t = v.ez.dot(v.origin) / denom;
+  if (!(t > 0)) return kMiss;
+  const Eigen::Vector3d q = t * d - v.origin;
+  if (std::abs(v.ex.dot(q)) > v.half_x || std::abs(v.ey.dot(q)) > v.half_y) return kMiss;
+  if (hit) {
+    hit->region = 0;
+    hit->white = true;
+    hit->front = denom < 0;
+  }
+  return t;
+}
+
 double IntersectSolid(const SolidView& s, const Eigen::Vector3d& d, Eigen::Vector3d* normal) {
   const Eigen::Vector3d o = Eigen::Vector3d::Zero();
   if (s.kind == Solid::Kind::kRoundCone) return IntersectRoundCone(o, d, s.a, s.b, s.ra, s.rb, normal);
@@ -100,9 +115,25 @@ CameraScene MakeCameraScene(const Figure& figure, const std::vector<hanim::Rigid
   return scene;
 }
 
+CardView MakeCardView(const Eigen::Isometry3d& T_world_card, double half_x, double half_y, const calib::RigCamera& camera) {
+  const Eigen::Isometry3d T_cam_card = camera.T_world_cam.inverse() * T_world_card;
+  const Eigen::Matrix3d R = T_cam_card.rotation();
+  CardView v;
+  v.origin = T_cam_card.translation();
+  v.ex = R.col(0);
+  v.ey = R.col(1);
+  v.ez = R.col(2);
+  v.half_x = half_x;
+  v.half_y = half_y;
+  v.box = NormBox::Empty();
+  for (int k = 0; k < 4; ++k) AddPoint(&v.box, v.origin + (k & 1 ? half_x : -half_x) * v.ex + (k & 2 ? half_y : -half_y) * v.ey);
+  return v;
+}
+
 Hit Trace(const CameraScene& scene, const Eigen::Vector3d& d, const int* objects, int count) {
   Hit best;
   const int num_solids = static_cast<int>(scene.solids.size());
+  const int num_tags = static_cast<int>(scene.tags.size());
   for (int k = 0; k < count; ++k) {
     const int obj = objects[k];
     if (obj < num_solids) {
@@ -116,7 +147,8 @@ Hit Trace(const CameraScene& scene, const Eigen::Vector3d& d, const int* objects
       }
     } else {
       Hit h;
-      const double t = IntersectTag(scene.tags[obj - num_solids], d, &h);
+      const double t = obj < num_solids + num_tags ? IntersectTag(scene.tags[obj - num_solids], d, &h)
+                                                   : IntersectCard(scene.cards[obj - num_solids - num_tags], d, &h);
       if (t < best.t) {
         h.t = t;
         h.object = obj;
@@ -135,9 +167,11 @@ float Shade(const CameraScene& scene, const Hit& hit) {
     albedo = scene.solids[hit.object].albedo;
     n = hit.normal;
   } else {
-    const TagView& v = scene.tags[hit.object - num_solids];
+    const int num_tags = static_cast<int>(scene.tags.size());
+    const Eigen::Vector3d& ez = hit.object < num_solids + num_tags ? scene.tags[hit.object - num_solids].ez
+                                                                   : scene.cards[hit.object - num_solids - num_tags].ez;
     albedo = hit.front ? (hit.white ? scene.materials.paper : scene.materials.ink) : scene.materials.backing;
-    n = hit.front ? v.ez : Eigen::Vector3d(-v.ez);
+    n = hit.front ? ez : Eigen::Vector3d(-ez);
   }
   const double c = n.dot(scene.to_light_cam);
   return static_cast<float>(albedo * (scene.lighting.ambient + scene.lighting.diffuse * (c > 0 ? c : 0)));
@@ -149,11 +183,13 @@ bool Occluded(const CameraScene& scene, const Eigen::Vector3d& p, const int* obj
   // A hit within a micrometre of p is p's own surface, not an occluder in front of it.
   const double limit = dist - 1e-6;
   const int num_solids = static_cast<int>(scene.solids.size());
+  const int num_tags = static_cast<int>(scene.tags.size());
   for (int k = 0; k < count; ++k) {
     const int obj = objects[k];
     if (obj == skip) continue;
-    const double t = obj < num_solids ? IntersectSolid(scene.solids[obj], d, nullptr)
-                                      : IntersectTag(scene.tags[obj - num_solids], d, nullptr);
+    const double t = obj < num_solids              ? IntersectSolid(scene.solids[obj], d, nullptr)
+                     : obj < num_solids + num_tags ? IntersectTag(scene.tags[obj - num_solids], d, nullptr)
+                                                   : IntersectCard(scene.cards[obj - num_solids - num_tags], d, nullptr);
     if (t < limit) return true;
   }
   return false;

@@ -46,29 +46,42 @@ struct TagView {
   NormBox box;
 };
 
+// A flat card without print, e.g. the paper of a calibration board around its tags: paper on
+// its face (+z), the backing on its back.
+struct CardView {
+  Eigen::Vector3d origin;  // the card's centre in the camera frame
+  Eigen::Vector3d ex, ey, ez;
+  double half_x = 0, half_y = 0;  // metres
+  NormBox box;
+};
+
 struct CameraScene {
   std::vector<SolidView> solids;
   std::vector<TagView> tags;
+  std::vector<CardView> cards;
   Eigen::Vector3d to_light_cam;  // the key light's direction in the camera frame
   Lighting lighting;
   TagMaterials materials;
 
-  int num_objects() const { return static_cast<int>(solids.size() + tags.size()); }
+  int num_objects() const { return static_cast<int>(solids.size() + tags.size() + cards.size()); }
 };
 
 // `world` are the segment transforms of the pose (hanim::SegmentTransforms).
 CameraScene MakeCameraScene(const Figure& figure, const std::vector<hanim::Rigid>& world, const calib::RigCamera& camera,
                             const Lighting& lighting, const TagMaterials& materials = {});
 
-// Objects are numbered solids first, then tags. A region tells apart what may not share one
-// pixel's shading: a tag's cells, the solids.
+// The card of the given size (centred on the origin of the card frame) seen from `camera`.
+CardView MakeCardView(const Eigen::Isometry3d& T_world_card, double half_x, double half_y, const calib::RigCamera& camera);
+
+// Objects are numbered solids first, then tags, then cards. A region tells apart what may not
+// share one pixel's shading: a tag's cells, the solids.
 struct Hit {
   double t = kMiss;  // along the unit ray from the camera centre
   int object = -1;
   uint32_t region = 0;
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // solids: outward
   bool white = false;  // tags: the cell is white paper
-  bool front = false;  // tags: the ray meets the printed face
+  bool front = false;  // tags and cards: the ray meets the printed face
 };
 
 // The nearest hit along the unit ray `d` from the camera centre among the listed objects.

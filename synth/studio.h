@@ -39,6 +39,22 @@ struct Studio {
   std::vector<std::vector<float>> backgrounds;  // per camera: the empty room's radiance
 };
 
+// What a studio holds whatever is filmed in it: the room, and per camera its rays and its view of
+// the empty room (the tagged figure's studio and the calibration board's share it).
+struct RoomViews {
+  Room room;
+  std::vector<RayMap> rays;
+  std::vector<std::vector<float>> backgrounds;
+};
+
+// `seed` draws the room's texture. Throws std::invalid_argument for a camera without an image size.
+RoomViews MakeRoomViews(const calib::Rig& rig, uint64_t seed, const StudioOptions& options = {});
+
+// A camera's radiance image of `scenes` in front of its room, averaged: one scene is an instant,
+// several are the sub-frames of a motion-blurred exposure.
+std::vector<float> RenderScenes(const RayMap& rays, const std::vector<float>& background,
+                                const std::vector<CameraScene>& scenes, const RasterOptions& options);
+
 // `seed` draws the room's texture. Throws std::invalid_argument for a rig without cameras or a
 // subject that cannot be built.
 Studio MakeStudio(const calib::Rig& rig, const hanim::Subject& subject, uint64_t seed, const StudioOptions& options = {});

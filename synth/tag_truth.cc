@@ -18,7 +18,9 @@ bool InImage(const calib::RigCamera& camera, const RayMap& map, const Eigen::Vec
   return true;
 }
 
-double Visibility(const CameraScene& scene, const calib::RigCamera& camera, const RayMap& map, int tag, int grid) {
+}  // namespace
+
+double TagVisibility(const CameraScene& scene, const calib::RigCamera& camera, const RayMap& map, int tag, int grid) {
   const TagView& v = scene.tags[tag];
   // The printed face must face the camera: the camera centre (the origin) on its +z side.
   if (!(v.ez.dot(v.origin) < 0)) return 0;
@@ -42,13 +44,17 @@ double Visibility(const CameraScene& scene, const calib::RigCamera& camera, cons
         const NormBox& b = scene.tags[t].box;
         if (t != tag && nx >= b.x0 && nx <= b.x1 && ny >= b.y0 && ny <= b.y1) candidates.push_back(num_solids + t);
       }
+      for (int c = 0; c < static_cast<int>(scene.cards.size()); ++c) {
+        const NormBox& b = scene.cards[c].box;
+        if (nx >= b.x0 && nx <= b.x1 && ny >= b.y0 && ny <= b.y1) {
+          candidates.push_back(num_solids + static_cast<int>(scene.tags.size()) + c);
+        }
+      }
       if (!Occluded(scene, p, candidates.data(), static_cast<int>(candidates.size()), self)) ++visible;
     }
   }
   return static_cast<double>(visible) / (grid * grid);
 }
-
-}  // namespace
 
 std::vector<TagTruth> ComputeTagTruth(const Figure& figure, const std::vector<hanim::Rigid>& world,
                                       const calib::RigCamera& camera, const RayMap& map, const CameraScene& scene,
@@ -61,7 +67,7 @@ std::vector<TagTruth> ComputeTagTruth(const Figure& figure, const std::vector<ha
     bool in_front = true;
     for (int k = 0; k < 4 && in_front; ++k) in_front = calib::ProjectWorldPoint(camera, corners[k], &t.corners[k]);
     if (!in_front) continue;
-    t.visibility = Visibility(scene, camera, map, static_cast<int>(i), options.visibility_grid);
+    t.visibility = TagVisibility(scene, camera, map, static_cast<int>(i), options.visibility_grid);
     out.push_back(t);
   }
   return out;

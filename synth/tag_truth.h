@@ -26,6 +26,10 @@ struct TruthOptions {
   int visibility_grid = 16;  // the black square is sampled at grid x grid points
 };
 
+// TagTruth::visibility of tag `tag` (an index into scene.tags) of `scene`, seen from `camera`,
+// the black square sampled at grid x grid points.
+double TagVisibility(const CameraScene& scene, const calib::RigCamera& camera, const RayMap& map, int tag, int grid);
+
 // Every tag whose four corners lie in front of the camera (others have no pixel corners), for the
 // pose whose segment transforms are `world`; `scene` is that pose's view from `camera`.
 std::vector<TagTruth> ComputeTagTruth(const Figure& figure, const std::vector<hanim::Rigid>& world,

@@ -17,9 +17,11 @@ add_executable(hanimcap
   cmd_info.cc
   cmd_extract.cc
   cmd_render.cc
+  cmd_render_board.cc
   cmd_board.cc
   cmd_rig.cc
   cmd_detect.cc
+  cmd_eval_rig.cc
   cmd_bench.cc)
 target_link_libraries(hanimcap PRIVATE hanimcap_hanim hanimcap_capture hanimcap_calib hanimcap_synth hanimcap_bench opencv_videoio
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

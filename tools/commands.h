@@ -20,10 +20,12 @@ void AddDemoCommand(CLI::App& app);
 void AddInfoCommand(CLI::App& app);
 void AddExtractCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
+void AddRenderBoardCommand(CLI::App& app);
 void AddBoardCommand(CLI::App& app);
 // `rig` and its sub-commands (rig convert).
 void AddRigCommand(CLI::App& app);
 void AddDetectCommand(CLI::App& app);
+void AddEvalRigCommand(CLI::App& app);
 // `bench` and its sub-commands (bench detect; bench calib and bench solve to come).
 void AddBenchCommand(CLI::App& app);
 

@@ -19,9 +19,11 @@ int main(int argc, char** argv) {
   hanimcap::AddInfoCommand(app);
   hanimcap::AddExtractCommand(app);
   hanimcap::AddRenderCommand(app);
+  hanimcap::AddRenderBoardCommand(app);
   hanimcap::AddBoardCommand(app);
   hanimcap::AddRigCommand(app);
   hanimcap::AddDetectCommand(app);
+  hanimcap::AddEvalRigCommand(app);
   hanimcap::AddBenchCommand(app);
   try {
     app.parse(argc, argv);

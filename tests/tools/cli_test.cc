@@ -29,7 +29,7 @@ class Cli : public test_util::TempDirTest {};
 
 TEST_F(Cli, HelpOnEverySubcommand) {
   for (const char* sub : {"", "skeleton", "convert", "validate", "demo", "info", "extract", "render", "detect", "bench",
-                          "bench detect", "board", "rig", "rig convert"}) {
+                          "bench detect", "board", "rig", "rig convert", "render-board", "eval-rig"}) {
     const Result r = Hanimcap(std::string(sub) + " --help");
     EXPECT_EQ(r.exit_code, 0) << sub;
     EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub;

@@ -1,0 +1,204 @@
+#include "synth/board_render.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "calib/board_print.h"
+#include "capture/session_format.h"
+#include "synth/session_output.h"
+#include "synth/studio.h"
+
+namespace synth {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+// The card lies this far behind the printed face (about a sheet of paper), so that a tag is always
+// nearer than the card from the front and the card nearer from behind.
+constexpr double kCardDepth = 1e-4;
+
+json Rows(const Eigen::Isometry3d& T) {
+  json rows = json::array();
+  const Eigen::Matrix4d m = T.matrix();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+
+const char* PurposeName(BoardKey::Purpose p) {
+  switch (p) {
+    case BoardKey::Purpose::kCamera: return "camera";
+    case BoardKey::Purpose::kPair: return "pair";
+    case BoardKey::Purpose::kFloor: return "floor";
+    case BoardKey::Purpose::kWaypoint: break;
+  }
+  return "waypoint";
+}
+
+}  // namespace
+
+BoardPrint MakeBoardPrint(const calib::Board& board) {
+  calib::CheckDecodable(board);
+  const calib::BoardPage page = calib::LayOutBoard(board);
+  BoardPrint print;
+  print.board = board;
+  // The family's image alone: its white border is the tag's own, the card is the rest of the paper.
+  TagPrintOptions no_margin;
+  no_margin.margin_cells = 0;
+  for (int i = 0; i < calib::NumTags(board); ++i) {
+    const std::array<Eigen::Vector3d, 4> corners = calib::TagCorners(board, board.first_id + i);
+    print.patterns.push_back(MakeTagPattern(board.family, board.first_id + i, board.tag_size, no_margin));
+    print.tag_centres.push_back(0.5 * (corners[0] + corners[2]));
+  }
+  // The page's corners (mm from its top-left, y down) in the board frame: calib::BoardToPage inverted.
+  print.card_min = Eigen::Vector2d(-page.origin_mm.x(), page.origin_mm.y() - page.height_mm) / 1000;
+  print.card_max = Eigen::Vector2d(page.width_mm - page.origin_mm.x(), page.origin_mm.y()) / 1000;
+  return print;
+}
+
+CameraScene MakeBoardScene(const BoardPrint& print, const Eigen::Isometry3d& T_world_board, const calib::RigCamera& camera,
+                           const Lighting& lighting, const TagMaterials& materials) {
+  CameraScene scene;
+  scene.lighting = lighting;
+  scene.materials = materials;
+  const Eigen::Isometry3d T_cam_board = camera.T_world_cam.inverse() * T_world_board;
+  const Eigen::Matrix3d R = T_cam_board.rotation();
+  scene.to_light_cam = camera.T_world_cam.rotation().transpose() * lighting.to_light;
+  for (size_t i = 0; i < print.patterns.size(); ++i) {
+    TagView v;
+    v.tag = static_cast<int>(i);
+    v.pattern = &print.patterns[i];
+    v.half_size = print.board.tag_size / 2;
+    v.origin = T_cam_board * print.tag_centres[i];
+    v.ex = R.col(0);
+    v.ey = R.col(1);
+    v.ez = R.col(2);
+    v.box = NormBox::Empty();
+    const double h = v.pattern->half_extent;
+    for (int k = 0; k < 4; ++k) AddPoint(&v.box, v.origin + (k & 1 ? h : -h) * v.ex + (k & 2 ? h : -h) * v.ey);
+    scene.tags.push_back(v);
+  }
+  const Eigen::Vector2d mid = 0.5 * (print.card_min + print.card_max), half = 0.5 * (print.card_max - print.card_min);
+  Eigen::Isometry3d T_world_card = T_world_board;
+  T_world_card.translation() = T_world_board * Eigen::Vector3d(mid.x(), mid.y(), -kCardDepth);
+  scene.cards.push_back(MakeCardView(T_world_card, half.x(), half.y(), camera));
+  return scene;
+}
+
+std::vector<TagTruth> BoardTruth(const BoardPrint& print, const Eigen::Isometry3d& T_world_board,
+                                 const calib::RigCamera& camera, const RayMap& map, const CameraScene& scene,
+                                 const TruthOptions& options) {
+  std::vector<TagTruth> out;
+  for (int i = 0; i < static_cast<int>(print.patterns.size()); ++i) {
+    const std::array<Eigen::Vector3d, 4> corners = calib::TagCorners(print.board, print.board.first_id + i);
+    TagTruth t;
+    t.tag = i;
+    bool in_front = true;
+    for (int k = 0; k < 4 && in_front; ++k) in_front = calib::ProjectWorldPoint(camera, T_world_board * corners[k], &t.corners[k]);
+    if (!in_front) continue;
+    t.visibility = TagVisibility(scene, camera, map, i, options.visibility_grid);
+    out.push_back(t);
+  }
+  return out;
+}
+
+SessionRenderSummary RenderBoardSession(const std::string& folder, const calib::Board& board, const calib::Rig& rig,
+                                        const BoardMotion& motion, const SessionRenderOptions& options) {
+  SessionRenderOptions o = options;
+  if (motion.keys.empty()) throw std::invalid_argument("the board motion has no poses");
+  if (o.frames == 0 && o.fps > 0) o.frames = static_cast<int>(std::floor(motion.duration * o.fps + 1e-9)) + 1;
+  CheckRenderOptions(o);
+  CheckNewSession(folder);
+  if (rig.cameras.empty()) throw std::invalid_argument("the rig has no cameras");
+  const BoardPrint print = MakeBoardPrint(board);
+  const RoomViews views = MakeRoomViews(rig, o.seed, o.studio);
+  const int num_cameras = static_cast<int>(rig.cameras.size());
+  const std::vector<CameraTimeline> timelines = PlanFrames(num_cameras, o.frames, o.fps, o.timing, o.seed);
+  const std::unique_ptr<capture::SessionWriter> writer = OpenRenderedSession(folder, rig, o, "");
+
+  const fs::path dir(folder);
+  const fs::path truth = dir / "truth";
+  calib::WriteBoard(board, (dir / "board.yaml").string());
+  calib::WriteBoard(board, (truth / "board.yaml").string());
+  WriteRenderJson((truth / "render.json").string(), o, timelines, rig);
+  std::ofstream tags_out(truth / "tags.jsonl", std::ios::binary);
+  std::ofstream poses_out(truth / "board_poses.jsonl", std::ios::binary);
+  if (!tags_out || !poses_out) throw capture::SessionError("cannot write the truth files in " + truth.string());
+
+  SessionRenderSummary summary;
+  summary.frames = o.frames;
+  summary.cameras = num_cameras;
+  std::vector<uint8_t> gray;
+  json floor_frames = json::array();
+  int floor_key = -1;
+  for (int k = 0; k < o.frames; ++k) {
+    const int64_t t_ns = timelines[0].frames[k].t_true_ns;
+    const double t = t_ns * 1e-9;
+    const Eigen::Isometry3d T_world_board = motion.PoseAt(t);
+    const int key = motion.KeyAt(t);
+    const bool on_floor = key >= 0 && motion.keys[key].purpose == BoardKey::Purpose::kFloor;
+    if (on_floor) {
+      floor_frames.push_back(k);
+      floor_key = key;
+    }
+    json pose_line = {{"seq", k}, {"t_true_ns", t_ns}, {"T_world_board", Rows(T_world_board)}};
+    pose_line["held"] = key >= 0;
+    pose_line["purpose"] = key >= 0 ? PurposeName(motion.keys[key].purpose) : "moving";
+    poses_out << pose_line.dump() << "\n";
+    std::vector<Eigen::Isometry3d> subframes;
+    if (o.blur_samples == 1) {
+      subframes.push_back(T_world_board);
+    } else {
+      for (int s = 0; s < o.blur_samples; ++s) subframes.push_back(motion.PoseAt(t + ((s + 0.5) / o.blur_samples - 0.5) * o.exposure));
+    }
+    for (int c = 0; c < num_cameras; ++c) {
+      const calib::RigCamera& camera = rig.cameras[c];
+      const FrameTiming& ft = timelines[c].frames[k];
+      const CameraScene scene = MakeBoardScene(print, T_world_board, camera, o.studio.lighting, o.studio.materials);
+      std::vector<TagLineEntry> tags;
+      for (const TagTruth& tt : BoardTruth(print, T_world_board, camera, views.rays[c], scene, o.studio.truth)) {
+        tags.push_back({board.family, board.first_id + tt.tag, tt.corners, tt.visibility});
+      }
+      tags_out << TagsLine(camera.camera.name, k, ft, tags) << "\n";
+      if (ft.dropped) {
+        ++summary.images_dropped;
+        continue;
+      }
+      const auto start = std::chrono::steady_clock::now();
+      std::vector<CameraScene> scenes;
+      if (o.blur_samples == 1) {
+        scenes.push_back(scene);
+      } else {
+        for (const Eigen::Isometry3d& T : subframes) scenes.push_back(MakeBoardScene(print, T, camera, o.studio.lighting, o.studio.materials));
+      }
+      WriteImage(writer.get(), camera, c, k, ft, RenderScenes(views.rays[c], views.backgrounds[c], scenes, o.studio.raster), o, &gray);
+      summary.render_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      ++summary.images_written;
+    }
+    tags_out.flush();
+    poses_out.flush();
+    if (o.progress) o.progress(k + 1, o.frames);
+  }
+  json floor = {{"format", "hanimcap-board-floor"}, {"version", 1}, {"frames", floor_frames}};
+  if (floor_key >= 0) {
+    const BoardKey& fk = motion.keys[floor_key];
+    json cams = json::array();
+    for (int c : fk.cameras) cams.push_back(rig.cameras[c].camera.name);
+    floor["T_world_board"] = Rows(fk.T_world_board);
+    floor["cameras"] = cams;
+  }
+  WriteTextFile((truth / "floor.json").string(), floor.dump(2) + "\n");
+  tags_out.close();
+  poses_out.close();
+  if (!tags_out || !poses_out) throw capture::SessionError("cannot write the truth files in " + truth.string());
+  if (!writer->Close()) throw capture::SessionError(writer->error());
+  if (summary.images_written > 0) summary.ms_per_image = 1e3 * summary.render_seconds / summary.images_written;
+  return summary;
+}
+
+}  // namespace synth
