@@ -216,7 +216,9 @@ std::string JoinNames(const std::vector<Camera>& cameras, const std::vector<int>
 int WorldCamera(const std::vector<Camera>& cameras, const std::vector<BoardView>& views,
                 const RigCalibrationOptions& options) {
   const int num_cameras = static_cast<int>(cameras.size());
-  if (views.empty()) throw std::invalid_argument("CalibrateRig: no board views; record the board in front of the cameras");
+  if (views.empty()) {
+    throw std::invalid_argument("CalibrateRig: no board views; record the board in front of the cameras");
+  }
   for (const BoardView& v : views) {
     if (v.camera < 0 || v.camera >= num_cameras) {
       throw std::invalid_argument("CalibrateRig: a view (seq " + std::to_string(v.seq) + ") is of camera " +
@@ -239,7 +241,7 @@ int WorldCamera(const std::vector<Camera>& cameras, const std::vector<BoardView>
 // Every view's board pose by PnP, and the instants of the views that have one.
 struct ViewPoses {
   std::vector<std::optional<Eigen::Isometry3d>> T_cam_board;  // per input view
-  std::vector<Instant> instants;                               // none empty
+  std::vector<Instant> instants;                              // none empty
   int num_pnp_failures = 0;
 };
 
@@ -263,10 +265,10 @@ ViewPoses InitialBoardPoses(const std::vector<Camera>& cameras, const std::vecto
 // The cameras, joined by the instants they share, and its connected components: only the cameras
 // of one component can be calibrated together.
 struct PoseGraph {
-  std::vector<std::vector<int>> shared;  // [a][b]: instants with a view of both a and b
-  std::vector<int> usable_views;         // per camera: views with a PnP pose
-  std::vector<bool> sees_floor;          // per camera: has a view of a floor instant
-  std::vector<int> component;            // per camera: index into components; -1 without usable views
+  std::vector<std::vector<int>> shared;      // [a][b]: instants with a view of both a and b
+  std::vector<int> usable_views;             // per camera: views with a PnP pose
+  std::vector<bool> sees_floor;              // per camera: has a view of a floor instant
+  std::vector<int> component;                // per camera: index into components; -1 without usable views
   std::vector<std::vector<int>> components;  // camera indices, ascending
 };
 
@@ -343,10 +345,9 @@ void ReportExcludedCameras(const std::vector<Camera>& cameras, const PoseGraph& 
   for (int i = 0; i < static_cast<int>(cameras.size()); ++i) {
     if (g.component[i] == chosen) continue;
     result.excluded_cameras.push_back(cameras[i].name);
-    result.excluded_reasons.push_back(g.usable_views[i] == 0
-                                          ? std::string("no usable board view")
-                                          : "shares no instant with the calibrated cameras (" +
-                                                JoinNames(cameras, g.components[chosen]) + ")");
+    result.excluded_reasons.push_back(g.usable_views[i] == 0 ? std::string("no usable board view")
+                                                             : "shares no instant with the calibrated cameras (" +
+                                                                   JoinNames(cameras, g.components[chosen]) + ")");
     result.warnings.push_back("camera " + cameras[i].name + " left out: " + result.excluded_reasons.back());
   }
 }
@@ -408,9 +409,9 @@ struct Observation {
 
 // The bundle adjustment's parameters, at their initial values, and its observations.
 struct Bundle {
-  std::vector<int> rig_cameras;  // the calibrated cameras, ascending
-  int world_camera = -1;         // held fixed; -1: the floor world
-  Eigen::Vector3d board_centre;  // of the grid of black squares, board frame
+  std::vector<int> rig_cameras;       // the calibrated cameras, ascending
+  int world_camera = -1;              // held fixed; -1: the floor world
+  Eigen::Vector3d board_centre;       // of the grid of black squares, board frame
   std::vector<CameraBlocks> cameras;  // per input camera; only the rig's are used
   std::vector<InstantBlocks> boards;  // in time order
   std::vector<Observation> observations;
@@ -422,8 +423,9 @@ const InstantBlocks* FloorReference(const std::vector<InstantBlocks>& boards) {
   return it == boards.end() ? nullptr : &*it;
 }
 
-// Keeps the instants' views of the rig's cameras, and of the instants those that tie cameras
-// together or to the floor (an instant of one camera alone only informs its intrinsics).
+// Drops the views of cameras outside the rig from the instants, and picks the instants for the
+// bundle adjustment: those that tie cameras together or to the floor (an instant of one camera
+// alone only informs its intrinsics, so it counts only when they are refined).
 std::vector<InstantBlocks> BundleInstants(std::vector<Instant>& instants, const std::vector<BoardView>& views,
                                           const PoseGraph& g, int chosen, bool floor_world,
                                           const RigCalibrationOptions& options) {
@@ -564,9 +566,11 @@ std::unique_ptr<ceres::Covariance> CameraCovariance(const Bundle& bundle, const 
   auto covariance = std::make_unique<ceres::Covariance>(cov_options);
   std::vector<std::pair<const double*, const double*>> blocks;
   for (int i : bundle.rig_cameras) {
-    if (i == bundle.world_camera) continue;
     const CameraBlocks& cb = bundle.cameras[i];
-    for (const double* p : {cb.q_world_cam.data(), cb.centre.data()}) blocks.emplace_back(p, p);
+    // The world camera's pose is held constant, but its intrinsics are refined like the others'.
+    if (i != bundle.world_camera) {
+      for (const double* p : {cb.q_world_cam.data(), cb.centre.data()}) blocks.emplace_back(p, p);
+    }
     if (options.refine_intrinsics) {
       for (const double* p : {cb.camera.intrinsics.data(), cb.camera.distortion.data()}) blocks.emplace_back(p, p);
     }
@@ -581,8 +585,8 @@ std::unique_ptr<ceres::Covariance> CameraCovariance(const Bundle& bundle, const 
 // The solved rig and its figures: residuals per camera and overall, the variance factor, and
 // standard deviations from the covariance.
 void RigStatistics(const std::vector<BoardView>& views, const std::vector<Instant>& instants, const Bundle& bundle,
-                   const RigCalibrationOptions& options, const ceres::Solver::Summary& summary,
-                   ceres::Problem& problem, RigCalibrationResult& result) {
+                   const RigCalibrationOptions& options, const ceres::Solver::Summary& summary, ceres::Problem& problem,
+                   RigCalibrationResult& result) {
   const int num_cameras = static_cast<int>(bundle.cameras.size());
   std::vector<RigCameraStatistics> stats(num_cameras);
   std::vector<double> sum_sq(num_cameras, 0);

@@ -51,7 +51,8 @@ struct RigCalibrationOptions {
   // The Huber loss switches from quadratic to linear at this many standard deviations of a
   // corner's covariance (a 2-D residual block; 3 sigma keeps 99 % of honest corners quadratic).
   double huber_sigmas = 3.0;
-  // Ceres: Levenberg-Marquardt, sparse Schur complement (the board poses are eliminated).
+  // Ceres: Levenberg-Marquardt, dense Schur complement (the board poses are eliminated; the reduced
+  // system is the cameras' poses and intrinsics, small).
   int max_iterations = 100;
   double function_tolerance = 1e-12;
   double parameter_tolerance = 1e-12;
@@ -79,7 +80,8 @@ struct RigCalibrationResult {
   // intrinsics_std and distortion_std are set; rms_px always.
   Rig rig;
   std::vector<RigCameraStatistics> cameras;  // as rig.cameras
-  // Cameras left out, by name, and why ("shares no instant with cam0, cam1", "no usable view").
+  // Cameras left out, by name, and why ("shares no instant with the calibrated cameras (cam0, cam1)",
+  // "no usable board view").
   std::vector<std::string> excluded_cameras;
   std::vector<std::string> excluded_reasons;  // as excluded_cameras
 

@@ -233,6 +233,27 @@ TEST(RigCalibration, RefinesPerturbedIntrinsics) {
   }
 }
 
+// The world camera's pose is fixed, its intrinsics are not: their std devs come from the
+// covariance like the others' (they were once read from blocks never computed: cam0's figures).
+TEST(RigCalibration, WorldCameraIntrinsicsGetTheirOwnStdDevs) {
+  const Scene& s = Studio4();
+  RigCalibrationOptions options;
+  options.world = "cam1";
+  options.refine_intrinsics = true;
+  const RigCalibrationResult r = CalibrateRig(s.board, s.cameras, s.views, options);
+  ASSERT_TRUE(r.converged) << r.solver_report;
+  for (size_t i = 0; i < r.rig.cameras.size(); ++i) {
+    const RigCamera& c = r.rig.cameras[i];
+    SCOPED_TRACE(c.camera.name);
+    ASSERT_TRUE(c.intrinsics_std);
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_GT((*c.intrinsics_std)[k], 0) << k;
+      EXPECT_LE(std::abs(c.camera.intrinsics[k] - s.cameras[i].intrinsics[k]), 4 * (*c.intrinsics_std)[k]) << k;
+    }
+  }
+  EXPECT_NE((*r.rig.cameras[1].intrinsics_std)[0], (*r.rig.cameras[0].intrinsics_std)[0]);
+}
+
 TEST(RigCalibration, DegenerateInputFailsClearly) {
   const Scene& s = Studio4();
   auto message = [&](const std::vector<Camera>& cameras, const std::vector<BoardView>& views,
