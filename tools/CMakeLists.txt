@@ -21,6 +21,8 @@ add_executable(hanimcap
   cmd_board.cc
   cmd_rig.cc
   cmd_detect.cc
+  cmd_calibrate.cc
+  calibration_report.cc
   cmd_eval_rig.cc
   cmd_bench.cc)
 target_link_libraries(hanimcap PRIVATE hanimcap_hanim hanimcap_capture hanimcap_calib hanimcap_synth hanimcap_bench opencv_videoio

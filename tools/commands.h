@@ -25,6 +25,7 @@ void AddBoardCommand(CLI::App& app);
 // `rig` and its sub-commands (rig convert).
 void AddRigCommand(CLI::App& app);
 void AddDetectCommand(CLI::App& app);
+void AddCalibrateCommand(CLI::App& app);
 void AddEvalRigCommand(CLI::App& app);
 // `bench` and its sub-commands (bench detect; bench calib and bench solve to come).
 void AddBenchCommand(CLI::App& app);

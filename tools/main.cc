@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   hanimcap::AddBoardCommand(app);
   hanimcap::AddRigCommand(app);
   hanimcap::AddDetectCommand(app);
+  hanimcap::AddCalibrateCommand(app);
   hanimcap::AddEvalRigCommand(app);
   hanimcap::AddBenchCommand(app);
   try {

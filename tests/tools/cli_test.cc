@@ -29,7 +29,8 @@ class Cli : public test_util::TempDirTest {};
 
 TEST_F(Cli, HelpOnEverySubcommand) {
   for (const char* sub : {"", "skeleton", "convert", "validate", "demo", "info", "extract", "render", "detect", "bench",
-                          "bench detect", "board", "rig", "rig convert", "render-board", "eval-rig"}) {
+                          "bench detect", "board", "rig", "rig convert", "render-board", "eval-rig",
+                          "calibrate"}) {
     const Result r = Hanimcap(std::string(sub) + " --help");
     EXPECT_EQ(r.exit_code, 0) << sub;
     EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub;

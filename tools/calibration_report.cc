@@ -1,0 +1,427 @@
+#include "tools/calibration_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "calib/camera.h"
+#include "util/text_file.h"
+
+namespace hanimcap {
+namespace {
+
+constexpr double kRadToDeg = 180 / 3.14159265358979323846;
+
+// What the charts and tables colour, as the coverage map does: green fine, orange look, red bad.
+const char* const kGood = "#3a9d4a";
+const char* const kWarn = "#e08a00";
+const char* const kBad = "#d33a2c";
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+// A tick step of 1, 2 or 5 times a power of ten giving about `ticks` ticks up to `max`.
+double NiceStep(double max, int ticks) {
+  const double raw = max / ticks;
+  const double decade = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0})
+    if (m * decade >= raw) return m * decade;
+  return 10 * decade;
+}
+
+std::string Number(double v) { return fmt::format("{:g}", std::abs(v) < 1e-12 ? 0.0 : v); }
+
+struct Bar {
+  double value = 0;
+  std::string colour;
+  std::string tooltip;
+};
+
+// A bar chart as inline SVG: bars left to right, a y axis with ticks, optionally a dashed reference
+// line (e.g. the RMS) and x labels at some bars, under their middles or (a histogram's bin edges)
+// their left edges.
+std::string BarChart(const std::vector<Bar>& bars, const std::vector<std::pair<int, std::string>>& x_labels,
+                     bool labels_at_left_edges,
+                     const std::string& x_title, const std::string& y_title, double reference,
+                     const std::string& reference_label) {
+  const double w = 560, h = 210, left = 52, bottom = 36, top = 22, right = 10;
+  double max = reference;
+  for (const Bar& b : bars) max = std::max(max, b.value);
+  if (!(max > 0)) max = 1;
+  const double step = NiceStep(max, 4);
+  max = std::ceil(max / step) * step;
+  const double plot_w = w - left - right, plot_h = h - top - bottom;
+  const double bar_w = plot_w / std::max<size_t>(1, bars.size());
+  auto y_of = [&](double v) { return top + plot_h * (1 - v / max); };
+  std::ostringstream s;
+  s << fmt::format(R"(<svg class="chart" viewBox="0 0 {} {}" width="{}" height="{}">)", w, h, w, h);
+  for (double v = 0; v <= max + step / 2; v += step) {
+    s << fmt::format(R"(<line x1="{}" y1="{:.1f}" x2="{}" y2="{:.1f}" stroke="#ddd"/>)", left, y_of(v), w - right, y_of(v));
+    s << fmt::format(R"(<text x="{}" y="{:.1f}" text-anchor="end" class="tick">{}</text>)", left - 4, y_of(v) + 4, Number(v));
+  }
+  for (size_t i = 0; i < bars.size(); ++i) {
+    const double x = left + i * bar_w, y = y_of(bars[i].value);
+    s << fmt::format(R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{:.1f}" fill="{}"><title>{}</title></rect>)",
+                     x + 0.1 * bar_w, y, std::max(0.8 * bar_w, 1.0), top + plot_h - y, bars[i].colour, Escape(bars[i].tooltip));
+  }
+  for (const auto& [i, label] : x_labels)
+    s << fmt::format(R"(<text x="{:.1f}" y="{}" text-anchor="middle" class="tick">{}</text>)",
+                     left + (i + (labels_at_left_edges ? 0 : 0.5)) * bar_w,
+                     top + plot_h + 14, Escape(label));
+  if (reference > 0) {
+    s << fmt::format(R"(<line x1="{}" y1="{:.1f}" x2="{}" y2="{:.1f}" stroke="#333" stroke-dasharray="5,3"/>)", left,
+                     y_of(reference), w - right, y_of(reference));
+    s << fmt::format(R"(<text x="{}" y="{}" text-anchor="end" class="tick">- - - {}</text>)", w - right, top - 6,
+                     Escape(reference_label));
+  }
+  s << fmt::format(R"(<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="#333"/>)", left, top + plot_h, w - right, top + plot_h);
+  s << fmt::format(R"(<text x="{}" y="{}" text-anchor="middle" class="axis">{}</text>)", left + plot_w / 2, h - 4,
+                   Escape(x_title));
+  s << fmt::format(R"~(<text x="12" y="{}" text-anchor="middle" class="axis" transform="rotate(-90 12 {})">{}</text>)~",
+                   top + plot_h / 2, top + plot_h / 2, Escape(y_title));
+  s << "</svg>";
+  return s.str();
+}
+
+const char* ErrorColour(double e, double rms) { return e < 2 * rms ? kGood : e < 4 * rms ? kWarn : kBad; }
+
+// How the inlier corners' reprojection errors are distributed; a long tail means bad corners.
+std::string ResidualHistogram(const calib::IntrinsicsResult& r) {
+  std::vector<double> errors;
+  for (const calib::IntrinsicsViewStats& v : r.views)
+    for (size_t k = 0; k < v.residuals.size(); ++k)
+      if (!v.outlier[k]) errors.push_back(v.residuals[k].norm());
+  if (errors.empty()) return "<p>No corners.</p>";
+  const double max = std::max(*std::max_element(errors.begin(), errors.end()), 3 * r.rms_px);
+  const int num_bins = 30;
+  const double width = NiceStep(max, num_bins);
+  std::vector<int> counts(static_cast<size_t>(std::ceil(max / width)) + 1, 0);
+  for (double e : errors) ++counts[static_cast<size_t>(e / width)];
+  std::vector<Bar> bars;
+  std::vector<std::pair<int, std::string>> labels;
+  const int label_every = std::max<int>(1, static_cast<int>(counts.size()) / 6);
+  for (size_t i = 0; i < counts.size(); ++i) {
+    const double lo = i * width;
+    bars.push_back({double(counts[i]), ErrorColour(lo + width / 2, r.rms_px),
+                    fmt::format("{:g}-{:g} px: {} corners", lo, lo + width, counts[i])});
+    if (i % label_every == 0) labels.emplace_back(static_cast<int>(i), Number(lo));
+  }
+  return BarChart(bars, labels, /*labels_at_left_edges=*/true, "reprojection error of a corner (px)", "corners", 0, "");
+}
+
+// Each used view's RMS, in the order of the recording: a view far above the others is suspect
+// (motion blur, a bent board).
+std::string ViewRmsChart(const calib::IntrinsicsResult& r) {
+  std::vector<const calib::IntrinsicsViewStats*> views;
+  for (const calib::IntrinsicsViewStats& v : r.views) views.push_back(&v);
+  std::sort(views.begin(), views.end(), [](auto* a, auto* b) { return a->seq < b->seq; });
+  std::vector<Bar> bars;
+  std::vector<std::pair<int, std::string>> labels;
+  const int label_every = std::max<int>(1, static_cast<int>(views.size()) / 8);
+  for (size_t i = 0; i < views.size(); ++i) {
+    const calib::IntrinsicsViewStats& v = *views[i];
+    bars.push_back({v.rms_px, ErrorColour(v.rms_px, r.rms_px),
+                    fmt::format("frame seq {}: RMS {:.3f} px, {} corners, {} outliers, tilt {:.0f} deg", v.seq, v.rms_px,
+                                v.num_corners, v.num_outliers, v.tilt_deg)});
+    if (i % label_every == 0) labels.emplace_back(static_cast<int>(i), std::to_string(v.seq));
+  }
+  return BarChart(bars, labels, /*labels_at_left_edges=*/false, "used view (frame seq)", "RMS (px)", r.rms_px, fmt::format("all views: {:.3f} px", r.rms_px));
+}
+
+std::string StdCell(double std, int decimals) {
+  return std::isfinite(std) ? fmt::format("{:.{}f}", std, decimals) : "<b class=\"bad\">undetermined</b>";
+}
+
+std::string IntrinsicsTable(const calib::IntrinsicsResult& r) {
+  const calib::Camera& c = r.camera;
+  std::ostringstream s;
+  s << "<table><tr><th>parameter</th><th>value</th><th>std dev (1&sigma;)</th></tr>";
+  const char* names[] = {"fx (px)", "fy (px)", "cx (px)", "cy (px)"};
+  for (int k = 0; k < 4; ++k)
+    s << fmt::format("<tr><td>{}</td><td>{:.3f}</td><td>{}</td></tr>", names[k], c.intrinsics[k], StdCell(r.intrinsics_std[k], 3));
+  const bool pinhole = c.model == calib::CameraModel::kPinholeRadtan;
+  const char* radtan[] = {"k1", "k2", "p1", "p2", "k3"};
+  const char* fisheye[] = {"k1", "k2", "k3", "k4"};
+  for (int k = 0; k < c.num_distortion(); ++k) {
+    const bool fixed = r.distortion_std[k] == 0;
+    s << fmt::format("<tr><td>{}</td><td>{:.6f}</td><td>{}</td></tr>", pinhole ? radtan[k] : fisheye[k], c.distortion[k],
+                     fixed ? "fixed" : StdCell(r.distortion_std[k], 6));
+  }
+  s << "</table>";
+  return s.str();
+}
+
+// The projection uncertainty at the image's centre, edges and corners, laid out as in the image.
+std::string UncertaintyGrid(const calib::IntrinsicsResult& r) {
+  const calib::IntrinsicsOptions defaults;
+  std::string cells[3][3];
+  for (const calib::ProjectionUncertainty& u : r.projection_uncertainty) {
+    const int col = std::clamp(static_cast<int>(3 * u.pixel.x() / r.camera.width), 0, 2);
+    const int row = std::clamp(static_cast<int>(3 * u.pixel.y() / r.camera.height), 0, 2);
+    const bool good = u.std_px <= defaults.max_good_projection_std_px;
+    cells[row][col] = fmt::format("<td class=\"{}\" title=\"pixel ({:.0f}, {:.0f})\">{:.3f} px</td>", good ? "good" : "warn",
+                                  u.pixel.x(), u.pixel.y(), u.std_px);
+  }
+  std::ostringstream s;
+  s << "<table class=\"grid\">";
+  for (auto& row : cells) {
+    s << "<tr>";
+    for (const std::string& cell : row) s << (cell.empty() ? "<td></td>" : cell);
+    s << "</tr>";
+  }
+  s << "</table>";
+  return s.str();
+}
+
+const calib::RigCameraStatistics* RigStats(const calib::RigCalibrationResult& rig, const std::string& name) {
+  for (const calib::RigCameraStatistics& s : rig.cameras)
+    if (s.name == name) return &s;
+  return nullptr;
+}
+
+// The cameras seen from above: where each stands, where it looks (its horizontal field of view)
+// and, in the floor's world, the board where it lay. Floor world: +X right, +Z down the page (the
+// subject's front, towards the viewer at the bottom); a camera's world: its x right, its z up the
+// page (it looks up), seen from above (its -y).
+std::string TopView(const CalibrationReport& report) {
+  const bool floor = report.world == "floor";
+  auto to_plane = [&](const Eigen::Vector3d& p) { return Eigen::Vector2d(p.x(), floor ? p.z() : -p.z()); };
+  const Eigen::Vector2d extent = calib::BoardExtent(report.board);
+  std::vector<Eigen::Vector2d> points;
+  if (floor)
+    for (double sx : {-0.5, 0.5})
+      for (double sz : {-0.5, 0.5}) points.emplace_back(sx * extent.x(), sz * extent.y());
+  for (const calib::RigCamera& c : report.rig.rig.cameras) points.push_back(to_plane(c.T_world_cam.translation()));
+  Eigen::Vector2d lo = points[0], hi = points[0];
+  for (const Eigen::Vector2d& p : points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  const double span = std::max({(hi - lo).maxCoeff(), 0.5});
+  const double ray = 0.3 * span;  // length of the field-of-view wedges, m
+  lo -= Eigen::Vector2d::Constant(0.35 * span);
+  hi += Eigen::Vector2d::Constant(0.35 * span);
+  const double size = 520, scale = size / (hi - lo).maxCoeff();
+  auto px = [&](const Eigen::Vector2d& p) { return Eigen::Vector2d((p.x() - lo.x()) * scale, (p.y() - lo.y()) * scale); };
+  // Room on the right for the names of the cameras there.
+  const double width = (hi.x() - lo.x()) * scale + 150, height = (hi.y() - lo.y()) * scale;
+
+  std::ostringstream s;
+  s << fmt::format(R"(<svg class="topview" viewBox="0 0 {:.0f} {:.0f}" width="{:.0f}" height="{:.0f}">)", width, height, width,
+                   height);
+  const double step = NiceStep(hi.x() - lo.x(), 6);
+  for (double x = std::ceil(lo.x() / step) * step; x <= hi.x(); x += step) {
+    const double u = px({x, 0}).x();
+    s << fmt::format(R"(<line x1="{:.1f}" y1="0" x2="{:.1f}" y2="{:.1f}" stroke="#e4e4e4"/>)", u, u, height);
+    s << fmt::format(R"(<text x="{:.1f}" y="{:.1f}" class="tick" text-anchor="middle">{} m</text>)", u, height - 4, Number(x));
+  }
+  for (double z = std::ceil(lo.y() / step) * step; z <= hi.y(); z += step) {
+    const double v = px({0, z}).y();
+    s << fmt::format(R"(<line x1="0" y1="{:.1f}" x2="{:.1f}" y2="{:.1f}" stroke="#e4e4e4"/>)", v, width, v);
+    s << fmt::format(R"(<text x="4" y="{:.1f}" class="tick">{} m</text>)", v - 3, Number(floor ? z : -z));
+  }
+  if (floor) {
+    const Eigen::Vector2d a = px({-extent.x() / 2, -extent.y() / 2}), b = px({extent.x() / 2, extent.y() / 2});
+    s << fmt::format(R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{:.1f}" fill="#bbb" stroke="#555"><title>the board on the floor (world origin at its centre)</title></rect>)",
+                     a.x(), a.y(), b.x() - a.x(), b.y() - a.y());
+    // The board's printed top edge (board +y = world -Z) is the edge at the smaller Z.
+    s << fmt::format(R"(<line x1="{:.1f}" y1="{:.1f}" x2="{:.1f}" y2="{:.1f}" stroke="#000" stroke-width="3"/>)", a.x(), a.y(),
+                     b.x(), a.y());
+    s << fmt::format(R"(<text x="{:.1f}" y="{:.1f}" class="tick" text-anchor="middle">board top edge</text>)",
+                     (a.x() + b.x()) / 2, a.y() - 4);
+    const Eigen::Vector2d o = px({0, 0});
+    s << fmt::format(R"(<line x1="{0:.1f}" y1="{1:.1f}" x2="{2:.1f}" y2="{1:.1f}" stroke="{3}" stroke-width="2"/>)"
+                     R"(<text x="{2:.1f}" y="{4:.1f}" class="axis" fill="{3}">+X</text>)",
+                     o.x(), o.y(), o.x() + 40, kBad, o.y() - 3);
+    s << fmt::format(R"(<line x1="{0:.1f}" y1="{1:.1f}" x2="{0:.1f}" y2="{2:.1f}" stroke="#2a6fdb" stroke-width="2"/>)"
+                     R"(<text x="{3:.1f}" y="{2:.1f}" class="axis" fill="#2a6fdb">+Z</text>)",
+                     o.x(), o.y(), o.y() + 40, o.x() + 3);
+  }
+  for (const calib::RigCamera& c : report.rig.rig.cameras) {
+    const Eigen::Matrix3d R = c.T_world_cam.linear();
+    const Eigen::Vector2d centre = to_plane(c.T_world_cam.translation());
+    const double half = c.camera.width / 2.0 / c.camera.fx();  // tan of half the horizontal field of view
+    std::vector<Eigen::Vector2d> ends;
+    for (double side : {-half, half}) {
+      Eigen::Vector2d d = to_plane(R * Eigen::Vector3d(side, 0, 1));
+      if (d.norm() < 1e-9) d = Eigen::Vector2d(0, 0);  // looking straight down: no wedge
+      else d.normalize();
+      ends.push_back(px(centre + ray * d));
+    }
+    const Eigen::Vector2d p = px(centre);
+    Eigen::Vector2d axis = to_plane(R.col(2));
+    if (axis.norm() > 1e-9) {
+      axis = px(centre + ray * axis.normalized());
+      s << fmt::format(R"(<line x1="{:.1f}" y1="{:.1f}" x2="{:.1f}" y2="{:.1f}" stroke="#2a6fdb" stroke-dasharray="4,3"/>)", p.x(),
+                       p.y(), axis.x(), axis.y());
+    }
+    s << fmt::format(R"(<polygon points="{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}" fill="#2a6fdb" fill-opacity="0.08" stroke="#2a6fdb" stroke-opacity="0.5"/>)",
+                     p.x(), p.y(), ends[0].x(), ends[0].y(), ends[1].x(), ends[1].y());
+    const Eigen::Vector3d t = c.T_world_cam.translation();
+    s << fmt::format(R"(<circle cx="{:.1f}" cy="{:.1f}" r="5" fill="#2a6fdb"><title>{} at ({:.3f}, {:.3f}, {:.3f}) m</title></circle>)",
+                     p.x(), p.y(), Escape(c.camera.name), t.x(), t.y(), t.z());
+    s << fmt::format(R"(<text x="{:.1f}" y="{:.1f}" class="label">{}{}</text>)", p.x() + 8, p.y() - 6, Escape(c.camera.name),
+                     floor ? fmt::format(" (height {:.2f} m)", t.y()) : "");
+  }
+  s << "</svg>";
+  return s.str();
+}
+
+std::string Section(const CalibrationReport& report, size_t c, const std::string& coverage_png) {
+  const calib::IntrinsicsResult& r = *report.intrinsics[c];
+  const std::string& name = report.camera_names[c];
+  const calib::IntrinsicsOptions defaults;
+  const bool in_rig = RigStats(report.rig, name) != nullptr;
+  std::ostringstream s;
+  s << fmt::format("<section id=\"{0}\"><h2>Camera {0}</h2>", Escape(name));
+  s << fmt::format("<p class=\"figures\">{}x{} px, {}. <b>RMS {:.3f} px</b> over {} corners of {} views (of {} frames that show "
+                   "the board); {} corners rejected as outliers. Projection uncertainty at {:g} m: up to <b>{:.3f} px</b>.</p>",
+                   r.camera.width, r.camera.height, calib::CameraModelName(r.camera.model), r.rms_px, r.num_corners,
+                   r.used_views.size(), report.board_views[c], r.num_outliers, defaults.uncertainty_distance_m,
+                   r.max_projection_std_px);
+  if (!in_rig) s << "<p class=\"badbox\">This camera is not in the rig (see the warnings at the top).</p>";
+  if (r.advice.empty()) {
+    s << "<p class=\"goodbox\">No advice: the views cover the image, the errors are small and the parameters are well "
+         "determined.</p>";
+  } else {
+    s << "<div class=\"warnbox\"><b>Advice</b><ul>";
+    for (const std::string& a : r.advice) s << "<li>" << Escape(a) << "</li>";
+    s << "</ul></div>";
+  }
+  s << "<div class=\"row\"><figure><img src=\"" << Escape(coverage_png) << "\" alt=\"coverage map of " << Escape(name)
+    << "\"><figcaption>Coverage: every corner used (dot) and its error, magnified (line; green &lt; 2&times; RMS, orange &lt; "
+       "4&times;, red beyond; red crosses: outliers). Shaded cells: no corner seen there &mdash; move the board into "
+       "them.</figcaption></figure>";
+  s << "<div><h3>Intrinsics</h3>" << IntrinsicsTable(r)
+    << "<h3>Projection uncertainty</h3><p class=\"note\">How far (1&sigma;) a point 2 m away may land from where this "
+       "calibration projects it, at the image's corners, edges and centre. Good: below "
+    << Number(defaults.max_good_projection_std_px) << " px.</p>" << UncertaintyGrid(r) << "</div></div>";
+  s << "<div class=\"row\"><figure>" << ResidualHistogram(r)
+    << "<figcaption>Errors of the corners. Most should be below 2&times; the RMS; a long tail means bad "
+       "corners.</figcaption></figure>";
+  s << "<figure>" << ViewRmsChart(r)
+    << "<figcaption>RMS of each view used, in the order recorded (hover for the frame). A view far above the dashed line "
+       "had motion blur or a bent board.</figcaption></figure></div>";
+  s << "</section>";
+  return s.str();
+}
+
+std::string RigSection(const CalibrationReport& report) {
+  const calib::RigCalibrationResult& rig = report.rig;
+  std::ostringstream s;
+  s << "<section id=\"rig\"><h2>Rig</h2>";
+  const bool floor = report.world == "floor";
+  s << fmt::format("<p class=\"figures\">World: {}. {} instants with the board seen by several cameras{}, {} views, RMS "
+                   "<b>{:.3f} px</b>; the bundle adjustment {} after {} iterations.</p>",
+                   floor ? "the board on the floor (origin at its centre, +Y up, +X = the board's printed right, +Z "
+                           "towards its printed bottom edge)"
+                         : "camera " + Escape(report.world) + "'s frame",
+                   rig.num_instants, floor ? fmt::format(" or on the floor ({} on the floor)", rig.num_floor_instants) : "",
+                   rig.num_views, rig.rms_px,
+                   rig.converged ? "converged" : "<b class=\"bad\">did not converge</b>", rig.iterations);
+  s << "<div class=\"row\"><figure>" << TopView(report)
+    << "<figcaption>Seen from above: each camera's position, its horizontal field of view and (dashed) where it looks. "
+    << (floor ? "+X right, +Z down the page." : "The world camera's x right, its z (where it looks) up the page.")
+    << "</figcaption></figure><div>";
+  s << "<table><tr><th>camera</th><th>views</th><th>RMS (px)</th><th>position std x / y / z (mm)</th><th>rotation std x / y / "
+       "z (deg)</th></tr>";
+  for (const calib::RigCameraStatistics& c : rig.cameras) {
+    std::string pos = "&ndash;", rot = "&ndash;";
+    if (c.position_std_m) pos = fmt::format("{:.2f} / {:.2f} / {:.2f}", 1e3 * c.position_std_m->x(), 1e3 * c.position_std_m->y(),
+                                            1e3 * c.position_std_m->z());
+    if (c.rotation_std_rad) rot = fmt::format("{:.3f} / {:.3f} / {:.3f}", kRadToDeg * c.rotation_std_rad->x(),
+                                              kRadToDeg * c.rotation_std_rad->y(), kRadToDeg * c.rotation_std_rad->z());
+    s << fmt::format("<tr><td>{}</td><td>{}</td><td>{:.3f}</td><td>{}</td><td>{}</td></tr>", Escape(c.name), c.num_views, c.rms_px,
+                     pos, rot);
+  }
+  for (size_t i = 0; i < rig.excluded_cameras.size(); ++i)
+    s << fmt::format("<tr class=\"badrow\"><td>{}</td><td colspan=\"4\">not in the rig: {}</td></tr>",
+                     Escape(rig.excluded_cameras[i]), Escape(rig.excluded_reasons[i]));
+  s << "</table><p class=\"note\">Standard deviations from the bundle adjustment's covariance (variance factor "
+    << fmt::format("{:.2f}", rig.variance_factor)
+    << ": about 1 when the detector's corner covariances are right). The world camera's are 0 by definition. "
+    << "They hold the intrinsics as calibrated above (unless --refine-intrinsics), whose own uncertainty adds to "
+       "them.</p>"
+    << "</div></div></section>";
+  return s.str();
+}
+
+const char* const kStyle = R"(
+body { font-family: system-ui, sans-serif; margin: 24px auto; max-width: 1280px; color: #222; }
+h1 { font-size: 1.5em; } h2 { border-bottom: 2px solid #ccc; padding-bottom: 4px; margin-top: 36px; }
+h3 { margin: 10px 0 6px; font-size: 1.05em; }
+table { border-collapse: collapse; margin: 6px 0 12px; } td, th { border: 1px solid #ccc; padding: 3px 8px; text-align: right; }
+th { background: #f2f2f2; } td:first-child { text-align: left; }
+table.grid td { width: 80px; height: 28px; text-align: center; }
+.good { background: #e4f4e4; } .warn { background: #fdebd0; } .bad { color: #d33a2c; } .badrow td { color: #d33a2c; }
+.goodbox, .warnbox, .badbox { padding: 8px 12px; border-radius: 4px; margin: 8px 0; }
+.goodbox { background: #e4f4e4; } .warnbox { background: #fdebd0; } .badbox { background: #f8d7d3; }
+.warnbox ul, .badbox ul { margin: 4px 0; }
+.row { display: flex; flex-wrap: wrap; gap: 24px; align-items: flex-start; }
+figure { margin: 0; } figcaption { font-size: 0.85em; color: #555; max-width: 640px; }
+img { max-width: 640px; border: 1px solid #ccc; }
+.note { font-size: 0.85em; color: #555; max-width: 520px; }
+svg text.tick { font-size: 11px; fill: #555; } svg text.axis { font-size: 12px; fill: #333; }
+svg text.label { font-size: 13px; fill: #1b4fa0; font-weight: 600; }
+svg.topview { border: 1px solid #ccc; background: #fcfcfc; }
+)";
+
+}  // namespace
+
+void WriteCalibrationReport(const CalibrationReport& report, const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create the report folder " + dir + ": " + ec.message());
+  std::ostringstream html;
+  html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>hanimcap calibration: "
+       << Escape(report.session) << "</title><style>" << kStyle << "</style></head><body>\n";
+  html << "<h1>Calibration of " << Escape(report.session) << "</h1>";
+  const calib::Board& b = report.board;
+  html << fmt::format("<p>Board {}: {} x {} tags ({}), {:g} mm black squares. Rig written to <code>{}</code>.</p>",
+                      Escape(report.board_file), b.cols, b.rows, Escape(b.family), 1e3 * b.tag_size, Escape(report.rig_file));
+  if (!report.warnings.empty()) {
+    html << "<div class=\"badbox\"><b>WARNING</b><ul>";
+    for (const std::string& w : report.warnings) html << "<li>" << Escape(w) << "</li>";
+    html << "</ul></div>";
+  }
+  html << "<table><tr><th>camera</th><th>RMS (px)</th><th>views used</th><th>projection std (px)</th><th>in the "
+          "rig</th><th>advice</th></tr>";
+  for (size_t c = 0; c < report.camera_names.size(); ++c) {
+    const std::string& name = report.camera_names[c];
+    const bool in_rig = RigStats(report.rig, name) != nullptr;
+    if (!report.intrinsics[c]) {
+      html << fmt::format("<tr class=\"badrow\"><td>{}</td><td colspan=\"5\">not calibrated</td></tr>", Escape(name));
+      continue;
+    }
+    const calib::IntrinsicsResult& r = *report.intrinsics[c];
+    html << fmt::format(
+        "<tr><td><a href=\"#{0}\">{0}</a></td><td>{1:.3f}</td><td>{2}</td><td>{3:.3f}</td><td class=\"{4}\">{5}</td><td "
+        "class=\"{6}\">{7}</td></tr>",
+        Escape(name), r.rms_px, r.used_views.size(), r.max_projection_std_px, in_rig ? "good" : "warn", in_rig ? "yes" : "NO",
+        r.advice.empty() ? "good" : "warn", r.advice.empty() ? "none" : fmt::format("{} item{}", r.advice.size(), r.advice.size() == 1 ? "" : "s"));
+  }
+  html << "</table>\n";
+  for (size_t c = 0; c < report.camera_names.size(); ++c) {
+    if (!report.intrinsics[c]) continue;
+    const std::string png = report.camera_names[c] + "_coverage.png";
+    const calib::IntrinsicsResult& r = *report.intrinsics[c];
+    calib::WriteCoverageMap(r, r.camera.width, r.camera.height, (std::filesystem::path(dir) / png).string());
+    html << Section(report, c, png) << "\n";
+  }
+  html << RigSection(report) << "\n</body></html>\n";
+  util::WriteTextFileAtomically((std::filesystem::path(dir) / "index.html").string(), html.str());
+}
+
+}  // namespace hanimcap
