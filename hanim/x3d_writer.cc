@@ -9,6 +9,7 @@
 #include "hanim/rotation.h"
 #include "hanim/scene_geometry.h"
 #include "hanim/scene_writer.h"
+#include "util/xml.h"
 
 namespace hanim {
 namespace {
@@ -22,22 +23,6 @@ const EulerOrder kMotionOrder{{2, 0, 1}};
 
 using X3dScene = scene::WriterState;
 using scene::Pad;
-
-// Escapes text for a single- or double-quoted attribute value.
-std::string Xml(std::string_view s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '\'': out += "&apos;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 void WriteAppearance(X3dScene& s, scene::Finish finish, int depth) {
   const std::string def = DefName(s.options, scene::FinishName(finish));
@@ -72,7 +57,7 @@ void WritePrimitive(X3dScene& s, const scene::Primitive& p, int depth) {
 
 void WriteSite(X3dScene& s, int site, int depth) {
   const std::string& name = s.body.skeleton().sites()[site].name2;
-  s.out << Pad(depth) << "<HAnimSite DEF='" << DefName(s.options, name) << "' name='" << Xml(name)
+  s.out << Pad(depth) << "<HAnimSite DEF='" << DefName(s.options, name) << "' name='" << util::EscapeXml(name)
         << "' translation='" << Exact(s.body.site(site)) << "'";
   if (!s.options.site_markers) {
     s.out << "/>\n";
@@ -86,7 +71,7 @@ void WriteSite(X3dScene& s, int site, int depth) {
 void WriteSegment(X3dScene& s, int joint, int depth) {
   const Skeleton& skeleton = s.body.skeleton();
   const std::string& name = skeleton.joints()[joint].segment2;
-  s.out << Pad(depth) << "<HAnimSegment DEF='" << DefName(s.options, name) << "' name='" << Xml(name) << "'";
+  s.out << Pad(depth) << "<HAnimSegment DEF='" << DefName(s.options, name) << "' name='" << util::EscapeXml(name) << "'";
   if (!s.options.segment_geometry && skeleton.SitesOf(joint).empty()) {
     s.out << "/>\n";
     return;
@@ -102,7 +87,7 @@ void WriteSegment(X3dScene& s, int joint, int depth) {
 void WriteJoint(X3dScene& s, int j, int depth) {
   const Skeleton& skeleton = s.body.skeleton();
   const Joint& joint = skeleton.joints()[j];
-  s.out << Pad(depth) << "<HAnimJoint DEF='" << DefName(s.options, joint.name2) << "' name='" << Xml(joint.name2)
+  s.out << Pad(depth) << "<HAnimJoint DEF='" << DefName(s.options, joint.name2) << "' name='" << util::EscapeXml(joint.name2)
         << "' center='" << Exact(s.body.center(j)) << "'";
   if (!scene::IsIdentity(s.still.rotations[j])) s.out << " rotation='" << scene::AxisAngle(s.still.rotations[j]) << "'";
   if (joint.parent < 0) {
@@ -172,7 +157,7 @@ void WriteHumanoid(X3dScene& s, int depth) {
   const std::string name = scene::SafeName(s.options.humanoid_name);
   s.out << Pad(depth) << "<HAnimHumanoid DEF='" << name << "' name='" << name
         << "' version='2.0' skeletalConfiguration='BASIC' loa='" << skeleton.loa() << "' info='"
-        << Xml(scene::MfString(scene::HumanoidInfo(s.body, s.options))) << "'"
+        << util::EscapeXml(scene::MfString(scene::HumanoidInfo(s.body, s.options))) << "'"
         << (motion_node ? " motionsEnabled='false'" : "") << ">\n";
   WriteJoint(s, 0, depth + 1);
   WriteUseLists(s, depth + 1);
@@ -226,7 +211,7 @@ void WriteX3d(std::ostream& out, const Body& body, const Motion* motion, const S
       << " xsd:noNamespaceSchemaLocation='https://www.web3d.org/specifications/x3d-4.0.xsd'>\n"
       << "  <head>\n"
       << "    <component name='HAnim' level='" << (motion_node ? 2 : 1) << "'/>\n"
-      << "    <meta name='title' content='" << Xml(options.humanoid_name) << "'/>\n"
+      << "    <meta name='title' content='" << util::EscapeXml(options.humanoid_name) << "'/>\n"
       << "    <meta name='generator' content='hanimcap'/>\n"
       << "  </head>\n"
       << "  <Scene>\n"

@@ -70,18 +70,8 @@ CameraScene MakeBoardScene(const BoardPrint& print, const Eigen::Isometry3d& T_w
   const Eigen::Matrix3d R = T_cam_board.rotation();
   scene.to_light_cam = camera.T_world_cam.rotation().transpose() * lighting.to_light;
   for (size_t i = 0; i < print.patterns.size(); ++i) {
-    TagView v;
-    v.tag = static_cast<int>(i);
-    v.pattern = &print.patterns[i];
-    v.half_size = print.board.tag_size / 2;
-    v.origin = T_cam_board * print.tag_centres[i];
-    v.ex = R.col(0);
-    v.ey = R.col(1);
-    v.ez = R.col(2);
-    v.box = NormBox::Empty();
-    const double h = v.pattern->half_extent;
-    for (int k = 0; k < 4; ++k) AddPoint(&v.box, v.origin + (k & 1 ? h : -h) * v.ex + (k & 2 ? h : -h) * v.ey);
-    scene.tags.push_back(v);
+    scene.tags.push_back(MakeTagView(static_cast<int>(i), print.patterns[i], print.board.tag_size / 2,
+                                     T_cam_board * print.tag_centres[i], R));
   }
   const Eigen::Vector2d mid = 0.5 * (print.card_min + print.card_max), half = 0.5 * (print.card_max - print.card_min);
   Eigen::Isometry3d T_world_card = T_world_board;

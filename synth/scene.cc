@@ -5,32 +5,42 @@
 namespace synth {
 namespace {
 
-NormBox ConeBox(const SolidView& s) {
+NormBox BoxOf(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   NormBox box = NormBox::Empty();
-  const Eigen::Vector3d lo = (s.a.array() - s.ra).min(s.b.array() - s.rb);
-  const Eigen::Vector3d hi = (s.a.array() + s.ra).max(s.b.array() + s.rb);
   for (int k = 0; k < 8; ++k) AddPoint(&box, Eigen::Vector3d(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z()));
   return box;
+}
+
+NormBox ConeBox(const SolidView& s) {
+  return BoxOf((s.a.array() - s.ra).min(s.b.array() - s.rb), (s.a.array() + s.ra).max(s.b.array() + s.rb));
 }
 
 NormBox EllipsoidBox(const SolidView& s) {
-  NormBox box = NormBox::Empty();
   // Half extents of the ellipsoid's axis-aligned bounding box.
   const Eigen::Vector3d half = (s.axes * s.radii.asDiagonal()).rowwise().norm();
-  const Eigen::Vector3d lo = s.center - half, hi = s.center + half;
-  for (int k = 0; k < 8; ++k) AddPoint(&box, Eigen::Vector3d(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z()));
-  return box;
+  return BoxOf(s.center - half, s.center + half);
+}
+
+// Where the ray from the camera centre along `d` meets the plane of a tag or card (origin, axes ex
+// ey in it, normal ez): the distance t, the point's plane coordinates and the ray's cosine with
+// the normal (negative: the front is hit); kMiss when the plane is edge-on or behind the camera.
+template <typename Flat>
+double IntersectFlat(const Flat& v, const Eigen::Vector3d& d, double* x, double* y, double* denom) {
+  *denom = v.ez.dot(d);
+  if (std::abs(*denom) < 1e-12) return kMiss;
+  const double t = v.ez.dot(v.origin) / *denom;
+  if (!(t > 0)) return kMiss;
+  const Eigen::Vector3d q = t * d - v.origin;
+  *x = v.ex.dot(q);
+  *y = v.ey.dot(q);
+  return t;
 }
 
 double IntersectTag(const TagView& v, const Eigen::Vector3d& d, Hit* hit) {
-  const double denom = v.ez.dot(d);
-  if (std::abs(denom) < 1e-12) return kMiss;
-  const double t = v.ez.dot(v.origin) / denom;
-  if (!(t > 0)) return kMiss;
-  const Eigen::Vector3d q = t * d - v.origin;
-  const double x = v.ex.dot(q), y = v.ey.dot(q);
+  double x, y, denom;
+  const double t = IntersectFlat(v, d, &x, &y, &denom);
   const double h = v.pattern->half_extent;
-  if (std::abs(x) > h || std::abs(y) > h) return kMiss;
+  if (t == kMiss || std::abs(x) > h || std::abs(y) > h) return kMiss;
   if (hit) {
     int column, row;
     v.pattern->CellAt(x, y, &column, &row);
@@ -42,12 +52,9 @@ double IntersectTag(const TagView& v, const Eigen::Vector3d& d, Hit* hit) {
 }
 
 double IntersectCard(const CardView& v, const Eigen::Vector3d& d, Hit* hit) {
-  const double denom = v.ez.dot(d);
-  if (std::abs(denom) < 1e-12) return kMiss;
-  const double t = v.ez.dot(v.origin) / denom;
-  if (!(t > 0)) return kMiss;
-  const Eigen::Vector3d q = t * d - v.origin;
-  if (std::abs(v.ex.dot(q)) > v.half_x || std::abs(v.ey.dot(q)) > v.half_y) return kMiss;
+  double x, y, denom;
+  const double t = IntersectFlat(v, d, &x, &y, &denom);
+  if (t == kMiss || std::abs(x) > v.half_x || std::abs(y) > v.half_y) return kMiss;
   if (hit) {
     hit->region = 0;
     hit->white = true;
@@ -99,20 +106,26 @@ CameraScene MakeCameraScene(const Figure& figure, const std::vector<hanim::Rigid
     const hanim::PlacedTag& tag = figure.tags[i];
     const hanim::Rigid T_world_tag = world[tag.joint] * tag.T_rest_tag;
     const Eigen::Matrix3d R = R_cam_world * T_world_tag.rotation.toRotationMatrix();
-    TagView v;
-    v.tag = static_cast<int>(i);
-    v.pattern = &figure.patterns[i];
-    v.half_size = tag.size / 2;
-    v.origin = T_cam_world * T_world_tag.translation;
-    v.ex = R.col(0);
-    v.ey = R.col(1);
-    v.ez = R.col(2);
-    v.box = NormBox::Empty();
-    const double h = v.pattern->half_extent;
-    for (int k = 0; k < 4; ++k) AddPoint(&v.box, v.origin + (k & 1 ? h : -h) * v.ex + (k & 2 ? h : -h) * v.ey);
-    scene.tags.push_back(v);
+    scene.tags.push_back(
+        MakeTagView(static_cast<int>(i), figure.patterns[i], tag.size / 2, T_cam_world * T_world_tag.translation, R));
   }
   return scene;
+}
+
+TagView MakeTagView(int tag, const TagPattern& pattern, double half_size, const Eigen::Vector3d& origin,
+                    const Eigen::Matrix3d& R) {
+  TagView v;
+  v.tag = tag;
+  v.pattern = &pattern;
+  v.half_size = half_size;
+  v.origin = origin;
+  v.ex = R.col(0);
+  v.ey = R.col(1);
+  v.ez = R.col(2);
+  v.box = NormBox::Empty();
+  const double h = pattern.half_extent;
+  for (int k = 0; k < 4; ++k) AddPoint(&v.box, v.origin + (k & 1 ? h : -h) * v.ex + (k & 2 ? h : -h) * v.ey);
+  return v;
 }
 
 CardView MakeCardView(const Eigen::Isometry3d& T_world_card, double half_x, double half_y, const calib::RigCamera& camera) {

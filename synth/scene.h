@@ -70,6 +70,11 @@ struct CameraScene {
 CameraScene MakeCameraScene(const Figure& figure, const std::vector<hanim::Rigid>& world, const calib::RigCamera& camera,
                             const Lighting& lighting, const TagMaterials& materials = {});
 
+// Tag `tag` printed with `pattern`, its frame at `origin` with axes `R` (columns x, y, z) in the
+// camera frame.
+TagView MakeTagView(int tag, const TagPattern& pattern, double half_size, const Eigen::Vector3d& origin,
+                    const Eigen::Matrix3d& R);
+
 // The card of the given size (centred on the origin of the card frame) seen from `camera`.
 CardView MakeCardView(const Eigen::Isometry3d& T_world_card, double half_x, double half_y, const calib::RigCamera& camera);
 

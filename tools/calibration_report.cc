@@ -10,6 +10,7 @@
 
 #include "calib/camera.h"
 #include "util/text_file.h"
+#include "util/xml.h"
 
 namespace hanimcap {
 namespace {
@@ -20,20 +21,6 @@ constexpr double kRadToDeg = 180 / 3.14159265358979323846;
 const char* const kGood = "#3a9d4a";
 const char* const kWarn = "#e08a00";
 const char* const kBad = "#d33a2c";
-
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 // A tick step of 1, 2 or 5 times a power of ten giving about `ticks` ticks up to `max`.
 double NiceStep(double max, int ticks) {
@@ -77,23 +64,23 @@ std::string BarChart(const std::vector<Bar>& bars, const std::vector<std::pair<i
   for (size_t i = 0; i < bars.size(); ++i) {
     const double x = left + i * bar_w, y = y_of(bars[i].value);
     s << fmt::format(R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{:.1f}" fill="{}"><title>{}</title></rect>)",
-                     x + 0.1 * bar_w, y, std::max(0.8 * bar_w, 1.0), top + plot_h - y, bars[i].colour, Escape(bars[i].tooltip));
+                     x + 0.1 * bar_w, y, std::max(0.8 * bar_w, 1.0), top + plot_h - y, bars[i].colour, util::EscapeXml(bars[i].tooltip));
   }
   for (const auto& [i, label] : x_labels)
     s << fmt::format(R"(<text x="{:.1f}" y="{}" text-anchor="middle" class="tick">{}</text>)",
                      left + (i + (labels_at_left_edges ? 0 : 0.5)) * bar_w,
-                     top + plot_h + 14, Escape(label));
+                     top + plot_h + 14, util::EscapeXml(label));
   if (reference > 0) {
     s << fmt::format(R"(<line x1="{}" y1="{:.1f}" x2="{}" y2="{:.1f}" stroke="#333" stroke-dasharray="5,3"/>)", left,
                      y_of(reference), w - right, y_of(reference));
     s << fmt::format(R"(<text x="{}" y="{}" text-anchor="end" class="tick">- - - {}</text>)", w - right, top - 6,
-                     Escape(reference_label));
+                     util::EscapeXml(reference_label));
   }
   s << fmt::format(R"(<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="#333"/>)", left, top + plot_h, w - right, top + plot_h);
   s << fmt::format(R"(<text x="{}" y="{}" text-anchor="middle" class="axis">{}</text>)", left + plot_w / 2, h - 4,
-                   Escape(x_title));
+                   util::EscapeXml(x_title));
   s << fmt::format(R"~(<text x="12" y="{}" text-anchor="middle" class="axis" transform="rotate(-90 12 {})">{}</text>)~",
-                   top + plot_h / 2, top + plot_h / 2, Escape(y_title));
+                   top + plot_h / 2, top + plot_h / 2, util::EscapeXml(y_title));
   s << "</svg>";
   return s.str();
 }
@@ -271,8 +258,8 @@ std::string TopView(const CalibrationReport& report) {
                      p.x(), p.y(), ends[0].x(), ends[0].y(), ends[1].x(), ends[1].y());
     const Eigen::Vector3d t = c.T_world_cam.translation();
     s << fmt::format(R"(<circle cx="{:.1f}" cy="{:.1f}" r="5" fill="#2a6fdb"><title>{} at ({:.3f}, {:.3f}, {:.3f}) m</title></circle>)",
-                     p.x(), p.y(), Escape(c.camera.name), t.x(), t.y(), t.z());
-    s << fmt::format(R"(<text x="{:.1f}" y="{:.1f}" class="label">{}{}</text>)", p.x() + 8, p.y() - 6, Escape(c.camera.name),
+                     p.x(), p.y(), util::EscapeXml(c.camera.name), t.x(), t.y(), t.z());
+    s << fmt::format(R"(<text x="{:.1f}" y="{:.1f}" class="label">{}{}</text>)", p.x() + 8, p.y() - 6, util::EscapeXml(c.camera.name),
                      floor ? fmt::format(" (height {:.2f} m)", t.y()) : "");
   }
   s << "</svg>";
@@ -285,7 +272,7 @@ std::string Section(const CalibrationReport& report, size_t c, const std::string
   const calib::IntrinsicsOptions defaults;
   const bool in_rig = RigStats(report.rig, name) != nullptr;
   std::ostringstream s;
-  s << fmt::format("<section id=\"{0}\"><h2>Camera {0}</h2>", Escape(name));
+  s << fmt::format("<section id=\"{0}\"><h2>Camera {0}</h2>", util::EscapeXml(name));
   s << fmt::format("<p class=\"figures\">{}x{} px, {}. <b>RMS {:.3f} px</b> over {} corners of {} views (of {} frames that show "
                    "the board); {} corners rejected as outliers. Projection uncertainty at {:g} m: up to <b>{:.3f} px</b>.</p>",
                    r.camera.width, r.camera.height, calib::CameraModelName(r.camera.model), r.rms_px, r.num_corners,
@@ -297,10 +284,10 @@ std::string Section(const CalibrationReport& report, size_t c, const std::string
          "determined.</p>";
   } else {
     s << "<div class=\"warnbox\"><b>Advice</b><ul>";
-    for (const std::string& a : r.advice) s << "<li>" << Escape(a) << "</li>";
+    for (const std::string& a : r.advice) s << "<li>" << util::EscapeXml(a) << "</li>";
     s << "</ul></div>";
   }
-  s << "<div class=\"row\"><figure><img src=\"" << Escape(coverage_png) << "\" alt=\"coverage map of " << Escape(name)
+  s << "<div class=\"row\"><figure><img src=\"" << util::EscapeXml(coverage_png) << "\" alt=\"coverage map of " << util::EscapeXml(name)
     << "\"><figcaption>Coverage: every corner used (dot) and its error, magnified (line; green &lt; 2&times; RMS, orange &lt; "
        "4&times;, red beyond; red crosses: outliers). Shaded cells: no corner seen there &mdash; move the board into "
        "them.</figcaption></figure>";
@@ -327,7 +314,7 @@ std::string RigSection(const CalibrationReport& report) {
                    "<b>{:.3f} px</b>; the bundle adjustment {} after {} iterations.</p>",
                    floor ? "the board on the floor (origin at its centre, +Y up, +X = the board's printed right, +Z "
                            "towards its printed bottom edge)"
-                         : "camera " + Escape(report.world) + "'s frame",
+                         : "camera " + util::EscapeXml(report.world) + "'s frame",
                    rig.num_instants, floor ? fmt::format(" or on the floor ({} on the floor)", rig.num_floor_instants) : "",
                    rig.num_views, rig.rms_px,
                    rig.converged ? "converged" : "<b class=\"bad\">did not converge</b>", rig.iterations);
@@ -343,12 +330,12 @@ std::string RigSection(const CalibrationReport& report) {
                                             1e3 * c.position_std_m->z());
     if (c.rotation_std_rad) rot = fmt::format("{:.3f} / {:.3f} / {:.3f}", kRadToDeg * c.rotation_std_rad->x(),
                                               kRadToDeg * c.rotation_std_rad->y(), kRadToDeg * c.rotation_std_rad->z());
-    s << fmt::format("<tr><td>{}</td><td>{}</td><td>{:.3f}</td><td>{}</td><td>{}</td></tr>", Escape(c.name), c.num_views, c.rms_px,
+    s << fmt::format("<tr><td>{}</td><td>{}</td><td>{:.3f}</td><td>{}</td><td>{}</td></tr>", util::EscapeXml(c.name), c.num_views, c.rms_px,
                      pos, rot);
   }
   for (size_t i = 0; i < rig.excluded_cameras.size(); ++i)
     s << fmt::format("<tr class=\"badrow\"><td>{}</td><td colspan=\"4\">not in the rig: {}</td></tr>",
-                     Escape(rig.excluded_cameras[i]), Escape(rig.excluded_reasons[i]));
+                     util::EscapeXml(rig.excluded_cameras[i]), util::EscapeXml(rig.excluded_reasons[i]));
   s << "</table><p class=\"note\">Standard deviations from the bundle adjustment's covariance (variance factor "
     << fmt::format("{:.2f}", rig.variance_factor)
     << ": about 1 when the detector's corner covariances are right). The world camera's are 0 by definition. "
@@ -386,14 +373,14 @@ void WriteCalibrationReport(const CalibrationReport& report, const std::string& 
   if (ec) throw std::runtime_error("cannot create the report folder " + dir + ": " + ec.message());
   std::ostringstream html;
   html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>hanimcap calibration: "
-       << Escape(report.session) << "</title><style>" << kStyle << "</style></head><body>\n";
-  html << "<h1>Calibration of " << Escape(report.session) << "</h1>";
+       << util::EscapeXml(report.session) << "</title><style>" << kStyle << "</style></head><body>\n";
+  html << "<h1>Calibration of " << util::EscapeXml(report.session) << "</h1>";
   const calib::Board& b = report.board;
   html << fmt::format("<p>Board {}: {} x {} tags ({}), {:g} mm black squares. Rig written to <code>{}</code>.</p>",
-                      Escape(report.board_file), b.cols, b.rows, Escape(b.family), 1e3 * b.tag_size, Escape(report.rig_file));
+                      util::EscapeXml(report.board_file), b.cols, b.rows, util::EscapeXml(b.family), 1e3 * b.tag_size, util::EscapeXml(report.rig_file));
   if (!report.warnings.empty()) {
     html << "<div class=\"badbox\"><b>WARNING</b><ul>";
-    for (const std::string& w : report.warnings) html << "<li>" << Escape(w) << "</li>";
+    for (const std::string& w : report.warnings) html << "<li>" << util::EscapeXml(w) << "</li>";
     html << "</ul></div>";
   }
   html << "<table><tr><th>camera</th><th>RMS (px)</th><th>views used</th><th>projection std (px)</th><th>in the "
@@ -402,14 +389,14 @@ void WriteCalibrationReport(const CalibrationReport& report, const std::string& 
     const std::string& name = report.camera_names[c];
     const bool in_rig = RigStats(report.rig, name) != nullptr;
     if (!report.intrinsics[c]) {
-      html << fmt::format("<tr class=\"badrow\"><td>{}</td><td colspan=\"5\">not calibrated</td></tr>", Escape(name));
+      html << fmt::format("<tr class=\"badrow\"><td>{}</td><td colspan=\"5\">not calibrated</td></tr>", util::EscapeXml(name));
       continue;
     }
     const calib::IntrinsicsResult& r = *report.intrinsics[c];
     html << fmt::format(
         "<tr><td><a href=\"#{0}\">{0}</a></td><td>{1:.3f}</td><td>{2}</td><td>{3:.3f}</td><td class=\"{4}\">{5}</td><td "
         "class=\"{6}\">{7}</td></tr>",
-        Escape(name), r.rms_px, r.used_views.size(), r.max_projection_std_px, in_rig ? "good" : "warn", in_rig ? "yes" : "NO",
+        util::EscapeXml(name), r.rms_px, r.used_views.size(), r.max_projection_std_px, in_rig ? "good" : "warn", in_rig ? "yes" : "NO",
         r.advice.empty() ? "good" : "warn", r.advice.empty() ? "none" : fmt::format("{} item{}", r.advice.size(), r.advice.size() == 1 ? "" : "s"));
   }
   html << "</table>\n";

@@ -1,0 +1,13 @@
+// Text inside XML and HTML documents (X3D scenes, SVG plots, the HTML reports).
+#pragma once
+
+#include <string>
+#include <string_view>
+
+namespace util {
+
+// `s` with & < > ' " replaced by their entities: safe as element text and in either kind of quoted
+// attribute value.
+std::string EscapeXml(std::string_view s);
+
+}  // namespace util
