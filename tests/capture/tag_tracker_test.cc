@@ -4,6 +4,9 @@
 #include <cstdio>
 #include <set>
 #include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -99,39 +102,38 @@ TEST(TagTrackerTest, UndecodedFrameLeavesTheTracks) {
   EXPECT_THROW(tracker.Process(MakeFrame(2, f.gray)), std::invalid_argument);
 }
 
+// The same frames through a tracker searching every frame and one tracking (the defaults), both
+// printed.
+std::pair<TrackRun, TrackRun> FullAndTracked(const std::vector<tag_test::RenderedFrame>& frames, const std::string& what) {
+  TagTrackerOptions full_options;
+  full_options.tracking = false;
+  std::pair<TrackRun, TrackRun> runs{Track(frames, full_options), Track(frames, {})};
+  Print((what + ", full detection").c_str(), runs.first);
+  Print((what + ", tracked").c_str(), runs.second);
+  return runs;
+}
+
 // A walk at 30 fps: tracking finds what full-frame detection finds, as accurately, for less.
 // Measured: 259 of the 260 tags full detection finds (the synthetic walk's tags change velocity by
 // up to 8 px/frame, beyond the 3 px the refinement searches, so some need a region search); corner
 // RMS 0.044 px against 0.043; 11 of the 24 frames searched (every 4th, and when too few followed).
 TEST(TagTrackerTest, TrackedNearlyEqualsFullDetectionOnAWalk) {
-  const auto frames = RenderSequence(SmallCamera(), "walk", 24, 1);
-  TagTrackerOptions full_options;
-  full_options.tracking = false;
-  const TrackRun full = Track(frames, full_options);
-  const TrackRun tracked = Track(frames, {});
-  Print("walk, full detection", full);
-  Print("walk, tracked", tracked);
+  const auto [full, tracked] = FullAndTracked(RenderSequence(SmallCamera(), "walk", 24, 1), "walk");
   EXPECT_EQ(full.full_frames, 24);
   EXPECT_GE(full.score.visible, 24 * 6);
   EXPECT_GE(tracked.score.found, full.score.found - 2);
   EXPECT_EQ(tracked.score.wrong, 0);
   EXPECT_LT(tracked.score.Rms(), full.score.Rms() * 1.2);
   EXPECT_LE(tracked.full_frames, 24 / 2);
-  // Within one run (the machine's load changes between runs): measured 1.2-2.0 ms against 5.7-9.2.
+  // Within one run (the machine's load changes between runs): measured 0.97 ms against 4.08.
   EXPECT_LT(tracked.ms_tracked / tracked.tracked_frames, tracked.ms_full / tracked.full_frames / 2);
 }
 
 // Range of motion at 7.5 fps (every 4th frame): one joint at a time swings, so its tags jump
-// between frames. Measured: 156 of the 157 tags full detection finds, the same corner RMS
-// (0.049 px), 1.2 ms/frame against 5.5.
+// between frames. Measured: 159 of the 159 tags full detection finds, the same corner RMS
+// (0.049 px), 1.7 ms/frame against 3.4.
 TEST(TagTrackerTest, FastMotionRecovers) {
-  const auto frames = RenderSequence(SmallCamera(), "rom", 20, 4);
-  TagTrackerOptions full_options;
-  full_options.tracking = false;
-  const TrackRun full = Track(frames, full_options);
-  const TrackRun tracked = Track(frames, {});
-  Print("rom at 7.5 fps, full detection", full);
-  Print("rom at 7.5 fps, tracked", tracked);
+  const auto [full, tracked] = FullAndTracked(RenderSequence(SmallCamera(), "rom", 20, 4), "rom at 7.5 fps");
   EXPECT_GE(tracked.score.found, full.score.found - 2);
   EXPECT_EQ(tracked.score.wrong, 0);
   EXPECT_LT(tracked.score.Rms(), full.score.Rms() * 1.2);
