@@ -4,6 +4,7 @@
 # the boards (SVG, PDF, PNG); zlib gives the PNG's resolution chunk its CRC.
 add_library(hanimcap_calib
   camera.cc
+  camera_lens.cc
   rig.cc
   pose_yaml.cc
   rig_formats.cc

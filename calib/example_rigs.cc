@@ -96,10 +96,30 @@ Rig Trio640() {
   return rig;
 }
 
+// The bundled recordings' rig: a home or small-lab setup, three webcams on stands in an arc in
+// front of the subject, high enough to see the floor board and the feet. At 2.2 m the default
+// marker set's tags are 14-22 px, the whole body from the feet to a raised hand stays in view, and
+// neighbouring cameras are 50 degrees apart, so that they share views of a calibration board.
+Rig Front3() {
+  Rig rig;
+  rig.created_by = kCreatedBy;
+  rig.description =
+      "Example: 3 cameras in an arc in front of the subject (at -50, 0 and +50 degrees about +Y from +Z), 2.2 m "
+      "from the centre, 2 m high, looking at (0, 1, 0); 1280x720, f about 820 px (the bundled recordings' "
+      "rig). World = H-Anim frame.";
+  const double r = 2.2, s = 0.766044443118978, c = 0.6427876096865394;  // sin, cos 50 deg
+  rig.cameras = {
+      MakeCamera("cam0", {-r * s, 2.0, r * c}, 821.4, 820.8, 641.9, 358.6, -0.048, 0.0096, 0.0003, -0.0002),
+      MakeCamera("cam1", {0, 2.0, r}, 819.2, 819.7, 638.5, 361.2, -0.05, 0.0101, -0.0002, 0.0003),
+      MakeCamera("cam2", {r * s, 2.0, r * c}, 822.1, 821.5, 640.6, 357.9, -0.047, 0.0093, 0.0002, 0.0001),
+  };
+  return rig;
+}
+
 }  // namespace
 
 const std::vector<std::string>& ExampleRigNames() {
-  static const std::vector<std::string> names = {"studio4", "desk2", "mono1", "trio640", "close4"};
+  static const std::vector<std::string> names = {"studio4", "desk2", "mono1", "trio640", "close4", "front3"};
   return names;
 }
 
@@ -109,8 +129,9 @@ Rig ExampleRig(std::string_view name) {
   if (name == "mono1") return Mono1();
   if (name == "trio640") return Trio640();
   if (name == "close4") return Close4();
+  if (name == "front3") return Front3();
   throw std::invalid_argument("no example rig '" + std::string(name) +
-                              "'; expected studio4, desk2, mono1, trio640 or close4");
+                              "'; expected studio4, desk2, mono1, trio640, close4 or front3");
 }
 
 }  // namespace calib

@@ -7,6 +7,7 @@
 //   mono1:   1 camera at (0, 1.2, 3) looking at (0, 1, 0)
 //   trio640: 3 cameras of 640x480 around the subject (the bundled recordings')
 //   close4:  4 cameras 2 m from the centre, 1.3 m high (the detection benchmark's: tags of 17-40 px)
+//   front3:  3 cameras in an arc in front of the subject, 2.2 m out, 2 m high (the bundled recordings')
 // All 1280x720 with mild radial-tangential distortion, each camera's intrinsics a little different
 // as real units are. studio4 and desk2 have f about 800 px rather than a C920's 900: at 900 px the
 // feet of a standing person leave the image from these positions.
@@ -20,7 +21,7 @@
 
 namespace calib {
 
-const std::vector<std::string>& ExampleRigNames();  // {"studio4", "desk2", "mono1", "trio640", "close4"}
+const std::vector<std::string>& ExampleRigNames();  // {"studio4", "desk2", "mono1", "trio640", "close4", "front3"}
 
 // Throws std::invalid_argument for a name not in ExampleRigNames().
 Rig ExampleRig(std::string_view name);

@@ -527,10 +527,12 @@ void BuildBundleAdjustment(Bundle& bundle, const RigCalibrationOptions& options,
     if (!options.refine_intrinsics) {
       problem.SetParameterBlockConstant(cb.camera.intrinsics.data());
       problem.SetParameterBlockConstant(cb.camera.distortion.data());
-    } else if (cb.camera.num_distortion() < 5) {
-      // The distortion block always has 5 entries; a model's unused ones stay zero.
+    } else if (cb.camera.num_distortion() < 5 || !options.fit_k3) {
+      // The distortion block always has 5 entries; a model's unused ones stay zero, and k3 stays
+      // as given (zero from a calibration without it) unless fit_k3.
       std::vector<int> unused_params;
       for (int k = cb.camera.num_distortion(); k < 5; ++k) unused_params.push_back(k);
+      if (cb.camera.num_distortion() == 5) unused_params.push_back(4);
       problem.SetManifold(cb.camera.distortion.data(), new ceres::SubsetManifold(5, unused_params));
     }
   }

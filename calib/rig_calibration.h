@@ -48,6 +48,8 @@ struct RigCalibrationOptions {
   // Also refine every camera's intrinsics and distortion (with many views from one camera). Off by
   // default: intrinsic calibration (calib/intrinsics.h) did that from more views of each camera.
   bool refine_intrinsics = false;
+  // With refine_intrinsics, the pinhole model's k3 too (IntrinsicsOptions::fit_k3); else it is held.
+  bool fit_k3 = false;
   // The Huber loss switches from quadratic to linear at this many standard deviations of a
   // corner's covariance (a 2-D residual block; 3 sigma keeps 99 % of honest corners quadratic).
   double huber_sigmas = 3.0;

@@ -30,6 +30,18 @@ bool InsideForBilinear(const cv::Mat& gray, const Vec2& p) {
   return p.x() >= 0 && p.y() >= 0 && p.x() < gray.cols - 1 && p.y() < gray.rows - 1;
 }
 
+// The Jacobian of one of a lens's maps at p, by central differences: the maps are smooth, and
+// steps of 0.1 px leave a truncation error far below the corners' noise.
+bool MapJacobian(const std::function<bool(const Vec2&, Vec2*)>& map, const Vec2& p, Mat2* jacobian) {
+  constexpr double kStep = 0.1;
+  for (int axis = 0; axis < 2; ++axis) {
+    Vec2 plus, minus;
+    if (!map(p + kStep * Vec2::Unit(axis), &plus) || !map(p - kStep * Vec2::Unit(axis), &minus)) return false;
+    jacobian->col(axis) = (plus - minus) / (2 * kStep);
+  }
+  return true;
+}
+
 // One side of the quad, from corner p0 to corner p1, with the normal pointing out of the tag.
 struct Side {
   Vec2 p0, p1, mid, along, normal;
@@ -96,9 +108,11 @@ bool CrossColumn(const double* values, int first, int count, double centre, doub
 
 // The side's edge from its crossings of the pixel columns (for a side closer to horizontal) or
 // rows between the ends, each searched within `half_width` px of the side's line (measured across
-// it), then a total least squares line through them. False when the side leaves the image or too
-// few crossings are found.
-bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double end, EdgeLine* line) {
+// it), then a total least squares line through them: in the image, or with a lens in its
+// undistorted pixels (the line, its covariance and its point are then in those; the rms stays in
+// image pixels). False when the side leaves the image or too few crossings are found.
+bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double end, const LensUndistortion* lens,
+             EdgeLine* line) {
   const bool columns = std::abs(side.along.x()) >= std::abs(side.along.y());
   const int a_axis = columns ? 0 : 1, b_axis = 1 - a_axis;  // along the side, across it
   const Vec2& n = side.normal;
@@ -137,6 +151,20 @@ bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double en
     steps.push_back(nb > 0 ? crossing.step : -crossing.step);
   }
   if (points.size() < 6) return false;
+  // The crossings' noise and the thresholds below are image pixels; the undistorted map stretches
+  // distances (at 60 degrees off an equidistant fisheye's axis 4x radially), by |J^T n| across a
+  // line of normal n, with J the map's Jacobian, nearly constant along one tag's side.
+  Mat2 to_undistorted = Mat2::Identity();
+  if (lens) {
+    Vec2 centre = Vec2::Zero();
+    for (const Vec2& p : points) centre += p;
+    if (!MapJacobian(lens->undistort, centre / static_cast<double>(points.size()), &to_undistorted)) return false;
+    for (Vec2& p : points) {
+      Vec2 undistorted;
+      if (!lens->undistort(p, &undistorted)) return false;
+      p = undistorted;
+    }
+  }
 
   // The polarity most crossings agree on; crossings of the other sign are some other edge.
   const int lighter_outside = static_cast<int>(std::count_if(steps.begin(), steps.end(), [](double s) { return s > 0; }));
@@ -148,7 +176,7 @@ bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double en
   use.resize(points.size());
   for (size_t j = 0; j < points.size(); ++j) use[j] = (steps[j] > 0) == light_outside;
   Vec2 mean, normal;
-  double sigma = 0;
+  double sigma = 0, scale = 1;  // scale: undistorted distance across the line per image pixel
   int used = 0;
   for (int round = 0; round < 2; ++round) {
     mean.setZero();
@@ -167,13 +195,14 @@ bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double en
     const double angle = 0.5 * std::atan2(2 * sxy, sxx - syy);  // of the line's direction
     normal = Vec2(-std::sin(angle), std::cos(angle));
     if (normal.dot(n) < 0) normal = -normal;
+    if (lens) scale = (to_undistorted.transpose() * normal).norm();
     double ss = 0;
     for (size_t j = 0; j < points.size(); ++j) {
       if (use[j]) ss += std::pow(normal.dot(points[j] - mean), 2);
     }
     sigma = std::sqrt(ss / std::max(1, used - 2));
     if (round == 0) {
-      const double limit = std::max(3 * sigma, 0.1);
+      const double limit = std::max(3 * sigma, 0.1 * scale);
       for (size_t j = 0; j < points.size(); ++j) use[j] = use[j] && std::abs(normal.dot(points[j] - mean)) <= limit;
     }
   }
@@ -197,13 +226,14 @@ bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double en
   const double rho = lag0 > 0 ? std::clamp(lag1 / lag0, 0.0, 0.8) : 0.0;
   // The floor: an edge that happens to cross every column at the same phase shows no scatter at
   // all, yet 8-bit levels and the rendering's sampling still leave ~0.01 px on each crossing.
-  const double variance = std::max(sigma * sigma, kMinCrossingSigma * kMinCrossingSigma) * (1 + rho) / (1 - rho);
+  const double noise_floor = kMinCrossingSigma * scale;
+  const double variance = std::max(sigma * sigma, noise_floor * noise_floor) * (1 + rho) / (1 - rho);
   line->point = mean;
   line->normal = normal;
   // About the centroid the angle and the offset are uncorrelated.
   line->cov << variance / spread, 0, 0, variance / used;
   line->contrast = contrast / used;
-  line->rms = sigma;
+  line->rms = sigma / scale;
   line->crossings = used;
   return true;
 }
@@ -333,15 +363,24 @@ CornerRefinement RefineTagCorners(const cv::Mat& gray, const std::array<Eigen::V
   std::array<EdgeLine, 4> lines;
   if (!CoarseLines(gray, sides, options, &lines)) return result;
 
+  // The coarse lines are the image's; FitEdge's are undistorted ones when there is a lens, and
+  // their corners are mapped back into the image.
+  const LensUndistortion* lens = options.lens ? &options.lens : nullptr;
   std::array<Vec2, 4> refined;
   std::array<Mat2, 4> cov;
-  const auto corners_from_lines = [&]() {
+  const auto corners_from_lines = [&](bool undistorted) {
     for (int k = 0; k < 4; ++k) {
       if (!Intersect(lines[(k + 3) % 4], lines[k], &refined[k], &cov[k])) return false;
+      if (undistorted) {
+        const Vec2 u = refined[k];
+        Mat2 jacobian;
+        if (!lens->distort(u, &refined[k]) || !MapJacobian(lens->distort, u, &jacobian)) return false;
+        cov[k] = jacobian * cov[k] * jacobian.transpose();
+      }
     }
     return true;
   };
-  if (!corners_from_lines()) return result;
+  if (!corners_from_lines(false)) return result;
 
   for (int pass = 0; pass < std::max(1, options.iterations); ++pass) {
     sides = MakeSides(refined);
@@ -359,9 +398,9 @@ CornerRefinement RefineTagCorners(const cv::Mat& gray, const std::array<Eigen::V
       const double half_width = std::clamp(cell - 1.0, 1.0, 1.5);
       const double end = std::max(options.end_margin * s.length, half_width + 1);
       if (s.length - 2 * end < 4) return result;
-      if (!FitEdge(gray, s, half_width, end, &lines[k])) return result;
+      if (!FitEdge(gray, s, half_width, end, lens, &lines[k])) return result;
     }
-    if (!corners_from_lines()) return result;
+    if (!corners_from_lines(lens != nullptr)) return result;
   }
 
   double rms_sq = 0, strongest = 0;

@@ -7,11 +7,26 @@
 #pragma once
 
 #include <array>
+#include <functional>
 
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
 
 namespace capture {
+
+// A lens, for the refinement only: the map from image pixels to the pixels of an ideal pinhole
+// camera (same focal length and principal point, no distortion), where the tag's straight edges
+// are straight again, and back. A lens bends them in the image; a straight line fitted to a bent
+// edge and intersected with its neighbour puts the corner outside the tag (on equidistant-fisheye
+// renders by up to ~0.1 px at 40-60 degrees off the axis). capture does not know calib's camera
+// models, so the caller wraps its own (e.g. calib::PixelToNormalized and calib::ProjectPoint).
+// Each returns false where it has no answer (outside the model's valid field).
+struct LensUndistortion {
+  std::function<bool(const Eigen::Vector2d& pixel, Eigen::Vector2d* undistorted)> undistort;
+  std::function<bool(const Eigen::Vector2d& undistorted, Eigen::Vector2d* pixel)> distort;
+
+  explicit operator bool() const { return undistort && distort; }
+};
 
 struct CornerRefineOptions {
   // How far from the initial side the edge is searched, across it, in pixels. apriltag's corners
@@ -38,6 +53,11 @@ struct CornerRefineOptions {
   // Edges whose crossings scatter about their line by more than this (RMS, px) are refused:
   // something (an arm, a specular spot) crosses the edge, so the line is not the tag's.
   double max_edge_rms_px = 0.2;
+  // Empty: edges are straight lines in the image. Set: the crossings are still found in the image,
+  // then the lines are fitted and intersected in the lens's undistorted pixels, and the corners
+  // mapped back (their covariance through the map's Jacobian, by central differences). Every
+  // threshold above stays in image pixels.
+  LensUndistortion lens;
 };
 
 struct CornerRefinement {

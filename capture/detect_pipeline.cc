@@ -115,7 +115,10 @@ void DetectFrames(int camera, const CameraInfo& info, const DetectPipelineOption
                   TagTrackerStats* stats) {
   try {
     GrayDecoder decoder;
-    TagTracker tracker(options.tracker);
+    TagTrackerOptions tracker_options = options.tracker;
+    if (size_t(camera) < options.lens.size() && options.lens[camera])
+      tracker_options.detector.refine.lens = options.lens[camera];
+    TagTracker tracker(tracker_options);
     while (std::optional<Frame> f = p.input[camera]->Pop()) {
       Result r;
       r.frame = std::move(*f);

@@ -13,6 +13,9 @@ namespace capture {
 
 struct DetectPipelineOptions {
   TagTrackerOptions tracker;
+  // Each camera's lens for the corner refinement (CornerRefineOptions::lens), in the session's
+  // camera order; a camera past the end or with an empty entry keeps tracker.detector.refine.lens.
+  std::vector<LensUndistortion> lens;
   int queue_depth = 8;  // frames waiting per camera; the reader blocks beyond it
   // Hand the decoded gray image to the callback (for overlays); off saves nothing but a move.
   bool keep_gray = false;

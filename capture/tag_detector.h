@@ -45,7 +45,9 @@ struct TagDetectorOptions {
   double max_angle_deg = 150;
   double max_opposite_side_ratio = 3;
   bool refine_corners = true;  // false: apriltag's corners, only shifted to OpenCV's convention
-  CornerRefineOptions refine;  // cells_across is taken from the family
+  // cells_across is taken from the family; a lens (one camera's: a detector serves one camera, and
+  // DetectPipelineOptions::lens sets it per camera) is used by the tracker's refinements too.
+  CornerRefineOptions refine;
 };
 
 // One apriltag detector and family: not thread-safe, so one per thread (apriltag 3.3 races when a

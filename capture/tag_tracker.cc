@@ -106,8 +106,16 @@ FrameDetections TagTracker::Process(const Frame& frame) {
                                                   : "the frame did not decode to a gray image";
     return out;
   }
+  // The schedule and the tracks' ages count the camera's frames, dropped ones too (a gap in seq):
+  // after a long gap, or in a session that keeps only some frames, nothing predicted is trusted.
+  const uint64_t gap = have_last_ ? frame.seq - last_seq_ : 1;
   have_last_ = true;
   last_seq_ = frame.seq;
+  std::erase_if(tracks_, [&](const auto& entry) {
+    const bool stale = frame.seq - entry.second.last_seq > static_cast<uint64_t>(options_.lost_after);
+    stats_.lost += stale;
+    return stale;
+  });
   const cv::Mat& gray = frame.gray;
   const TagDetectorOptions& det = detector_.options();
 
@@ -122,8 +130,8 @@ FrameDetections TagTracker::Process(const Frame& frame) {
     }
   };
   const bool global =
-      !options_.tracking || tracks_.empty() || frames_since_global_ + 1 >= options_.global_search_every;
-  bool full = global || frames_since_full_ + 1 >= options_.full_search_every;
+      !options_.tracking || tracks_.empty() || frames_since_global_ + gap >= static_cast<uint64_t>(options_.global_search_every);
+  bool full = global || frames_since_full_ + gap >= static_cast<uint64_t>(options_.full_search_every);
   // The subject's box before following moves the tracks: where this frame's tags can be.
   const cv::Rect search = global ? cv::Rect(0, 0, gray.cols, gray.rows) : SubjectBox(gray.size());
   if (!full) {
@@ -161,24 +169,15 @@ FrameDetections TagTracker::Process(const Frame& frame) {
       track.corners[k] = t.corners[k];
     }
     track.last_seq = frame.seq;
-    track.misses = 0;
   }
   for (int id : out.duplicate_ids) tracks_.erase(id);
-  for (auto it = tracks_.begin(); it != tracks_.end();) {
-    if (it->second.last_seq != frame.seq && ++it->second.misses >= options_.lost_after) {
-      it = tracks_.erase(it);
-      ++stats_.lost;
-    } else {
-      ++it;
-    }
-  }
   if (full) {
     frames_since_full_ = 0;
     last_full_count_ = out.tags.size();
   } else {
-    ++frames_since_full_;
+    frames_since_full_ += gap;
   }
-  frames_since_global_ = global ? 0 : frames_since_global_ + 1;
+  frames_since_global_ = global ? 0 : frames_since_global_ + gap;
   return out;
 }
 

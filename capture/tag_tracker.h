@@ -33,7 +33,7 @@ struct TagTrackerOptions {
   // Region searched around a tag whose prediction failed: the predicted quad's box grown by this
   // fraction of its size on each side, plus track_search_px.
   double region_growth = 1.0;
-  int lost_after = 6;  // a tag not found for this many frames is forgotten until a full search
+  int lost_after = 6;  // a tag not seen in this many frames after its last (seq, dropped ones too) is forgotten
   // A followed tag's code must read with at most this many wrong bits and this margin.
   int max_track_hamming = 1;
   double min_track_margin = 15;
@@ -66,7 +66,6 @@ class TagTracker {
     std::array<Eigen::Vector2d, 4> corners;   // last seen
     std::array<Eigen::Vector2d, 4> velocity;  // px per frame
     uint64_t last_seq = 0;
-    int misses = 0;
   };
 
   // Looks for the tag `id` of `track` in frame `seq` (prediction, then a region search), appending
@@ -80,8 +79,8 @@ class TagTracker {
   TagDetector detector_;
   std::map<int, Track> tracks_;  // by id
   TagTrackerStats stats_;
-  int frames_since_full_ = 0;
-  int frames_since_global_ = 0;
+  uint64_t frames_since_full_ = 0;  // frames of the camera (seq), dropped ones too
+  uint64_t frames_since_global_ = 0;
   size_t last_full_count_ = 0;
   bool have_last_ = false;
   uint64_t last_seq_ = 0;

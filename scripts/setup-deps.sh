@@ -7,6 +7,7 @@ PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config
   libopencv-dev libapriltag-dev libceres-dev libeigen3-dev
   libv4l-dev linux-libc-dev libturbojpeg0-dev libcairo2-dev zlib1g-dev
+  mrcal python3-mrcal
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev libfmt-dev
   libxml2-utils view3dscene

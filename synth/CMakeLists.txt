@@ -20,7 +20,8 @@ add_library(hanimcap_synth
   session_output.cc
   session_render.cc
   board_motion.cc
-  board_render.cc)
+  board_render.cc
+  chessboard_render.cc)
 target_include_directories(hanimcap_synth PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_synth
   PUBLIC hanimcap_hanim hanimcap_calib hanimcap_capture Eigen3::Eigen

@@ -176,22 +176,43 @@ std::vector<BoardKey> PairViews(const calib::Board& board, const calib::Rig& rig
   return keys;
 }
 
-// Face up on the floor (y = 0) where the most cameras see it; ties go to the spot nearest the
-// middle of the cameras.
+// The shortest side, px, of the board's corner tags as `camera` sees them: lying on the floor, the
+// board's far tags are the smallest and the most foreshortened.
+double SmallestCornerTagPx(const calib::Board& board, const calib::RigCamera& camera, const Eigen::Isometry3d& T_world_board) {
+  const int last = board.first_id + calib::NumTags(board) - 1;
+  double side = 1e18;
+  for (int id : {board.first_id, board.first_id + board.cols - 1, last - board.cols + 1, last}) {
+    std::array<Eigen::Vector2d, 4> uv;
+    const std::array<Eigen::Vector3d, 4> corners = calib::TagCorners(board, id);
+    for (int k = 0; k < 4; ++k) {
+      if (!calib::ProjectWorldPoint(camera, T_world_board * corners[k], &uv[k])) return 0;
+    }
+    for (int k = 0; k < 4; ++k) side = std::min(side, (uv[(k + 1) % 4] - uv[k]).norm());
+  }
+  return side;
+}
+
+// Face up on the floor (y = 0) where the most cameras see it with tags of floor_min_tag_px. Ties go
+// to the spot nearest the world origin, then to the heading a user is told to lay it at (board +x
+// = world +X, board +y = world -Z: calib/rig_calibration.h): on the origin that way, the floor's
+// world is the rig's.
 BoardKey FloorView(const calib::Board& board, const calib::Rig& rig, const BoardMotionOptions& o) {
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e18), hi = -lo, mid = Eigen::Vector3d::Zero();
+  double reach = 0;  // the search spans the cameras' positions and 2 m beyond
+  Eigen::Vector3d mid = Eigen::Vector3d::Zero();
   for (const calib::RigCamera& c : rig.cameras) {
-    lo = lo.cwiseMin(c.T_world_cam.translation());
-    hi = hi.cwiseMax(c.T_world_cam.translation());
-    mid += c.T_world_cam.translation() / static_cast<double>(rig.cameras.size());
+    const Eigen::Vector3d eye = c.T_world_cam.translation();
+    reach = std::max({reach, std::abs(eye.x()), std::abs(eye.z())});
+    mid += eye / static_cast<double>(rig.cameras.size());
   }
   const Eigen::Vector3d centre = BoardCentre(board);
   BoardKey best;
   best.purpose = BoardKey::Purpose::kFloor;
   double best_score = -1;
   constexpr double kStep = 0.1;
-  for (double x = lo.x() - 2; x <= hi.x() + 2 + 1e-9; x += kStep) {
-    for (double z = lo.z() - 2; z <= hi.z() + 2 + 1e-9; z += kStep) {
+  const int steps = static_cast<int>(std::ceil((reach + 2) / kStep));
+  for (int i = -steps; i <= steps; ++i) {
+    for (int j = -steps; j <= steps; ++j) {
+      const double x = i * kStep, z = j * kStep;
       for (int yaw_step = 0; yaw_step < 8; ++yaw_step) {
         const double yaw = yaw_step * kPi / 8;
         Eigen::Matrix3d R;  // board z up (+y), board x at `yaw` about it
@@ -203,9 +224,12 @@ BoardKey FloorView(const calib::Board& board, const calib::Rig& rig, const Board
         T.translation() = Eigen::Vector3d(x, 0, z) - R * centre;
         std::vector<int> seen;
         for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
-          if (BoardInView(board, rig.cameras[c], T, o.margin_px)) seen.push_back(c);
+          if (BoardInView(board, rig.cameras[c], T, o.margin_px) &&
+              SmallestCornerTagPx(board, rig.cameras[c], T) >= o.floor_min_tag_px) {
+            seen.push_back(c);
+          }
         }
-        const double score = static_cast<double>(seen.size()) - 1e-3 * std::hypot(x - mid.x(), z - mid.z());
+        const double score = static_cast<double>(seen.size()) - 1e-3 * std::hypot(x, z) - 1e-5 * yaw_step;
         if (!seen.empty() && score > best_score) {
           best_score = score;
           best.cameras = seen;
@@ -215,8 +239,9 @@ BoardKey FloorView(const calib::Board& board, const calib::Rig& rig, const Board
     }
   }
   if (best_score < 0) {
-    // No camera sees the floor: the board still ends on it, in the middle of the rig.
-    best.T_world_board.linear() << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+    // No camera sees the floor: the board still ends on it, face up in the middle of the rig
+    // (columns: board x = world +X, board y = world -Z, board z = world +Y).
+    best.T_world_board.linear() << 1, 0, 0, 0, 0, 1, 0, -1, 0;
     best.T_world_board.translation() = Eigen::Vector3d(mid.x(), 0, mid.z()) - best.T_world_board.linear() * centre;
   }
   return best;
@@ -253,6 +278,13 @@ double Ease(double s) { return s * s * s * (10 + s * (-15 + 6 * s)); }  // minim
 Eigen::Vector3d BoardCentre(const calib::Board& board) {
   const Eigen::Vector2d e = calib::BoardExtent(board);
   return {e.x() / 2, e.y() / 2, 0};
+}
+
+std::function<bool(int frame)> HeldFramesOnly(const BoardMotion& motion, double fps) {
+  return [motion, fps](int k) {
+    const int key = motion.KeyAt(k / fps);
+    return key >= 0 && motion.KeyAt((k + 1) / fps) != key;
+  };
 }
 
 bool BoardInView(const calib::Board& board, const calib::RigCamera& camera, const Eigen::Isometry3d& T_world_board,

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -32,6 +33,9 @@ struct BoardMotionOptions {
   double turn_speed_deg = 120;  // ...and turned, deg/s (peaks); a move takes the longer of both
   double min_move_seconds = 0.3;
   double floor_seconds = 1;  // lying still on the floor at the end
+  // Lying there, a camera counts as seeing it when its tags are at least this large (their shortest
+  // side, px): apriltag finds few smaller tags (docs/BENCHMARKS.md).
+  double floor_min_tag_px = 10;
   uint64_t seed = 1;         // tilts, rolls, distances
 };
 
@@ -58,6 +62,11 @@ struct BoardMotion {
 // Throws std::invalid_argument for a rig without cameras, a board without tags or options out of
 // range, and std::runtime_error naming the camera when it cannot be given any view.
 BoardMotion PlanBoardMotion(const calib::Board& board, const calib::Rig& rig, const BoardMotionOptions& options = {});
+
+// For TimingOptions::recorded: the last frame of each held pose at `fps`, as a recorder keeps when it
+// saves a frame each time the board comes to rest. The floor's is the session's last frame, so that
+// `calibrate --floor-seconds` (the last second) takes in the floor and nothing before it.
+std::function<bool(int frame)> HeldFramesOnly(const BoardMotion& motion, double fps);
 
 // Whether `camera` sees the whole printed grid (the tags' black squares and their white border) at
 // least `margin_px` inside its image, the printed face towards it at under 80 degrees.

@@ -1,5 +1,6 @@
 #include "synth/board_render.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -46,7 +47,7 @@ BoardPrint MakeBoardPrint(const calib::Board& board) {
   calib::CheckDecodable(board);
   const calib::BoardPage page = calib::LayOutBoard(board);
   BoardPrint print;
-  print.board = board;
+  print.square_size = board.tag_size;
   // The family's image alone: its white border is the tag's own, the card is the rest of the paper.
   TagPrintOptions no_margin;
   no_margin.margin_cells = 0;
@@ -70,7 +71,7 @@ CameraScene MakeBoardScene(const BoardPrint& print, const Eigen::Isometry3d& T_w
   const Eigen::Matrix3d R = T_cam_board.rotation();
   scene.to_light_cam = camera.T_world_cam.rotation().transpose() * lighting.to_light;
   for (size_t i = 0; i < print.patterns.size(); ++i) {
-    scene.tags.push_back(MakeTagView(static_cast<int>(i), print.patterns[i], print.board.tag_size / 2,
+    scene.tags.push_back(MakeTagView(static_cast<int>(i), print.patterns[i], print.square_size / 2,
                                      T_cam_board * print.tag_centres[i], R));
   }
   const Eigen::Vector2d mid = 0.5 * (print.card_min + print.card_max), half = 0.5 * (print.card_max - print.card_min);
@@ -84,8 +85,12 @@ std::vector<TagTruth> BoardTruth(const BoardPrint& print, const Eigen::Isometry3
                                  const calib::RigCamera& camera, const RayMap& map, const CameraScene& scene,
                                  const TruthOptions& options) {
   std::vector<TagTruth> out;
+  const double h = print.square_size / 2;
   for (int i = 0; i < static_cast<int>(print.patterns.size()); ++i) {
-    const std::array<Eigen::Vector3d, 4> corners = calib::TagCorners(print.board, print.board.first_id + i);
+    // calib::TagCorners' order: bottom-left, bottom-right, top-right, top-left as printed.
+    const Eigen::Vector3d& c = print.tag_centres[i];
+    const std::array<Eigen::Vector3d, 4> corners = {c + Eigen::Vector3d(-h, -h, 0), c + Eigen::Vector3d(h, -h, 0),
+                                                    c + Eigen::Vector3d(h, h, 0), c + Eigen::Vector3d(-h, h, 0)};
     TagTruth t;
     t.tag = i;
     bool in_front = true;
@@ -97,28 +102,27 @@ std::vector<TagTruth> BoardTruth(const BoardPrint& print, const Eigen::Isometry3
   return out;
 }
 
-SessionRenderSummary RenderBoardSession(const std::string& folder, const calib::Board& board, const calib::Rig& rig,
-                                        const BoardMotion& motion, const SessionRenderOptions& options) {
+SessionRenderSummary RenderPrintSession(const std::string& folder, const BoardPrint& print, const BoardSessionTruth& truth,
+                                        const calib::Rig& rig, const BoardMotion& motion,
+                                        const SessionRenderOptions& options) {
   SessionRenderOptions o = options;
   if (motion.keys.empty()) throw std::invalid_argument("the board motion has no poses");
   if (o.frames == 0 && o.fps > 0) o.frames = static_cast<int>(std::floor(motion.duration * o.fps + 1e-9)) + 1;
   CheckRenderOptions(o);
   CheckNewSession(folder);
   if (rig.cameras.empty()) throw std::invalid_argument("the rig has no cameras");
-  const BoardPrint print = MakeBoardPrint(board);
   const RoomViews views = MakeRoomViews(rig, o.seed, o.studio);
   const int num_cameras = static_cast<int>(rig.cameras.size());
   const std::vector<CameraTimeline> timelines = PlanFrames(num_cameras, o.frames, o.fps, o.timing, o.seed);
   const std::unique_ptr<capture::SessionWriter> writer = OpenRenderedSession(folder, rig, o, "");
 
   const fs::path dir(folder);
-  const fs::path truth = dir / "truth";
-  calib::WriteBoard(board, (dir / "board.yaml").string());
-  calib::WriteBoard(board, (truth / "board.yaml").string());
-  WriteRenderJson((truth / "render.json").string(), o, timelines, rig);
-  std::ofstream tags_out(truth / "tags.jsonl", std::ios::binary);
-  std::ofstream poses_out(truth / "board_poses.jsonl", std::ios::binary);
-  if (!tags_out || !poses_out) throw capture::SessionError("cannot write the truth files in " + truth.string());
+  const fs::path truth_dir = dir / "truth";
+  for (const auto& [path, text] : truth.files) WriteTextFile((dir / path).string(), text);
+  WriteRenderJson((truth_dir / "render.json").string(), o, timelines, rig);
+  std::ofstream lines_out(dir / truth.lines_path, std::ios::binary);
+  std::ofstream poses_out(truth_dir / "board_poses.jsonl", std::ios::binary);
+  if (!lines_out || !poses_out) throw capture::SessionError("cannot write the truth files in " + truth_dir.string());
 
   SessionRenderSummary summary;
   summary.frames = o.frames;
@@ -127,6 +131,8 @@ SessionRenderSummary RenderBoardSession(const std::string& folder, const calib::
   json floor_frames = json::array();
   int floor_key = -1;
   for (int k = 0; k < o.frames; ++k) {
+    // A frame that no camera records (TimingOptions::recorded) leaves no truth either.
+    if (std::all_of(timelines.begin(), timelines.end(), [k](const CameraTimeline& l) { return l.frames[k].dropped; })) continue;
     const int64_t t_ns = timelines[0].frames[k].t_true_ns;
     const double t = t_ns * 1e-9;
     const Eigen::Isometry3d T_world_board = motion.PoseAt(t);
@@ -150,11 +156,7 @@ SessionRenderSummary RenderBoardSession(const std::string& folder, const calib::
       const calib::RigCamera& camera = rig.cameras[c];
       const FrameTiming& ft = timelines[c].frames[k];
       const CameraScene scene = MakeBoardScene(print, T_world_board, camera, o.studio.lighting, o.studio.materials);
-      std::vector<TagLineEntry> tags;
-      for (const TagTruth& tt : BoardTruth(print, T_world_board, camera, views.rays[c], scene, o.studio.truth)) {
-        tags.push_back({board.family, board.first_id + tt.tag, tt.corners, tt.visibility});
-      }
-      tags_out << TagsLine(camera.camera.name, k, ft, tags) << "\n";
+      lines_out << truth.line(camera, k, ft, T_world_board, scene, views.rays[c]) << "\n";
       if (ft.dropped) {
         ++summary.images_dropped;
         continue;
@@ -170,7 +172,7 @@ SessionRenderSummary RenderBoardSession(const std::string& folder, const calib::
       summary.render_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       ++summary.images_written;
     }
-    tags_out.flush();
+    lines_out.flush();
     poses_out.flush();
     if (o.progress) o.progress(k + 1, o.frames);
   }
@@ -182,13 +184,31 @@ SessionRenderSummary RenderBoardSession(const std::string& folder, const calib::
     floor["T_world_board"] = Rows(fk.T_world_board);
     floor["cameras"] = cams;
   }
-  WriteTextFile((truth / "floor.json").string(), floor.dump(2) + "\n");
-  tags_out.close();
+  WriteTextFile((truth_dir / "floor.json").string(), floor.dump(2) + "\n");
+  lines_out.close();
   poses_out.close();
-  if (!tags_out || !poses_out) throw capture::SessionError("cannot write the truth files in " + truth.string());
+  if (!lines_out || !poses_out) throw capture::SessionError("cannot write the truth files in " + truth_dir.string());
   if (!writer->Close()) throw capture::SessionError(writer->error());
   if (summary.images_written > 0) summary.ms_per_image = 1e3 * summary.render_seconds / summary.images_written;
   return summary;
+}
+
+SessionRenderSummary RenderBoardSession(const std::string& folder, const calib::Board& board, const calib::Rig& rig,
+                                        const BoardMotion& motion, const SessionRenderOptions& options) {
+  const BoardPrint print = MakeBoardPrint(board);
+  BoardSessionTruth truth;
+  const std::string yaml = calib::BoardToYaml(board);
+  truth.files = {{"board.yaml", yaml}, {"truth/board.yaml", yaml}};
+  truth.lines_path = "truth/tags.jsonl";
+  truth.line = [&](const calib::RigCamera& camera, int seq, const FrameTiming& timing, const Eigen::Isometry3d& T_world_board,
+                   const CameraScene& scene, const RayMap& rays) {
+    std::vector<TagLineEntry> tags;
+    for (const TagTruth& tt : BoardTruth(print, T_world_board, camera, rays, scene, options.studio.truth)) {
+      tags.push_back({board.family, board.first_id + tt.tag, tt.corners, tt.visibility});
+    }
+    return TagsLine(camera.camera.name, seq, timing, tags);
+  };
+  return RenderPrintSession(folder, print, truth, rig, motion, options);
 }
 
 }  // namespace synth

@@ -18,7 +18,7 @@ std::vector<CameraTimeline> PlanFrames(int cameras, int frames, double fps, cons
       // Three draws per frame whatever the options, so that changing one leaves the others alone.
       const double jitter = Normal(rng, 0, o.jitter_sigma);
       const double latency = o.host_latency + std::abs(Normal(rng, 0, o.host_latency_jitter));
-      f.dropped = Uniform01(rng) < o.drop_probability;
+      f.dropped = Uniform01(rng) < o.drop_probability || (o.recorded && !o.recorded(k));
       f.t_ns = o.clock_start_ns + f.t_true_ns + std::llround((line.clock_offset + jitter) * 1e9);
       f.host_t_ns = o.clock_start_ns + f.t_true_ns + std::llround(latency * 1e9);
       line.frames.push_back(f);

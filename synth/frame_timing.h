@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace synth {
@@ -16,6 +17,10 @@ struct TimingOptions {
   double host_latency_jitter = 0.002;  // s: ...plus |N(0, this)|
   double drop_probability = 0.002;  // per camera and frame
   int64_t clock_start_ns = 10'000'000'000'000;  // the clocks' reading at true time 0 (CLOCK_MONOTONIC-like)
+  // Which frames are recorded at all (empty: every frame). A frame it refuses is dropped by every
+  // camera: its seq is skipped, as by a recorder that keeps only some frames (a calibration
+  // recorder keeping the frames in which the board is held still).
+  std::function<bool(int frame)> recorded;
 };
 
 struct FrameTiming {

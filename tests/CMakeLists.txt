@@ -40,6 +40,12 @@ endif()
 file(GLOB SYNTH_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/synth/*_test.cc)
 if(SYNTH_TESTS)
   hanimcap_test_suite(synth_tests SOURCES ${SYNTH_TESTS}
-                      LIBS hanimcap_synth apriltag::apriltag apriltag::apriltag-utils nlohmann_json::nlohmann_json)
+                      LIBS hanimcap_synth apriltag::apriltag apriltag::apriltag-utils opencv_calib3d nlohmann_json::nlohmann_json)
   add_dependencies(synth_tests hanimcap)
+endif()
+
+file(GLOB SOLVE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/solve/*_test.cc)
+if(SOLVE_TESTS)
+  hanimcap_test_suite(solve_tests SOURCES ${SOLVE_TESTS} LIBS hanimcap_solve hanimcap_synth nlohmann_json::nlohmann_json)
+  add_dependencies(solve_tests hanimcap)
 endif()

@@ -1,14 +1,26 @@
+# The mrcal peer's python script is compiled in as a string, so that the binary needs no source tree.
+file(READ mrcal_peer.py HANIMCAP_MRCAL_PEER_PY)
+configure_file(mrcal_peer_script.cc.in mrcal_peer_script.cc @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS mrcal_peer.py)
+
 # What `hanimcap bench` measures, a library so that the tests can check its parts (scoring, the
 # peers' corner orders).
-add_library(hanimcap_bench bench_detect.cc)
+add_library(hanimcap_bench
+  bench_detect.cc
+  bench_calib.cc
+  board_session.cc
+  session_calibration.cc
+  progress.cc
+  mrcal_peer.cc
+  opencv_chessboard.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/mrcal_peer_script.cc)
 target_include_directories(hanimcap_bench PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_bench
-  PUBLIC hanimcap_capture
-  PRIVATE apriltag::apriltag opencv_aruco nlohmann_json::nlohmann_json)
+  PUBLIC hanimcap_capture hanimcap_calib hanimcap_synth
+  PRIVATE apriltag::apriltag opencv_aruco opencv_calib3d opencv_imgproc nlohmann_json::nlohmann_json fmt::fmt CLI11::CLI11)
 
 add_executable(hanimcap
   main.cc
-  progress.cc
   motion_io.cc
   cmd_skeleton.cc
   cmd_convert.cc

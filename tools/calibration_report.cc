@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -305,6 +306,24 @@ std::string Section(const CalibrationReport& report, size_t c, const std::string
   return s.str();
 }
 
+// The intrinsics the rig file holds, as the bundle adjustment refined them; empty when it did not.
+std::string RefinedIntrinsicsTable(const CalibrationReport& report) {
+  if (!report.intrinsics_refined) return "";
+  std::ostringstream s;
+  s << "<h3>Intrinsics as written (refined in the bundle adjustment)</h3><table><tr><th>camera</th><th>fx (px)</th><th>fy "
+       "(px)</th><th>cx (px)</th><th>cy (px)</th></tr>";
+  for (const calib::RigCamera& rc : report.rig.rig.cameras) {
+    s << "<tr><td>" << util::EscapeXml(rc.camera.name) << "</td>";
+    for (int k = 0; k < 4; ++k) {
+      const double std = rc.intrinsics_std ? (*rc.intrinsics_std)[k] : std::numeric_limits<double>::quiet_NaN();
+      s << fmt::format("<td>{:.3f}{}</td>", rc.camera.intrinsics[k], std::isnan(std) ? "" : " &plusmn; " + StdCell(std, 3));
+    }
+    s << "</tr>";
+  }
+  s << "</table>";
+  return s.str();
+}
+
 std::string RigSection(const CalibrationReport& report) {
   const calib::RigCalibrationResult& rig = report.rig;
   std::ostringstream s;
@@ -339,8 +358,9 @@ std::string RigSection(const CalibrationReport& report) {
   s << "</table><p class=\"note\">Standard deviations from the bundle adjustment's covariance (variance factor "
     << fmt::format("{:.2f}", rig.variance_factor)
     << ": about 1 when the detector's corner covariances are right). The world camera's are 0 by definition. "
-    << "They hold the intrinsics as calibrated above (unless --refine-intrinsics), whose own uncertainty adds to "
-       "them.</p>"
+    << (report.intrinsics_refined ? "The intrinsics were refined with the poses, from every camera's views at once." :
+        "They hold the intrinsics as calibrated above (--no-refine-intrinsics), whose own uncertainty adds to them.")
+    << "</p>" << RefinedIntrinsicsTable(report)
     << "</div></div></section>";
   return s.str();
 }

@@ -25,6 +25,9 @@ struct CalibrationReport {
   std::vector<int> board_views;  // per camera: frames in which the board was seen (>= 4 tags)
   std::vector<std::optional<calib::IntrinsicsResult>> intrinsics;
   calib::RigCalibrationResult rig;
+  // The bundle adjustment refined the intrinsics too: the rig's cameras hold them as written,
+  // which the rig section lists beside the per-camera calibration above.
+  bool intrinsics_refined = false;
   std::vector<std::string> warnings;  // shown at the top: cameras left out, dropped views
 };
 

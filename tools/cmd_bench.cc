@@ -1,5 +1,6 @@
 // hanimcap bench KIND ...: accuracy and speed figures as JSON lines on stdout (DESIGN.md's bench
-// contract), a table for people on stderr. One sub-command per kind: detect (calib and solve to come).
+// contract), a table for people on stderr. One sub-command per kind: detect, calib (solve to come).
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <sstream>
@@ -7,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "tools/bench_calib.h"
 #include "tools/bench_detect.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
@@ -75,12 +77,66 @@ void AddBenchDetectCommand(CLI::App& bench) {
   });
 }
 
+void AddBenchCalibCommand(CLI::App& bench) {
+  struct Args {
+    CalibBenchOptions options;
+    std::string model = "pinhole-radtan";
+    std::string methods;
+    bool all_frames = false;
+    bool table = false;
+  };
+  auto args = std::make_shared<Args>();
+  CalibBenchOptions& o = args->options;
+  CLI::App* cmd = bench.add_subcommand(
+      "calib", "Calibration against a rendered session's truth, with OpenCV (chessboard) and mrcal on the same board poses");
+  cmd->add_option("--rig", o.rig_file, "The true rig (3 cameras or more: the scores align on the camera centres)")
+      ->capture_default_str();
+  cmd->add_option("--board", o.board_file, "The AprilGrid board (board.yaml)")->capture_default_str();
+  cmd->add_option("--views", o.session.views_per_camera, "Board poses held in front of each camera")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_option("--pair-views", o.session.views_per_pair, "Poses held where two cameras both see the board, per pair")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
+  cmd->add_option("--seed", o.session.seed, "Seed of the board poses, room, noise and timing")->capture_default_str();
+  cmd->add_option("--noise", o.session.noise, "Gaussian read noise sigma, DN")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--jpeg-quality", o.session.jpeg_quality, "MJPEG quality")->check(CLI::Range(1, 100))->capture_default_str();
+  cmd->add_flag("--all-frames", args->all_frames,
+                "Render every frame of the carried board (30 times the frames), not only one per held pose");
+  cmd->add_option("--model", args->model, "Camera model: pinhole-radtan or fisheye-equidistant")->capture_default_str();
+  std::string names;
+  for (const std::string& n : CalibMethodNames()) names += (names.empty() ? "" : ",") + n;
+  cmd->add_option("--methods", args->methods, "Comma-separated methods (default: all): " + names);
+  cmd->add_option("--work", o.work_dir, "Folder for the rendered sessions (its aprilgrid/, chessboard/ and mrcal/ are replaced)")
+      ->capture_default_str();
+  cmd->add_flag("--table", args->table, "Print the table on stdout, after the JSON lines, instead of on stderr");
+  cmd->add_flag("--quiet", o.quiet, "No progress display and no stage lines");
+  cmd->callback([args, names] {
+    CalibBenchOptions options = args->options;
+    if (!calib::ParseCameraModel(args->model, &options.model))
+      throw UsageError("--model " + args->model + ": not a camera model (pinhole-radtan, fisheye-equidistant)");
+    options.session.held_only = !args->all_frames;
+    if (!args->methods.empty()) options.methods = SplitList(args->methods);
+    if (options.methods.empty()) throw UsageError("--methods: no method given");
+    for (const std::string& m : options.methods) {
+      if (std::find(CalibMethodNames().begin(), CalibMethodNames().end(), m) == CalibMethodNames().end())
+        throw UsageError("--methods: unknown method " + m + " (" + names + ")");
+    }
+    const std::vector<CalibBenchResult> results = RunCalibBench(options);
+    for (const CalibBenchResult& r : results)
+      for (const std::string& line : CalibResultJson(r)) std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+    std::fprintf(args->table ? stdout : stderr, "%s", CalibResultTable(results).c_str());
+  });
+}
+
 }  // namespace
 
 void AddBenchCommand(CLI::App& app) {
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks: figures as JSON lines on stdout, a table on stderr");
   bench->require_subcommand(1);
   AddBenchDetectCommand(*bench);
+  AddBenchCalibCommand(*bench);
 }
 
 }  // namespace hanimcap

@@ -9,6 +9,7 @@
 #include "calib/rig.h"
 #include "synth/board_motion.h"
 #include "synth/board_render.h"
+#include "tools/board_session.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
 
@@ -18,12 +19,7 @@ void AddRenderBoardCommand(CLI::App& app) {
   struct Args {
     std::string board;
     std::string rig;
-    int views = synth::BoardMotionOptions{}.views_per_camera;
-    uint64_t seed = 1;
-    double fps = 30;
-    double noise = synth::SensorOptions{}.read_noise;
-    int jpeg_quality = 90;
-    bool raw = false;
+    BoardSessionSettings settings;
     bool quiet = false;
     std::string out;
   };
@@ -32,34 +28,25 @@ void AddRenderBoardCommand(CLI::App& app) {
       "render-board", "Render a synthetic calibration session: an AprilGrid board carried through a rig's views, with ground truth");
   cmd->add_option("--board", args->board, "Board file (board.yaml); e.g. calib/boards/a3.yaml")->required();
   cmd->add_option("--rig", args->rig, "Rig file (rig.yaml); e.g. calib/rigs/studio4.yaml")->required();
-  cmd->add_option("--views", args->views, "Poses held in front of each camera")->check(CLI::Range(1, 1000))->capture_default_str();
-  cmd->add_option("--seed", args->seed, "Seed of everything random (board poses, room, noise, timing)")->capture_default_str();
-  cmd->add_option("--fps", args->fps, "Frame rate")->check(CLI::PositiveNumber)->capture_default_str();
-  cmd->add_option("--noise", args->noise, "Gaussian read noise sigma, DN")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--views", args->settings.views_per_camera, "Poses held in front of each camera")->check(CLI::Range(1, 1000))->capture_default_str();
+  cmd->add_option("--pair-views", args->settings.views_per_pair, "Poses held where two cameras both see the board, per pair that can")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
+  cmd->add_option("--seed", args->settings.seed, "Seed of everything random (board poses, room, noise, timing)")->capture_default_str();
+  cmd->add_option("--fps", args->settings.fps, "Frame rate")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--noise", args->settings.noise, "Gaussian read noise sigma, DN")->check(CLI::NonNegativeNumber)->capture_default_str();
   CLI::Option* quality =
-      cmd->add_option("--jpeg-quality", args->jpeg_quality, "MJPEG quality")->check(CLI::Range(1, 100))->capture_default_str();
-  cmd->add_flag("--raw", args->raw, "Store raw 8-bit gray frames (GREY) instead of MJPEG")->excludes(quality);
+      cmd->add_option("--jpeg-quality", args->settings.jpeg_quality, "MJPEG quality")->check(CLI::Range(1, 100))->capture_default_str();
+  cmd->add_flag("--raw", args->settings.raw, "Store raw 8-bit gray frames (GREY) instead of MJPEG")->excludes(quality);
+  cmd->add_flag("--held-only", args->settings.held_only,
+                "Record one frame per held pose (its last), as a recorder that keeps the still frames: a small session");
   cmd->add_flag("--quiet", args->quiet, "No progress display and no summary");
   cmd->add_option("--out", args->out, "New session folder")->required();
   cmd->callback([args] {
     const calib::Board board = calib::ReadBoard(args->board);
     const calib::Rig rig = calib::ReadRig(args->rig);
-    synth::BoardMotionOptions motion_options;
-    motion_options.views_per_camera = args->views;
-    motion_options.seed = args->seed;
-    // At a low frame rate every held pose, the floor's too, still lands in a frame.
-    motion_options.hold_seconds = std::max(motion_options.hold_seconds, 1 / args->fps);
-    motion_options.floor_seconds = std::max(motion_options.floor_seconds, 1 / args->fps);
-    const synth::BoardMotion motion = synth::PlanBoardMotion(board, rig, motion_options);
-
-    synth::SessionRenderOptions options;
-    options.seed = args->seed;
-    options.fps = args->fps;
-    options.format = args->raw ? capture::PixelFormat::kGray8 : capture::PixelFormat::kMjpeg;
-    options.jpeg_quality = args->jpeg_quality;
-    options.exposure = std::min(options.exposure, 1 / args->fps);
-    options.sensor.read_noise = args->noise;
-    options.created_by = "hanimcap 0.1.0 render-board";
+    const synth::BoardMotion motion = PlanBoardSession(board, rig, args->settings);
+    synth::SessionRenderOptions options = BoardSessionRenderOptions(args->settings, motion, "hanimcap 0.1.0 render-board");
     auto progress = std::make_shared<Progress>("render-board", args->quiet);
     options.progress = [progress](int done, int total) { progress->Update(done, total); };
 
@@ -68,7 +55,7 @@ void AddRenderBoardCommand(CLI::App& app) {
       std::printf("hanimcap render-board: %s: %zu board poses, %.1f s, %d frames x %d camera%s at %g fps, %d images written, "
                   "%d dropped; %.1f ms per image\n",
                   args->out.c_str(), motion.keys.size(), motion.duration, s.frames, s.cameras, s.cameras == 1 ? "" : "s",
-                  args->fps, s.images_written, s.images_dropped, s.ms_per_image);
+                  args->settings.fps, s.images_written, s.images_dropped, s.ms_per_image);
     }
   });
 }

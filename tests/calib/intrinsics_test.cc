@@ -22,6 +22,7 @@
 
 #include "calib/board.h"
 #include "calib/intrinsics.h"
+#include "calib/rig_eval.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -126,40 +127,12 @@ std::vector<BoardView> Views(const Camera& camera, const Board& board, int n, co
   return views;
 }
 
-// Largest distance between the true camera's and the estimate's projection of the same ray, over a
-// 33 x 19 grid spanning the whole image. With `aligned`, after the rotation between the two camera
-// frames that fits best (mrcal's implied transformation): a calibration only knows its camera frame
-// through the board poses, and a small rotation of it trades against the principal point; the rig
-// calibration carries that rotation in the camera's pose, so it does not reach the user.
-double MaxProjectionDifference(const Camera& truth, const Camera& estimate, bool aligned) {
-  std::vector<Eigen::Vector2d> pixels;
-  std::vector<Eigen::Vector3d> true_rays, estimated_rays;
-  for (int i = 0; i <= 32; ++i) {
-    for (int j = 0; j <= 18; ++j) {
-      const Eigen::Vector2d uv(i * (truth.width - 1) / 32.0, j * (truth.height - 1) / 18.0);
-      Eigen::Vector3d t, e;
-      if (!UnprojectPixel(truth, uv, &t) || !UnprojectPixel(estimate, uv, &e)) return INFINITY;
-      pixels.push_back(uv);
-      true_rays.push_back(t.normalized());
-      estimated_rays.push_back(e.normalized());
-    }
-  }
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  if (aligned) {  // Kabsch: the rotation taking the true rays onto the estimate's
-    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-    for (size_t k = 0; k < pixels.size(); ++k) H += true_rays[k] * estimated_rays[k].transpose();
-    Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const Eigen::Matrix3d V = svd.matrixV(), U = svd.matrixU();
-    R = V * Eigen::Vector3d(1, 1, (V * U.transpose()).determinant()).asDiagonal() * U.transpose();
-  }
-  double worst = 0;
-  for (size_t k = 0; k < pixels.size(); ++k) {
-    Eigen::Vector2d back;
-    if (!ProjectPoint(estimate, R * true_rays[k], &back)) return INFINITY;
-    worst = std::max(worst, (back - pixels[k]).norm());
-  }
-  return worst;
-}
+// The issue's distortion target is on calib::ProjectionDifference (calib/rig_eval.h): the largest
+// difference of the projection over the whole image, after the rotation between the two camera
+// frames that fits best: a calibration only knows its camera frame through the board poses, and a
+// small rotation of it trades against the principal point; the rig calibration carries that
+// rotation in the camera's pose, so it does not reach the user.
+double ProjectionError(const Camera& truth, const Camera& estimate) { return ProjectionDifference(truth, estimate).max_px; }
 
 bool HasAdvice(const IntrinsicsResult& r, const std::string& text) {
   return std::any_of(r.advice.begin(), r.advice.end(), [&](const std::string& a) { return a.find(text) != std::string::npos; });
@@ -168,8 +141,7 @@ bool HasAdvice(const IntrinsicsResult& r, const std::string& text) {
 void Print(const std::string& what, const Camera& truth, const Camera& c) {
   std::cout << what << ": fx rel err " << (c.fx() - truth.fx()) / truth.fx() << ", fy rel err "
             << (c.fy() - truth.fy()) / truth.fy() << ", pp err " << std::hypot(c.cx() - truth.cx(), c.cy() - truth.cy())
-            << " px, max projection diff " << MaxProjectionDifference(truth, c, false) << " px, aligned "
-            << MaxProjectionDifference(truth, c, true) << " px\n";
+            << " px, projection error " << ProjectionError(truth, c) << " px\n";
 }
 
 std::vector<std::vector<cv::Point3f>> ObjectPoints(const std::vector<BoardView>& views) {
@@ -198,18 +170,18 @@ void ExpectWithinFourSigma(const IntrinsicsResult& r, const Camera& truth) {
 }
 
 // The issue's targets: fx, fy within 0.05 %, principal point within 0.3 px, projection within
-// 0.1 px over the whole image (after the best rotation, see MaxProjectionDifference).
+// 0.1 px over the whole image (after the best rotation, see ProjectionError).
 void ExpectIssueTargets(const IntrinsicsResult& r, const Camera& truth) {
   EXPECT_LE(std::abs(r.camera.fx() - truth.fx()) / truth.fx(), 5e-4);
   EXPECT_LE(std::abs(r.camera.fy() - truth.fy()) / truth.fy(), 5e-4);
   EXPECT_LE(std::hypot(r.camera.cx() - truth.cx(), r.camera.cy() - truth.cy()), 0.3);
-  EXPECT_LE(MaxProjectionDifference(truth, r.camera, true), 0.1);
+  EXPECT_LE(ProjectionError(truth, r.camera), 0.1);
 }
 
 // A person waving the board for 10 s at 30 fps gives a few hundred frames; 60 are chosen. Detector
 // noise 0.05 px. Measured (seed 1): fx, fy rel err -7.1e-5, 6.5e-6 (std 0.064, 0.066 px), principal
-// point err 0.149 px (std 0.131, 0.140 px), projection difference 0.095 px aligned (0.28 px
-// without the rotation), reported projection std at most 0.065 px.
+// point err 0.149 px (std 0.131, 0.140 px), projection error 0.096 px, reported projection
+// std at most 0.065 px.
 TEST(Intrinsics, PinholeMeetsTheIssueTargetsFromManyHandHeldFrames) {
   const Board board = A3();
   const Camera truth = Webcam();
@@ -232,8 +204,8 @@ TEST(Intrinsics, PinholeMeetsTheIssueTargetsFromManyHandHeldFrames) {
   EXPECT_TRUE(r.advice.empty());
   // The reported projection uncertainty is the size of the actual projection error.
   ASSERT_EQ(r.projection_uncertainty.size(), 9u);
-  EXPECT_GT(r.max_projection_std_px, 0.3 * MaxProjectionDifference(truth, r.camera, true));
-  EXPECT_LT(r.max_projection_std_px, 3 * MaxProjectionDifference(truth, r.camera, true));
+  EXPECT_GT(r.max_projection_std_px, 0.3 * ProjectionError(truth, r.camera));
+  EXPECT_LT(r.max_projection_std_px, 3 * ProjectionError(truth, r.camera));
 
   // Chosen views are more informative than the first 60 frames.
   const std::vector<BoardView> first(views.begin(), views.begin() + 60);
@@ -431,12 +403,17 @@ TEST(Intrinsics, FisheyeMeetsTheFocalLengthAndPrincipalPointTargets) {
   ExpectWithinFourSigma(r, truth);
   // The issue's focal length and principal point targets hold (measured: rel err -1.5e-6, 7.4e-6,
   // principal point 0.02 px). Its 0.1 px projection target does not at the image's far corners,
-  // 80 degrees off the axis, where the board is hardly ever seen: measured 0.150 px aligned there,
-  // about 2 x the reported projection std (0.073 px), which is the bound that follows from the data.
+  // 83 degrees off the axis, where no corner is ever seen (none beyond 80 degrees, 100 of 7456 in
+  // 70-80): measured 0.150 px there, 2.0 x the reported projection std (0.073 px), which is the
+  // bound that follows from the data. This seed is an unlucky one: over seeds 100-139 the error
+  // has median 0.065 px, 90th percentile 0.090 px, 1 of 40 above 0.1 px, and its ratio to the
+  // reported std at the corner RMS 1.2 (for a 2-D error over the larger axis' sigma, 1 to 1.4 is
+  // honest). Noise 1e-4 px instead of 0.05 gives 3e-4 px with the same ratios: the solver
+  // converges, the error is the noise's.
   EXPECT_LE(std::abs(r.camera.fx() - truth.fx()) / truth.fx(), 5e-4);
   EXPECT_LE(std::abs(r.camera.fy() - truth.fy()) / truth.fy(), 5e-4);
   EXPECT_LE(std::hypot(r.camera.cx() - truth.cx(), r.camera.cy() - truth.cy()), 0.3);
-  EXPECT_LE(MaxProjectionDifference(truth, r.camera, true), 3 * r.max_projection_std_px);
+  EXPECT_LE(ProjectionError(truth, r.camera), 3 * r.max_projection_std_px);
   EXPECT_NEAR(r.rms_px, 0.05 * std::sqrt(2.0), 0.003);
 }
 

@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/calib/board_pose_util.h"
+
 #include "calib/rig_eval.h"
 
 namespace calib {
@@ -26,21 +28,6 @@ struct Scene {
   std::vector<BoardView> views;
   std::vector<uint64_t> floor_seqs;
 };
-
-// T_world_board with the board's centre at `centre` and its face (+z) towards `facing`, turned by
-// `spin` about its normal.
-Eigen::Isometry3d FacingPose(const Board& board, const Eigen::Vector3d& centre, const Eigen::Vector3d& facing,
-                             double spin) {
-  const Eigen::Vector3d z = facing.normalized();
-  const Eigen::Vector3d x0 = z.cross(Eigen::Vector3d::UnitY()).normalized();
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear().col(2) = z;
-  T.linear().col(0) = Eigen::AngleAxisd(spin, z) * x0;
-  T.linear().col(1) = z.cross(T.linear().col(0));
-  const Eigen::Vector3d board_centre(BoardExtent(board).x() / 2, BoardExtent(board).y() / 2, 0);
-  T.translation() = centre - T.linear() * board_centre;
-  return T;
-}
 
 // The board flat on the floor, face up, its centre at (x, 0, z), turned by yaw about +Y from the
 // floor world's axes (board x = world X, board y = world -Z).
@@ -98,13 +85,13 @@ Scene MakeScene(int pair_instants = 16, bool cam3_alone = false) {
       const Eigen::Vector3d centre(0.4 * u(rng), 1 + 0.3 * u(rng), 0.4 * u(rng));
       const Eigen::Vector3d facing = (eye(c) - centre).normalized() + (eye(d) - centre).normalized() +
                                      0.3 * Eigen::Vector3d(u(rng), u(rng), u(rng));
-      AddInstant(s, FacingPose(s.board, centre, facing, std::numbers::pi * u(rng)), seq++, rng,
+      AddInstant(s, board_test::FacingPose(s.board, centre, facing, std::numbers::pi * u(rng)), seq++, rng,
                  cam3_alone && (c == 3 || d == 3) ? std::vector<int>{c == 3 ? d : c} : std::vector<int>{});
     }
     for (int k = 0; k < 4; ++k) {
       const Eigen::Vector3d centre(0.4 * u(rng), 1 + 0.3 * u(rng), 0.4 * u(rng));
       const Eigen::Vector3d facing = eye(c) - centre + 0.3 * Eigen::Vector3d(u(rng), u(rng), u(rng));
-      AddInstant(s, FacingPose(s.board, centre, facing, std::numbers::pi * u(rng)), seq++, rng, {c});
+      AddInstant(s, board_test::FacingPose(s.board, centre, facing, std::numbers::pi * u(rng)), seq++, rng, {c});
     }
   }
   for (int k = 0; k < 4; ++k) {
@@ -223,6 +210,9 @@ TEST(RigCalibration, RefinesPerturbedIntrinsics) {
       EXPECT_LE(std::abs(c.camera.intrinsics[k] - s.cameras[i].intrinsics[k]), 4 * (*c.intrinsics_std)[k]) << k;
     }
     EXPECT_LE(std::abs(c.camera.distortion[0] - s.cameras[i].distortion[0]), 4 * (*c.distortion_std)[0]);
+    // k3 is held without fit_k3 (the default), as intrinsic calibration holds it.
+    EXPECT_EQ(c.camera.distortion[4], start[i].distortion[4]);
+    EXPECT_EQ((*c.distortion_std)[4], 0);
     // From 1 %, 5 px and 0.01 in k1 off. Measured: focal 5e-5-5.5e-4, principal point 0.25-0.53 px,
     // position 0.59-1.26 mm, rotation 0.014-0.041 deg: the extrinsics now share the views'
     // information with the intrinsics, hence looser than with the intrinsics held.

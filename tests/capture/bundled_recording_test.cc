@@ -1,4 +1,5 @@
-// The bundled recording tests/recordings/walk3 opens whole: what later replay tests and the demo use.
+// The bundled recording tests/recordings/walk3 (front3: 3 x 1280x720, 2 s at 30 fps) opens whole:
+// what later replay tests and the demo use.
 #include <fstream>
 #include <string>
 
@@ -16,14 +17,14 @@ TEST(BundledRecording, Walk3OpensWithoutDamage) {
   ASSERT_EQ(reader.cameras().size(), 3u);
   EXPECT_TRUE(reader.damage().empty());
   for (int c = 0; c < 3; ++c) {
-    EXPECT_EQ(reader.cameras()[c].width, 640);
-    EXPECT_EQ(reader.cameras()[c].height, 480);
+    EXPECT_EQ(reader.cameras()[c].width, 1280);
+    EXPECT_EQ(reader.cameras()[c].height, 720);
     EXPECT_EQ(reader.records(c).size(), 60u);
   }
   int frames = 0;
   while (auto frame = reader.Next()) {
-    ASSERT_EQ(frame->gray.cols, 640);
-    ASSERT_EQ(frame->gray.rows, 480);
+    ASSERT_EQ(frame->gray.cols, 1280);
+    ASSERT_EQ(frame->gray.rows, 720);
     ++frames;
   }
   EXPECT_EQ(frames, 180);

@@ -102,6 +102,28 @@ TEST(TagTrackerTest, UndecodedFrameLeavesTheTracks) {
   EXPECT_THROW(tracker.Process(MakeFrame(2, f.gray)), std::invalid_argument);
 }
 
+// Dropped frames count in the search schedule and in the tracks' ages: after a gap of
+// global_search_every frames the whole image is searched and every old track is gone, as in a
+// session that keeps only the frames in which a calibration board is held still.
+TEST(TagTrackerTest, AGapInTheFramesCountsInTheSchedule) {
+  const tag_test::RenderedFrame f = tag_test::Render(SmallCamera(), {tag_test::MotionPose("hold", 0)});
+  const TagTrackerOptions options;
+  TagTracker tracker(options);
+  ASSERT_TRUE(tracker.Process(MakeFrame(0, f.gray)).full_search);
+  EXPECT_FALSE(tracker.Process(MakeFrame(1, f.gray)).full_search);
+  // Frames 2 to full_search_every - 1 dropped: the subject's search is due.
+  const uint64_t subject_due = 1 + options.full_search_every;
+  EXPECT_TRUE(tracker.Process(MakeFrame(subject_due, f.gray)).full_search);
+  EXPECT_EQ(tracker.stats().global_searches, 1);
+  EXPECT_EQ(tracker.stats().lost, 0);
+  const uint64_t late = subject_due + options.lost_after + 1;
+  const FrameDetections after_gap = tracker.Process(MakeFrame(late, f.gray));
+  EXPECT_TRUE(after_gap.full_search);
+  EXPECT_EQ(tracker.stats().global_searches, 2);  // no track left: the whole image
+  EXPECT_EQ(tracker.stats().lost, static_cast<int>(after_gap.tags.size()));
+  for (const TagObservation& t : after_gap.tags) EXPECT_FALSE(t.tracked);
+}
+
 // The same frames through a tracker searching every frame and one tracking (the defaults), both
 // printed.
 std::pair<TrackRun, TrackRun> FullAndTracked(const std::vector<tag_test::RenderedFrame>& frames, const std::string& what) {

@@ -60,12 +60,31 @@ double ViewAngle(const calib::RigCamera& camera, const Eigen::Isometry3d& T_worl
   return std::acos(to_camera.dot(T_world_board.rotation().col(2))) * 180 / 3.14159265358979;
 }
 
+// Where no camera would see the floor's tags large enough, the board still ends face up on the
+// floor, in the middle of the cameras.
+TEST(BoardMotion, EndsFaceUpOnTheFloorWhereNoCameraSeesIt) {
+  const calib::Board board = calib::ReadBoard(kA3);
+  const calib::Rig rig = SmallRig();
+  synth::BoardMotionOptions o;
+  o.views_per_camera = 2;
+  o.views_per_pair = 0;
+  o.floor_min_tag_px = 1000;
+  const BoardKey floor = synth::PlanBoardMotion(board, rig, o).keys.back();
+  ASSERT_EQ(floor.purpose, BoardKey::Purpose::kFloor);
+  EXPECT_TRUE(floor.cameras.empty());
+  EXPECT_NEAR((floor.T_world_board.rotation().col(2) - Eigen::Vector3d::UnitY()).norm(), 0, 1e-12);
+  const Eigen::Vector3d mid = (rig.cameras[0].T_world_cam.translation() + rig.cameras[1].T_world_cam.translation()) / 2;
+  const Eigen::Vector3d centre = floor.T_world_board * synth::BoardCentre(board);
+  EXPECT_NEAR((centre - Eigen::Vector3d(mid.x(), 0, mid.z())).norm(), 0, 1e-12);
+}
+
 TEST(BoardMotion, ViewsAreDiverseSharedAndEndOnTheFloor) {
   const calib::Board board = calib::ReadBoard(kA3);
   const calib::Rig rig = SmallRig();
   synth::BoardMotionOptions o;
   o.views_per_camera = 12;
   o.views_per_pair = 3;
+  o.floor_min_tag_px = 0;  // the planned geometry only: at 320x240 the floor's tags are too small to find
   const synth::BoardMotion motion = synth::PlanBoardMotion(board, rig, o);
   for (int c = 0; c < 2; ++c) {
     const calib::RigCamera& cam = rig.cameras[c];

@@ -1,6 +1,7 @@
 // `hanimcap calibrate` end to end on a small rendered calibration session (hanimcap render-board):
 // the rig it writes against the true one (through `hanimcap eval-rig`), its report, and its errors.
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -110,7 +111,8 @@ TEST_F(CalibrateCli, WritesTheRigInTheFloorsWorldAndAReport) {
   ASSERT_EQ(rig.cameras.size(), 2u);
   for (const calib::RigCamera& c : rig.cameras) {
     ASSERT_TRUE(c.intrinsics_std && c.distortion_std && c.rms_px) << c.camera.name;
-    // The std devs of the intrinsic calibration (measured: fx 0.24 and 0.38 px).
+    // The std devs of the intrinsics, refined in the bundle adjustment (0.24 and 0.38 px from each
+    // camera's own calibration).
     EXPECT_GT((*c.intrinsics_std)[0], 0.01);
     EXPECT_LT((*c.intrinsics_std)[0], 1.0);
     EXPECT_EQ((*c.distortion_std)[4], 0) << "k3 is not fitted without --k3";
@@ -119,14 +121,17 @@ TEST_F(CalibrateCli, WritesTheRigInTheFloorsWorldAndAReport) {
   }
   EXPECT_EQ(rig.created_by, "hanimcap calibrate 0.1.0");
 
-  // Measured (seed 3), worst camera: focal 1.6e-4, principal point 0.39 px, position 1.35 mm,
-  // rotation 0.090 deg. Reported 1-sigma: fx 0.24-0.38 px (<= 9e-4), (cx, cy) <= 0.33 px, position
-  // <= 1 mm and rotation <= 0.035 deg (3-D, the bundle adjustment's, with the intrinsics held), to
-  // which the intrinsics' errors add: 9e-4 of the 1.6 m to the board (1.4 mm) and 0.33 px / 430 px
-  // (0.045 deg). The tolerances are 3 sigma of those: 3e-3, 1 px, 5 mm, 0.16 deg.
+  // Measured (seed 3), worst camera, the intrinsics refined in the bundle adjustment: focal 4.3e-4,
+  // principal point 0.31 px, position 1.94 mm, rotation 0.059 deg (with them held: 1.6e-4, 0.39 px,
+  // 1.35 mm, 0.090 deg; 5 views per camera, a 60-degree pair). Reported 1-sigma from each camera's
+  // own calibration: fx 0.24-0.38 px (<= 9e-4), (cx, cy) <= 0.33 px; the bundle adjustment's
+  // position <= 1 mm and rotation <= 0.035 deg, to which the intrinsics' errors add: 9e-4 of the
+  // 1.6 m to the board (1.4 mm) and 0.33 px / 430 px (0.045 deg). The tolerances are 3 sigma of
+  // those: 3e-3, 1 px, 5 mm, 0.16 deg.
   calib::WriteRig(TruthInFloorWorld(session()), (dir_ / "truth_floor.yaml").string());
   const auto e = Hanimcap("eval-rig " + (dir_ / "truth_floor.yaml").string() + " " + rig_path.string());
   ASSERT_EQ(e.exit_code, 0) << e.output;
+  std::printf("%s", e.output.c_str());
   const json s = SummaryLine(e.output);
   EXPECT_LT(s["max_focal_rel_err"].get<double>(), 3e-3) << e.output;
   EXPECT_LT(s["max_principal_point_err_px"].get<double>(), 1.0) << e.output;

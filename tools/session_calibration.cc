@@ -1,0 +1,293 @@
+#include "tools/session_calibration.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <future>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <thread>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "calib/camera_lens.h"
+#include "calib/rig_calibration.h"
+#include "capture/apriltag_family.h"
+#include "capture/session_reader.h"
+#include "tools/commands.h"
+#include "tools/progress.h"
+
+namespace hanimcap {
+namespace {
+
+// A short line on stderr for each step after the detection (the progress display's place).
+void Stage(bool quiet, const std::string& line) {
+  if (!quiet) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
+}
+
+int64_t Median(std::vector<int64_t> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// Views of several cameras are matched by time, but each camera stamps its frames by its own clock
+// (V4L2 device timestamps; rendered sessions give each camera an offset of up to 50 ms, more than
+// a frame at 30 fps). The host's timestamps share one clock but carry the USB latency's jitter, so
+// each camera's device clock is moved onto the host's by the median of (host - device) over its
+// frames: device precision, host alignment (to the difference of the cameras' mean latencies).
+void AlignClocks(const std::vector<std::vector<int64_t>>& host_minus_device, BoardDetection* d) {
+  for (size_t c = 0; c < host_minus_device.size(); ++c) d->clock_shift_ns.push_back(Median(host_minus_device[c]));
+  for (calib::BoardView& v : d->views) v.t_ns += d->clock_shift_ns[v.camera];
+  for (size_t c = 0; c < d->last_t_ns.size(); ++c) d->last_t_ns[c] += d->clock_shift_ns[c];
+}
+
+// `lenses`: per camera, the lens the corners are refined with (none when empty).
+BoardDetection DetectBoard(capture::SessionReader& reader, const calib::Board& board,
+                           const std::vector<capture::LensUndistortion>& lenses, const std::string& label, bool quiet) {
+  const auto start = std::chrono::steady_clock::now();
+  capture::DetectPipelineOptions options;
+  options.tracker.detector.family = board.family;
+  options.lens = lenses;
+  const size_t n = reader.cameras().size();
+  BoardDetection d;
+  d.views_per_camera.assign(n, 0);
+  d.last_t_ns.assign(n, 0);
+  d.any_frame.assign(n, false);
+  std::vector<std::vector<int64_t>> host_minus_device(n);
+  Progress progress(label, quiet);
+  d.stats = capture::DetectSession(
+      reader, options,
+      [&](const capture::FrameDetections& frame, const capture::Frame& data) {
+        if (data.host_t_ns != 0) host_minus_device[frame.camera].push_back(data.host_t_ns - data.t_ns);
+        if (!d.any_frame[frame.camera] || frame.t_ns > d.last_t_ns[frame.camera]) d.last_t_ns[frame.camera] = frame.t_ns;
+        d.any_frame[frame.camera] = true;
+        if (std::optional<calib::BoardView> view = calib::ExtractBoardView(board, frame)) {
+          view->camera = frame.camera;
+          ++d.views_per_camera[frame.camera];
+          d.views.push_back(std::move(*view));
+        }
+      },
+      [&](int done, int total) { progress.Update(done, total); });
+  progress.Finish();
+  AlignClocks(host_minus_device, &d);
+  d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return d;
+}
+
+// The floor frames: per camera (their clocks need not agree), those taken in the last
+// `floor_seconds` before the recording ended, which is about half a frame period after the
+// camera's last frame. Counting from the last frame itself would take in, at a low frame rate, a
+// frame in which the board is still being put down. Returns the seqs for RigCalibrationOptions;
+// *rig_views drops any view outside its camera's window whose seq is among them (cameras whose
+// seq counters are far apart), since CalibrateRig would take its instant for a floor one.
+std::vector<uint64_t> FloorSeqs(const BoardDetection& d, const std::vector<capture::CameraInfo>& cameras, double floor_seconds,
+                                std::vector<calib::BoardView>* rig_views, int* dropped) {
+  std::vector<int64_t> start(cameras.size());
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    const double half_period = cameras[c].fps > 0 ? 0.5 / cameras[c].fps : 0;
+    start[c] = d.last_t_ns[c] - std::llround((floor_seconds - half_period) * 1e9);
+  }
+  auto on_floor = [&](const calib::BoardView& v) { return v.t_ns > start[v.camera]; };
+  std::set<uint64_t> seqs;
+  for (const calib::BoardView& v : d.views)
+    if (on_floor(v)) seqs.insert(v.seq);
+  *dropped = 0;
+  for (const calib::BoardView& v : d.views) {
+    if (!on_floor(v) && seqs.count(v.seq)) {
+      ++*dropped;
+      continue;
+    }
+    rig_views->push_back(v);
+  }
+  return {seqs.begin(), seqs.end()};
+}
+
+// The message of a library exception without the function's name in front ("CalibrateRig: ...").
+std::string Reason(const std::exception& e) {
+  std::string s = e.what();
+  const size_t colon = s.find(": ");
+  if (colon != std::string::npos && s.find(' ') > colon && s.substr(0, colon).find("Calibrate") == 0) s.erase(0, colon + 2);
+  return s;
+}
+
+std::string ViewCounts(const BoardDetection& d, const std::vector<capture::CameraInfo>& cameras) {
+  std::vector<std::string> counts;
+  for (size_t c = 0; c < cameras.size(); ++c) counts.push_back(fmt::format("{} {}", cameras[c].name, d.views_per_camera[c]));
+  return fmt::format("{} frames ({}) of {}", d.views.size(), fmt::join(counts, ", "), d.stats.frames);
+}
+
+// Whether the board is detected a second time, its corners refined with each camera's lens as the
+// first intrinsics estimate it (capture::CornerRefineOptions::lens). The first pass fits the
+// tags' edges as straight lines in the image, where the lens bends them, which puts every corner
+// outward: on an equidistant fisheye (f 500 px, 4 cameras, 4323 frames) by +0.02 px near the axis
+// to +0.09-0.13 px at 40-60 degrees (0.002 px with the lens), and the intrinsics miss the targets
+// (focal 0.05-0.06 % off; 0.003-0.006 % after the second pass, projection RMS over the image
+// 0.14-0.18 -> 0.02 px). The first intrinsics suffice for the lens: what is removed is the edges'
+// curvature, which a lens a few tenths of a percent off gets wrong by as little. Pinhole webcams
+// bend the edges far less (front3 and studio4, k1 about -0.05: bias +0.003-0.013 px against a
+// corner noise of 0.06-0.08 px RMS, 0.000-0.007 px with the lens), and a second pass on front3
+// (16 views) moved the rig's largest projection error from 0.049 to 0.063 px, noise either way,
+// so they keep the single detection and its time (a second pass doubles the detection, the larger
+// part of the calibration's time).
+bool DetectWithLenses(calib::CameraModel model) { return model == calib::CameraModel::kFisheyeEquidistant; }
+
+// Each camera's intrinsics, one thread per camera. A camera that cannot be calibrated ends the
+// command, after all were tried, with every such camera's reason.
+std::vector<std::optional<calib::IntrinsicsResult>> CalibrateCameras(const calib::Board& board, const BoardDetection& d,
+                                                                     const std::vector<capture::CameraInfo>& cameras,
+                                                                     const calib::IntrinsicsOptions& options, bool quiet) {
+  std::vector<std::future<calib::IntrinsicsResult>> jobs;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    std::vector<calib::BoardView> views;
+    for (const calib::BoardView& v : d.views)
+      if (v.camera == static_cast<int>(c)) views.push_back(v);
+    jobs.push_back(std::async(std::launch::async, [&board, &options, camera = cameras[c], views = std::move(views)] {
+      calib::IntrinsicsResult r = calib::CalibrateIntrinsics(board, views, camera.width, camera.height, options);
+      r.camera.name = camera.name;
+      return r;
+    }));
+  }
+  std::vector<std::optional<calib::IntrinsicsResult>> results(cameras.size());
+  std::string failures;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    try {
+      results[c] = jobs[c].get();
+      Stage(quiet, fmt::format("intrinsics of {}: RMS {:.3f} px from {} of {} views", cameras[c].name, results[c]->rms_px,
+                               results[c]->used_views.size(), d.views_per_camera[c]));
+    } catch (const std::exception& e) {
+      failures += fmt::format("\n  camera {} ({} frames show the board): {}", cameras[c].name, d.views_per_camera[c], Reason(e));
+    }
+  }
+  if (!failures.empty())
+    throw std::runtime_error("cannot calibrate the intrinsics of every camera; nothing written:" + failures);
+  return results;
+}
+
+}  // namespace
+
+SessionCalibration CalibrateSession(const std::string& session, const std::string& board_file,
+                                    const SessionCalibrationOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const bool quiet = options.quiet;
+  const calib::Board board = calib::ReadBoard(board_file);
+  try {
+    calib::CheckDecodable(board);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error("board file " + board_file + ": " + e.what());
+  }
+  if (!capture::IsDetectableFamily(board.family))
+    throw std::runtime_error("board file " + board_file + ": family " + board.family +
+                             " is not one hanimcap detects (tag36h11, tagStandard41h12)");
+
+  capture::SessionReaderOptions reader_options;
+  reader_options.decode = false;  // the pipeline's workers decode, one per camera
+  capture::SessionReader reader(session, reader_options);
+  const std::vector<capture::CameraInfo>& cameras = reader.cameras();
+  if (options.world != "floor" && reader.FindCamera(options.world) < 0) {
+    std::string names;
+    for (const capture::CameraInfo& c : cameras) names += " " + c.name;
+    throw UsageError("--world " + options.world + ": neither floor nor a camera of the session (" + names.substr(1) + ")");
+  }
+
+  SessionCalibration out;
+  BoardDetection& d = out.detection;
+  d = DetectBoard(reader, board, {}, "detect", quiet);
+  Stage(quiet, "board seen in " + ViewCounts(d, cameras));
+  std::vector<std::string> shifts;
+  for (size_t c = 1; c < cameras.size(); ++c)
+    shifts.push_back(fmt::format("{} {:+.1f} ms", cameras[c].name, 1e-6 * (d.clock_shift_ns[0] - d.clock_shift_ns[c])));
+  if (!shifts.empty())
+    Stage(quiet, fmt::format("device clocks against {}'s (from the host timestamps): {}", cameras[0].name, fmt::join(shifts, ", ")));
+
+  CalibrationReport& report = out.report;
+  report.session = session;
+  report.board_file = board_file;
+  report.board = board;
+  report.world = options.world;
+  for (const capture::CameraInfo& c : cameras) report.camera_names.push_back(c.name);
+  Stage(quiet, fmt::format("intrinsics of {} camera{} ({})", cameras.size(), cameras.size() == 1 ? "" : "s",
+                           calib::CameraModelName(options.intrinsics.model)));
+  report.intrinsics = CalibrateCameras(board, d, cameras, options.intrinsics, quiet);
+  if (DetectWithLenses(options.intrinsics.model)) {
+    std::vector<capture::LensUndistortion> lenses;
+    for (const auto& r : report.intrinsics) lenses.push_back(calib::LensOf(r->camera));
+    reader.Rewind();
+    const double first_seconds = d.seconds;
+    d = DetectBoard(reader, board, lenses, "detect with the lenses", quiet);
+    d.seconds += first_seconds;
+    Stage(quiet, "with each camera's lens, board seen in " + ViewCounts(d, cameras));
+    report.intrinsics = CalibrateCameras(board, d, cameras, options.intrinsics, quiet);
+  }
+  report.board_views = d.views_per_camera;
+
+  calib::RigCalibrationOptions rig_options;
+  rig_options.world = options.world;
+  rig_options.refine_intrinsics = options.refine_intrinsics;
+  rig_options.fit_k3 = options.intrinsics.fit_k3;
+  report.intrinsics_refined = options.refine_intrinsics;
+  // Half a frame period of the fastest camera at most: two frames of one camera are never one instant.
+  double max_fps = 0;
+  for (const capture::CameraInfo& c : cameras) max_fps = std::max(max_fps, c.fps);
+  if (max_fps > 0)
+    rig_options.sync_tolerance_ns = std::min<int64_t>(rig_options.sync_tolerance_ns, std::llround(0.5e9 / max_fps));
+  rig_options.num_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<calib::BoardView> rig_views;
+  if (options.world == "floor") {
+    int dropped = 0;
+    rig_options.floor_seqs = FloorSeqs(d, cameras, options.floor_seconds, &rig_views, &dropped);
+    if (dropped > 0)
+      report.warnings.push_back(fmt::format(
+          "{} board view{} left out of the rig: their seq is also that of another camera's floor frame (the cameras' "
+          "frame counters are far apart)",
+          dropped, dropped == 1 ? "" : "s"));
+    Stage(quiet, fmt::format("floor: {} frame seqs in the last {:g} s", rig_options.floor_seqs.size(), options.floor_seconds));
+  } else {
+    rig_views = d.views;
+  }
+  std::vector<calib::Camera> initial;
+  for (const auto& r : report.intrinsics) initial.push_back(r->camera);
+  Stage(quiet, fmt::format("rig: bundle adjustment{}, world = {}", options.refine_intrinsics ? " with the intrinsics" : "",
+                           options.world));
+  try {
+    report.rig = calib::CalibrateRig(board, initial, rig_views, rig_options);
+  } catch (const std::invalid_argument& e) {
+    std::string hint;
+    if (options.world == "floor")
+      hint = fmt::format(" (the floor frames are those of the last {:g} s of each camera: --floor-seconds; or calibrate "
+                         "in a camera's frame with --world {})",
+                         options.floor_seconds, cameras[0].name);
+    throw std::runtime_error("cannot calibrate the rig: " + Reason(e) + hint);
+  }
+  const std::set<uint64_t> floor_seqs(rig_options.floor_seqs.begin(), rig_options.floor_seqs.end());
+  for (size_t i = 0; i < report.rig.excluded_cameras.size(); ++i) {
+    const std::string& name = report.rig.excluded_cameras[i];
+    const int c = reader.FindCamera(name);
+    // The floor's world is built by the cameras tied to the floor; say so when this one is not.
+    const bool saw_floor = std::any_of(rig_views.begin(), rig_views.end(),
+                                       [&](const calib::BoardView& v) { return v.camera == c && floor_seqs.count(v.seq); });
+    report.warnings.push_back(fmt::format(
+        "camera {} is NOT in the rig: {}{}. The rig file holds the other cameras. Show the board to {} and a calibrated "
+        "camera at the same time, then calibrate again",
+        name, report.rig.excluded_reasons[i], options.world == "floor" && !saw_floor ? ", and it did not see the board on the floor" : "",
+        name));
+  }
+  for (const std::string& w : report.rig.warnings)
+    if (w.rfind("camera ", 0) != 0) report.warnings.push_back("rig: " + w);  // cameras left out are said above
+
+  out.rig = report.rig.rig;
+  out.rig.created_by = "hanimcap calibrate 0.1.0";
+  for (calib::RigCamera& rc : out.rig.cameras) {
+    const calib::IntrinsicsResult& in = *report.intrinsics[reader.FindCamera(rc.camera.name)];
+    if (!options.refine_intrinsics) {
+      rc.intrinsics_std = in.intrinsics_std;
+      rc.distortion_std = in.distortion_std;
+    }
+  }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace hanimcap

@@ -1,0 +1,60 @@
+// The whole calibration of a recorded session, as `hanimcap calibrate` runs it and `hanimcap bench
+// calib` measures it: the board's tags detected in every frame, each camera's intrinsics from its
+// views of the board (calib/intrinsics.h; fisheye lenses twice, the second time from the board
+// detected again with each camera's lens: session_calibration.cc says why), then the cameras'
+// poses by one bundle adjustment over the views several cameras share (calib/rig_calibration.h),
+// in the world of the board lying on the floor during the session's last seconds, or of one camera.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "calib/board.h"
+#include "calib/board_view.h"
+#include "calib/intrinsics.h"
+#include "calib/rig.h"
+#include "capture/detect_pipeline.h"
+#include "tools/calibration_report.h"
+
+namespace hanimcap {
+
+struct SessionCalibrationOptions {
+  calib::IntrinsicsOptions intrinsics;  // the camera model, k3
+  std::string world = "floor";          // "floor" or a camera's name
+  double floor_seconds = 1;             // the board lies on the floor for the session's last seconds
+  // Also refine the intrinsics in the bundle adjustment. On by default: there the views of all
+  // cameras constrain each board pose, which pins the principal point and the distortion better than
+  // one camera's views do (bench calib, front3, 10 views: largest projection error 0.115 -> 0.040 px,
+  // as mrcal's joint solve on the same corners, 0.037; docs/BENCHMARKS.md).
+  bool refine_intrinsics = true;
+  bool quiet = false;                   // no progress display and no stage lines on stderr
+};
+
+// The board views of a session (the last detection's, when there are two), their t_ns moved onto
+// one clock for all cameras (see session_calibration.cc, AlignClocks).
+struct BoardDetection {
+  std::vector<calib::BoardView> views;  // all cameras, in the session's order
+  std::vector<int> views_per_camera;
+  std::vector<int64_t> last_t_ns;       // per camera, of its last frame (decoded or not)
+  std::vector<bool> any_frame;
+  std::vector<int64_t> clock_shift_ns;  // per camera, added to its device timestamps
+  capture::DetectPipelineStats stats;
+  double seconds = 0;                   // wall time of the detection (both passes, if two)
+};
+
+struct SessionCalibration {
+  BoardDetection detection;
+  CalibrationReport report;  // everything the report and the summary show; rig_file left empty
+  calib::Rig rig;            // the calibrated cameras (those in the rig), with their std devs
+  double seconds = 0;        // wall time of the whole calibration, detection included
+};
+
+// Throws UsageError (tools/commands.h) for a world that is neither "floor" nor a camera of the
+// session, and std::runtime_error saying what to record or change when the board file is unusable, a
+// camera's intrinsics cannot be calibrated (every such camera named) or the rig cannot be; a
+// camera that shares no view with the others is left out of `rig`, with a warning in the report.
+SessionCalibration CalibrateSession(const std::string& session, const std::string& board_file,
+                                    const SessionCalibrationOptions& options);
+
+}  // namespace hanimcap
