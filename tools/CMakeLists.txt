@@ -36,8 +36,9 @@ add_executable(hanimcap
   cmd_calibrate.cc
   calibration_report.cc
   cmd_eval_rig.cc
+  cmd_eval.cc
   cmd_bench.cc)
-target_link_libraries(hanimcap PRIVATE hanimcap_hanim hanimcap_capture hanimcap_calib hanimcap_synth hanimcap_bench opencv_videoio
+target_link_libraries(hanimcap PRIVATE hanimcap_hanim hanimcap_capture hanimcap_calib hanimcap_synth hanimcap_solve hanimcap_bench opencv_videoio
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 
 # Micro-benchmarks (Google Benchmark); the headline figures go to docs/BENCHMARKS.md.

@@ -27,6 +27,7 @@ void AddRigCommand(CLI::App& app);
 void AddDetectCommand(CLI::App& app);
 void AddCalibrateCommand(CLI::App& app);
 void AddEvalRigCommand(CLI::App& app);
+void AddEvalCommand(CLI::App& app);
 // `bench` and its sub-commands (bench detect; bench calib and bench solve to come).
 void AddBenchCommand(CLI::App& app);
 

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   hanimcap::AddDetectCommand(app);
   hanimcap::AddCalibrateCommand(app);
   hanimcap::AddEvalRigCommand(app);
+  hanimcap::AddEvalCommand(app);
   hanimcap::AddBenchCommand(app);
   try {
     app.parse(argc, argv);

@@ -1,0 +1,65 @@
+// What the pose solver fits for one instant: every tag corner that any camera saw of the subject's
+// tags, grouped across cameras by time. Built from a session's detections (tags.jsonl) with the
+// rig (camera names -> rig indices) and the marker set (family and id -> tag index).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "calib/rig.h"
+#include "capture/tag_observation.h"
+#include "hanim/markers.h"
+
+namespace solve {
+
+struct TagSighting {
+  int camera = 0;  // index into the rig's cameras
+  int tag = 0;     // index into the marker set's tags (and so into hanim::PlaceTags' result)
+  std::array<Eigen::Vector2d, 4> corners;      // pixels, OpenCV's convention, apriltag's order
+  std::array<Eigen::Matrix2d, 4> corner_cov;   // px^2, from the detector
+};
+
+struct FrameObservations {
+  int frame = 0;      // index of the instant in the session, from 0
+  int64_t t_ns = 0;   // the instant, on the reference camera's clock (the rig's first camera)
+  std::vector<TagSighting> sightings;  // sorted by (camera, tag)
+};
+
+struct GroupingOptions {
+  // Detections of different cameras within this of an instant belong to it: half a frame at 30 fps.
+  int64_t sync_tolerance_ns = 16'666'667;
+  // Per session camera (indexed like FrameDetections::camera), added to its device t_ns to put all
+  // cameras on one clock: each camera's median of (host - device) timestamps, as `hanimcap
+  // calibrate` aligns them (tools/session_calibration.cc). Needed because every camera stamps its
+  // frames by its own clock (rendered sessions: offsets up to 50 ms, more than a frame at 30 fps).
+  // Empty: all 0 (the cameras share one clock).
+  std::vector<int64_t> clock_shift_ns;
+};
+
+struct GroupingStats {
+  int frames = 0;
+  int sightings = 0;
+  int unknown_tags = 0;     // detections of tags not in the marker set (a board, another subject)
+  int unknown_cameras = 0;  // tag detections from cameras the rig does not hold
+};
+
+// Groups per-camera detections (capture::FrameDetections, in any order) into instants, after moving
+// each camera's t_ns by its clock shift: the rig's first camera present in the detections sets the
+// instants; the other cameras, in rig order, join each frame to the nearest instant within the
+// tolerance that holds no nearer frame of theirs, and a frame that joins none (the reference
+// dropped it) starts an instant of its own. So each instant holds at most one frame per camera.
+// `camera_names` maps FrameDetections::camera (session index) to a name, matched against the rig.
+// Undecoded frames and frames without subject tags still mark their instant, with no sightings
+// (the solver flags such frames instead of losing them). Tags not in the marker set and cameras not
+// in the rig are counted in `stats`, not errors. Throws std::invalid_argument for a camera index
+// outside `camera_names` or a clock_shift_ns of another size.
+std::vector<FrameObservations> GroupObservations(const std::vector<capture::FrameDetections>& detections,
+                                                 const std::vector<std::string>& camera_names, const calib::Rig& rig,
+                                                 const hanim::MarkerSet& markers, const GroupingOptions& options = {},
+                                                 GroupingStats* stats = nullptr);
+
+}  // namespace solve

@@ -1,0 +1,227 @@
+#include "solve/pose_solver.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+#include <Eigen/Eigenvalues>
+
+#include "solve/joint_limits.h"
+#include "solve/sighting_cost.h"
+
+namespace solve {
+namespace {
+
+// Joints from the root down to `joint`, inclusive.
+std::vector<int> ChainTo(const hanim::Skeleton& skeleton, int joint) {
+  std::vector<int> chain;
+  for (int j = joint; j >= 0; j = skeleton.joints()[j].parent) chain.insert(chain.begin(), j);
+  return chain;
+}
+
+// W with W^T W = cov^-1, so that |W e| is the error in sigmas; cov's eigenvalues are floored at
+// min_sigma^2 (a detector's covariance can be optimistic, or zero when it has none).
+Eigen::Matrix2d Whitening(const Eigen::Matrix2d& cov, double min_sigma, int camera, int tag) {
+  if (!cov.allFinite()) {
+    throw std::invalid_argument("PoseSolver: corner covariance of tag " + std::to_string(tag) + " in camera " +
+                                std::to_string(camera) + " is not finite");
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(0.5 * (cov + cov.transpose()));
+  const Eigen::Vector2d inv_sigma = eig.eigenvalues().cwiseMax(min_sigma * min_sigma).cwiseSqrt().cwiseInverse();
+  return inv_sigma.asDiagonal() * eig.eigenvectors().transpose();
+}
+
+// The weak prior on one joint: its rotation's angle from the prediction (as a rotation vector).
+struct RotationPriorCost {
+  Eigen::Quaterniond prior_inverse;
+  double sigma_rad = 0;
+
+  template <typename T>
+  bool operator()(const T* quaternion, T* residuals) const {
+    const Eigen::Quaternion<T> d = prior_inverse.cast<T>() * Eigen::Map<const Eigen::Quaternion<T>>(quaternion);
+    const T wxyz[4] = {d.w(), d.x(), d.y(), d.z()};  // Ceres' order
+    ceres::QuaternionToAngleAxis(wxyz, residuals);
+    for (int i = 0; i < 3; ++i) residuals[i] /= T(sigma_rad);
+    return true;
+  }
+};
+
+struct TranslationPriorCost {
+  Eigen::Vector3d prior;
+  double sigma_m = 0;
+
+  template <typename T>
+  bool operator()(const T* translation, T* residuals) const {
+    for (int i = 0; i < 3; ++i) residuals[i] = (translation[i] - T(prior[i])) / T(sigma_m);
+    return true;
+  }
+};
+
+}  // namespace
+
+PoseSolver::PoseSolver(hanim::Body body, std::vector<hanim::PlacedTag> tags, calib::Rig rig,
+                       const PoseSolverOptions& options)
+    : body_(std::move(body)), tags_(std::move(tags)), rig_(std::move(rig)), options_(options) {
+  for (size_t t = 0; t < tags_.size(); ++t) {
+    if (tags_[t].joint < 0 || tags_[t].joint >= body_.num_joints()) {
+      throw std::invalid_argument("PoseSolver: tag " + std::to_string(t) + " rides on joint " +
+                                  std::to_string(tags_[t].joint) + ", which the body (" +
+                                  std::to_string(body_.num_joints()) + " joints) lacks; place the tags on this body");
+    }
+  }
+  if (!(options_.min_corner_sigma_px > 0) || !(options_.huber_sigmas > 0) || !(options_.prior_rotation_sigma_rad > 0) ||
+      !(options_.prior_translation_sigma_m > 0) || !(options_.joint_limit_sigma_rad > 0)) {
+    throw std::invalid_argument("PoseSolverOptions: every sigma and huber_sigmas must be positive");
+  }
+}
+
+PoseSolveStats PoseSolver::Solve(const FrameObservations& frame, const hanim::Pose& start, const hanim::Pose* prior,
+                                 hanim::Pose* pose) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int n = body_.num_joints();
+  const auto check = [n](const hanim::Pose& p, const char* what) {
+    if (static_cast<int>(p.rotations.size()) != n) {
+      throw std::invalid_argument(std::string("PoseSolver::Solve: the ") + what + " pose has " +
+                                  std::to_string(p.rotations.size()) + " rotations, the body " + std::to_string(n) +
+                                  " joints");
+    }
+  };
+  check(start, "start");
+  if (prior) check(*prior, "prior");
+
+  // A joint is free when a tag seen in this frame rides on its segment or below it; every other
+  // joint keeps the prediction (the prior's rotation, or start's without one): nothing in this
+  // frame says otherwise, and leaving it out keeps the problem small.
+  const hanim::Pose held = prior ? *prior : start;
+  std::vector<bool> free(n, false);
+  std::set<int> cameras;
+  for (const TagSighting& s : frame.sightings) {
+    if (s.tag < 0 || s.tag >= static_cast<int>(tags_.size()) || s.camera < 0 ||
+        s.camera >= static_cast<int>(rig_.cameras.size())) {
+      throw std::out_of_range("PoseSolver::Solve: frame " + std::to_string(frame.frame) + " has a sighting of tag " +
+                              std::to_string(s.tag) + " in camera " + std::to_string(s.camera) + "; the solver has " +
+                              std::to_string(tags_.size()) + " tags and " + std::to_string(rig_.cameras.size()) +
+                              " cameras");
+    }
+    for (int j : ChainTo(body_.skeleton(), tags_[s.tag].joint)) free[j] = true;
+    cameras.insert(s.camera);
+  }
+
+  // Parameter blocks: the root translation and one quaternion per joint, Eigen's storage order.
+  Eigen::Vector3d translation = frame.sightings.empty() ? held.root_translation : start.root_translation;
+  std::vector<Eigen::Vector4d> q(n);
+  for (int j = 0; j < n; ++j) q[j] = (free[j] ? start.rotations[j] : held.rotations[j]).normalized().coeffs();
+
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  ceres::EigenQuaternionManifold quaternion_manifold;
+  // Huber on a sighting's squared norm over its 4 corners: linear once their RMS whitened error
+  // exceeds huber_sigmas, so a wrong tag (all four corners off) pulls with bounded force.
+  ceres::HuberLoss huber(2.0 * options_.huber_sigmas);
+
+  std::vector<const SightingCost*> sighting_costs;
+  std::vector<std::vector<double*>> sighting_blocks;
+  for (const TagSighting& s : frame.sightings) {
+    std::array<Eigen::Matrix2d, 4> whitening;
+    for (int k = 0; k < 4; ++k) whitening[k] = Whitening(s.corner_cov[k], options_.min_corner_sigma_px, s.camera, s.tag);
+    auto* cost = new SightingCost(body_, tags_[s.tag], rig_.cameras[s.camera], s.corners, whitening);
+    std::vector<double*> blocks{translation.data()};
+    for (int j : cost->chain()) blocks.push_back(q[j].data());
+    problem.AddResidualBlock(cost, &huber, blocks);
+    sighting_costs.push_back(cost);
+    sighting_blocks.push_back(std::move(blocks));
+  }
+  for (int j = 0; j < n; ++j) {
+    if (free[j]) problem.SetManifold(q[j].data(), &quaternion_manifold);
+  }
+
+  for (const JointLimit& limit : DefaultJointLimits(body_.skeleton())) {
+    if (!free[limit.joint]) continue;
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<JointLimitCost, 3, 4>(
+                                 new JointLimitCost{limit, options_.joint_limit_sigma_rad}),
+                             nullptr, q[limit.joint].data());
+  }
+  if (prior && !frame.sightings.empty()) {
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TranslationPriorCost, 3, 3>(new TranslationPriorCost{
+                                 prior->root_translation, options_.prior_translation_sigma_m}),
+                             nullptr, translation.data());
+    for (int j = 0; j < n; ++j) {
+      if (!free[j]) continue;
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(new RotationPriorCost{
+                                   prior->rotations[j].normalized().conjugate(), options_.prior_rotation_sigma_rad}),
+                               nullptr, q[j].data());
+    }
+  }
+
+  // At LOA 1 and 2 nothing rides on the HumanoidRoot itself, and it and the sacroiliac both turn
+  // the pelvis: the root turned about the line from the sacroiliac's centre to vl5's, with those two
+  // turning back, moves no segment, so no tag can fix that one freedom (and the prior would only
+  // hold it where the previous frame left it, to drift as the subject turns). A weak pull of the
+  // sacroiliac toward identity fixes it as the built-in motions and BVH have it: the pelvis turns
+  // with the root. It leaves every segment where the tags put it.
+  const int sacroiliac = body_.skeleton().JointIndex("sacroiliac");
+  const bool root_carries_tags =
+      std::any_of(tags_.begin(), tags_.end(), [](const hanim::PlacedTag& t) { return t.joint == 0; });
+  if (sacroiliac >= 0 && free[sacroiliac] && !root_carries_tags) {
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(new RotationPriorCost{
+                                 Eigen::Quaterniond::Identity(), options_.prior_rotation_sigma_rad}),
+                             nullptr, q[sacroiliac].data());
+  }
+
+  PoseSolveStats stats;
+  stats.sightings = static_cast<int>(frame.sightings.size());
+  stats.corners = 4 * stats.sightings;
+  stats.cameras = static_cast<int>(cameras.size());
+  if (!frame.sightings.empty()) {
+    ceres::Solver::Options solver_options;
+    // A sighting touches 3-7 of the 19 parameter blocks: sparse normal equations are 2.5x faster
+    // than dense ones here (measured 0.13 vs 0.33 ms per iteration, 4 cameras, ~110 sightings).
+    solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    // The start is usually the previous frame, close enough for Gauss-Newton steps: Ceres' default
+    // region (1e4) damps the first steps and took 10 iterations from the previous frame, this 4.
+    // Levenberg-Marquardt still shrinks the region after a failed step.
+    solver_options.initial_trust_region_radius = 1e8;
+    solver_options.max_num_iterations = options_.max_iterations;
+    solver_options.function_tolerance = options_.function_tolerance;
+    solver_options.gradient_tolerance = options_.gradient_tolerance;
+    solver_options.parameter_tolerance = options_.parameter_tolerance;
+    solver_options.num_threads = options_.num_threads;
+    solver_options.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options, &problem, &summary);
+    stats.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+    stats.converged = summary.termination_type == ceres::CONVERGENCE;
+
+    double sum_sq = 0;
+    for (size_t i = 0; i < sighting_costs.size(); ++i) {
+      const SightingCost& cost = *sighting_costs[i];
+      std::array<Eigen::Vector2d, 4> uv;
+      if (!cost.Project(sighting_blocks[i].data(), &uv)) {  // behind a camera: an outlier by any measure
+        stats.outliers += 4;
+        continue;
+      }
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector2d e = uv[k] - cost.observed()[k];
+        sum_sq += e.squaredNorm();
+        stats.outliers += (cost.whitening()[k] * e).norm() > options_.huber_sigmas;
+      }
+    }
+    stats.rms_px = std::sqrt(sum_sq / stats.corners);
+  }
+
+  pose->root_translation = translation;
+  pose->rotations.resize(n);
+  for (int j = 0; j < n; ++j) pose->rotations[j] = Eigen::Quaterniond(q[j]).normalized();
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return stats;
+}
+
+}  // namespace solve
