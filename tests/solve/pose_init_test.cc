@@ -58,7 +58,7 @@ TEST(EstimateInitialPose, RecoversPosesFromFourCameras) {
     const Errors e = Compare(scene, truth, init, frame);
     // Coarse by design: one 4-6 cm tag 2-3 m away fixes its distance to ~1-2 cm, and the chain
     // adds each segment's error to its children. Measured on these three frames (seed 7): mean
-    // 7.5-11.9 mm, max 14.8-20.3 mm, seen segments' orientation within 2.4-4.6 deg. Over 45
+    // 5.0-11.3 mm, max 9.8-21.8 mm, seen segments' orientation within 1.9-6.1 deg. Over 45
     // frame x seed combinations of walk/squat/wave the mean stayed below 18.3 mm and the max below
     // 58 mm, except where a limb had no tag of 8 px or more (walk frame 80: means up to 63 mm).
     EXPECT_LT(e.mean_center_m, 0.020) << motion;
@@ -121,7 +121,7 @@ TEST(EstimateInitialPose, OneCameraSeesOneSide) {
   ASSERT_TRUE(init.ok);
   const Errors e = Compare(scene, truth, init, frame);
   EXPECT_GE(init.segments_seen, 10);
-  EXPECT_LT(e.max_seen_angle_deg, 10);  // measured 5.1 deg
+  EXPECT_LT(e.max_seen_angle_deg, 10);  // measured 3.3 deg
 }
 
 TEST(EstimateInitialPose, NothingSeenIsNotOkAndBadIndicesThrow) {

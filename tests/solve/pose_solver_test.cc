@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <functional>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -17,6 +18,7 @@
 #include "hanim/subject.h"
 #include "solve/joint_limits.h"
 #include "solve/pose_solver.h"
+#include "tests/solve/projected_frame.h"
 #include "synth/random.h"
 #include "synth/subject_variation.h"
 
@@ -42,43 +44,11 @@ hanim::Pose MotionFrame(const Scene& scene, const std::string& motion, int frame
   return hanim::BuiltinMotion(motion, scene.body.skeleton(), 3, 30).frames.at(frame);
 }
 
-// Every tag that faces a camera with all four corners in its image, with N(0, sigma) on each
-// pixel coordinate and that covariance. `keep(tag)` drops tags (occlusion).
-template <typename Keep>
-FrameObservations Observe(const Scene& scene, const hanim::Pose& pose, double sigma_px, uint64_t seed, Keep keep) {
-  std::vector<hanim::Rigid> world;
-  hanim::SegmentTransforms(scene.body, pose, &world);
-  synth::Rng rng = synth::MakeRng(seed, synth::Stream::kSubject);
-  FrameObservations frame;
-  for (int c = 0; c < static_cast<int>(scene.rig.cameras.size()); ++c) {
-    const calib::RigCamera& camera = scene.rig.cameras[c];
-    for (int t = 0; t < static_cast<int>(scene.tags.size()); ++t) {
-      if (!keep(t)) continue;
-      const hanim::PlacedTag& tag = scene.tags[t];
-      const hanim::Rigid T_world_tag = world[tag.joint] * tag.T_rest_tag;
-      const Eigen::Vector3d normal = T_world_tag.rotation * Eigen::Vector3d::UnitZ();
-      if (normal.dot(camera.T_world_cam.translation() - T_world_tag.translation) <= 0) continue;
-      TagSighting s;
-      s.camera = c;
-      s.tag = t;
-      const auto corners = hanim::TagCornersInWorld(tag, world);
-      bool seen = true;
-      for (int k = 0; k < 4 && seen; ++k) {
-        seen = calib::ProjectWorldPoint(camera, corners[k], &s.corners[k]) && calib::IsInImage(camera.camera, s.corners[k]);
-      }
-      if (!seen) continue;
-      for (int k = 0; k < 4; ++k) {
-        s.corners[k] += Eigen::Vector2d(synth::Normal(rng, 0, sigma_px), synth::Normal(rng, 0, sigma_px));
-        s.corner_cov[k] = Eigen::Matrix2d::Identity() * sigma_px * sigma_px;
-      }
-      frame.sightings.push_back(s);
-    }
-  }
-  return frame;
-}
-
-FrameObservations Observe(const Scene& scene, const hanim::Pose& pose, double sigma_px, uint64_t seed) {
-  return Observe(scene, pose, sigma_px, seed, [](int) { return true; });
+// Every tag that faces a camera (at under 90 degrees) with all four corners in its image, with
+// N(0, sigma) on each pixel coordinate; keep(tag) drops tags (occlusion).
+FrameObservations Observe(const Scene& scene, const hanim::Pose& pose, double sigma_px, uint64_t seed,
+                          std::function<bool(int)> keep = {}) {
+  return solve_test::Project(scene.body, scene.tags, scene.rig, pose, sigma_px, seed, {90, 0, std::move(keep)});
 }
 
 // Each joint turned 10-20 deg about a random axis, the root moved by 5 cm.

@@ -5,7 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
-#include <random>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -15,6 +15,7 @@
 #include "hanim/builtin_motions.h"
 #include "hanim/markers.h"
 #include "solve/frame_observations.h"
+#include "synth/random.h"
 
 namespace solve_test {
 
@@ -28,39 +29,58 @@ inline hanim::Pose MotionPose(const hanim::Body& body, const std::string& motion
   return hanim::BuiltinMotion(motion, body.skeleton(), 4, 30).frames.at(frame);
 }
 
-// Every tag whose face turns toward a camera (its normal within `max_view_angle_deg` of the line of
-// sight) with all four corners inside that camera's image and every side at least `min_side_px`
-// long (a tag36h11 square is 8 cells across: below 1 px per cell no detector decodes it). Occlusion by the body is not modelled.
-inline solve::FrameObservations Project(const Scene& scene, const hanim::Pose& pose, double sigma_px, uint64_t seed,
-                                        double max_view_angle_deg = 70, double min_side_px = 8) {
+struct ProjectOptions {
+  // A tag is seen when its normal is within this of the line of sight to the camera...
+  double max_view_angle_deg = 70;
+  // ...its four corners land inside the image, every side this long (a tag36h11 square is 8
+  // cells across: below 1 px per cell no detector decodes it)...
+  double min_side_px = 8;
+  // ...and keep(tag) holds (occlusion); empty: every tag.
+  std::function<bool(int tag)> keep;
+};
+
+// Every tag seen (ProjectOptions) by each camera, its corners exact projections plus N(0, sigma)
+// on each pixel coordinate, with that covariance. Occlusion by the body is not modelled. The noise
+// is drawn from (seed, synth's subject stream), 8 draws per tag seen, in camera and tag order.
+inline solve::FrameObservations Project(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
+                                        const calib::Rig& rig, const hanim::Pose& pose, double sigma_px, uint64_t seed,
+                                        const ProjectOptions& options = {}) {
   std::vector<hanim::Rigid> world;
-  hanim::SegmentTransforms(scene.body, pose, &world);
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> noise(0, sigma_px);
+  hanim::SegmentTransforms(body, pose, &world);
+  synth::Rng rng = synth::MakeRng(seed, synth::Stream::kSubject);
   solve::FrameObservations frame;
-  const double min_cos = std::cos(max_view_angle_deg * 3.14159265358979323846 / 180);
-  for (int c = 0; c < static_cast<int>(scene.rig.cameras.size()); ++c) {
-    const calib::RigCamera& cam = scene.rig.cameras[c];
-    for (int t = 0; t < static_cast<int>(scene.tags.size()); ++t) {
-      const hanim::Rigid T_world_tag = world[scene.tags[t].joint] * scene.tags[t].T_rest_tag;
+  const double min_cos = std::cos(options.max_view_angle_deg * 3.14159265358979323846 / 180);
+  for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
+    const calib::RigCamera& cam = rig.cameras[c];
+    for (int t = 0; t < static_cast<int>(tags.size()); ++t) {
+      if (options.keep && !options.keep(t)) continue;
+      const hanim::Rigid T_world_tag = world[tags[t].joint] * tags[t].T_rest_tag;
       const Eigen::Vector3d normal = T_world_tag.rotation * Eigen::Vector3d::UnitZ();
       const Eigen::Vector3d to_camera = (cam.T_world_cam.translation() - T_world_tag.translation).normalized();
-      if (normal.dot(to_camera) < min_cos) continue;
-      const auto corners = hanim::TagCornersInWorld(scene.tags[t], world);
+      if (!(normal.dot(to_camera) > min_cos)) continue;
+      const auto corners = hanim::TagCornersInWorld(tags[t], world);
       solve::TagSighting s;
       s.camera = c;
       s.tag = t;
-      bool inside = true;
-      for (int k = 0; k < 4 && inside; ++k) {
-        inside = calib::ProjectWorldPoint(cam, corners[k], &s.corners[k]) && calib::IsInImage(cam.camera, s.corners[k]);
-        s.corners[k] += Eigen::Vector2d(noise(rng), noise(rng));
+      bool seen = true;
+      for (int k = 0; k < 4 && seen; ++k) {
+        seen = calib::ProjectWorldPoint(cam, corners[k], &s.corners[k]) && calib::IsInImage(cam.camera, s.corners[k]);
+      }
+      for (int k = 0; k < 4 && seen; ++k) seen = (s.corners[k] - s.corners[(k + 1) % 4]).norm() >= options.min_side_px;
+      if (!seen) continue;
+      for (int k = 0; k < 4; ++k) {
+        s.corners[k] += Eigen::Vector2d(synth::Normal(rng, 0, sigma_px), synth::Normal(rng, 0, sigma_px));
         s.corner_cov[k] = Eigen::Matrix2d::Identity() * sigma_px * sigma_px;
       }
-      for (int k = 0; k < 4 && inside; ++k) inside = (s.corners[k] - s.corners[(k + 1) % 4]).norm() >= min_side_px;
-      if (inside) frame.sightings.push_back(s);
+      frame.sightings.push_back(s);
     }
   }
   return frame;
+}
+
+inline solve::FrameObservations Project(const Scene& scene, const hanim::Pose& pose, double sigma_px, uint64_t seed,
+                                        const ProjectOptions& options = {}) {
+  return Project(scene.body, scene.tags, scene.rig, pose, sigma_px, seed, options);
 }
 
 }  // namespace solve_test

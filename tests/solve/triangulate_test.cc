@@ -97,11 +97,11 @@ TEST(TriangulateTagCenters, WithinTheNoiseOfTheCorners) {
   const double rms = std::sqrt(sum2 / points.size());
   std::printf("%zu points: error RMS %.2f mm, max %.2f mm, mean reprojection RMS %.3f px\n", points.size(), rms * 1e3,
               worst * 1e3, rms_px);
-  // The default set's tags seen from two cameras or more (measured: 20 of 57).
+  // The default set's tags seen from two cameras or more (measured: 22 of 57).
   EXPECT_GE(points.size(), 15u);
   // A centre from four corners at sigma_px each is good to about sigma_px / 2 per image; one pixel
   // is ~3 mm at 2.5 m for f = 800 px, so ~0.5 mm per ray, worse along the rays' bisector when
-  // only two cameras meet at a narrow angle. Measured: RMS 1.09 mm, max 1.88 mm.
+  // only two cameras meet at a narrow angle. Measured: RMS 1.05 mm, max 1.86 mm.
   EXPECT_LT(rms, 1.5e-3);
   EXPECT_LT(worst, 5e-3);
   // Two cameras leave one degree of freedom in the residual, four leave five out of eight: the
@@ -128,8 +128,8 @@ TEST(FitSkeletonToPoints, RecoversThePoseFromTheInitialisation) {
     // The residual is the triangulation's error (~1 mm RMS, above) less what the fit absorbs.
     EXPECT_LT(stats.rms_mm, 1.5);
     // Where the segments carry triangulated tags the fit is as good as the points (measured: wave
-    // mean 0.6 / max 1.3 mm, squat 1.4 / 5.9 mm); a segment with one point or none keeps a free
-    // twist or its start (walk frame 10, 19 points: 2.6 / 12.7 mm). The baseline's weakness, which
+    // mean 0.6 / max 1.2 mm, squat 0.8 / 2.4 mm); a segment with one point or none keeps a free
+    // twist or its start (walk frame 10, 19 points: 2.1 / 14.3 mm). The baseline's weakness, which
     // the comparison with the direct solver is about.
     EXPECT_LT(after.mean_m, 0.005) << motion;
     EXPECT_LT(after.mean_m, before.mean_m) << motion;
