@@ -1,6 +1,13 @@
-// SightingCost's hand-written Jacobian against Ceres' numeric differentiation, on the manifold the
-// solver uses, for the longest LOA 1 chain (root to the toes) and a camera with distortion.
-#include <ceres/gradient_checker.h>
+// SightingCost's hand-written Jacobian against central differences on the manifold the solver uses
+// (the quaternions' tangent spaces, through ceres::EigenQuaternionManifold), for chains up to the
+// longest of LOA 1 (root to the toes) and a camera with distortion. The differences are taken here
+// rather than by ceres::GradientChecker, whose results hold Eigen matrices allocated inside libceres
+// and freed by the test: under AddressSanitizer the two disagree on Eigen's aligned allocation.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
 #include <ceres/manifold.h>
 #include <gtest/gtest.h>
 
@@ -33,14 +40,57 @@ TEST(SightingCost, JacobianMatchesNumericDifferentiation) {
 
     std::vector<double*> blocks{pose.root_translation.data()};
     for (int j : cost.chain()) blocks.push_back(pose.rotations[j].coeffs().data());
-    ceres::EigenQuaternionManifold quaternion;
-    std::vector<const ceres::Manifold*> manifolds(blocks.size(), &quaternion);
-    manifolds[0] = nullptr;
-    ceres::NumericDiffOptions options;
-    const ceres::GradientChecker checker(&cost, &manifolds, options);
-    ceres::GradientChecker::ProbeResults results;
-    EXPECT_TRUE(checker.Probe(blocks.data(), 1e-7, &results)) << results.error_log;
-    EXPECT_LT(results.maximum_relative_error, 1e-7);
+    const int n = static_cast<int>(blocks.size());
+    std::vector<std::vector<double>> jacobians(n);
+    std::vector<double*> jacobian_ptrs(n);
+    for (int b = 0; b < n; ++b) {
+      jacobians[b].assign(8 * cost.parameter_block_sizes()[b], 0);
+      jacobian_ptrs[b] = jacobians[b].data();
+    }
+    std::array<double, 8> residuals;
+    ASSERT_TRUE(cost.Evaluate(blocks.data(), residuals.data(), jacobian_ptrs.data()));
+
+    const ceres::EigenQuaternionManifold quaternion;
+    constexpr double kStep = 1e-6;
+    double worst_relative = 0;
+    for (int b = 0; b < n; ++b) {
+      constexpr int tangent = 3;  // the translation, or a quaternion's tangent space
+      const int ambient = cost.parameter_block_sizes()[b];
+      // The analytic Jacobian on the tangent space: J_ambient * PlusJacobian (the identity for the
+      // translation).
+      std::vector<double> plus_jacobian(ambient * tangent, 0);
+      if (b == 0) {
+        for (int i = 0; i < 3; ++i) plus_jacobian[i * 3 + i] = 1;
+      } else {
+        ASSERT_TRUE(quaternion.PlusJacobian(blocks[b], plus_jacobian.data()));
+      }
+      for (int d = 0; d < tangent; ++d) {
+        const std::vector<double> saved(blocks[b], blocks[b] + ambient);
+        std::array<std::array<double, 8>, 2> r;
+        for (int side = 0; side < 2; ++side) {
+          double delta[3] = {0, 0, 0};
+          delta[d] = side == 0 ? kStep : -kStep;
+          if (b == 0) {
+            blocks[b][d] = saved[d] + delta[d];
+          } else {
+            ASSERT_TRUE(quaternion.Plus(saved.data(), delta, blocks[b]));
+          }
+          ASSERT_TRUE(cost.Evaluate(blocks.data(), r[side].data(), nullptr));
+          std::copy(saved.begin(), saved.end(), blocks[b]);
+        }
+        for (int i = 0; i < 8; ++i) {
+          const double numeric = (r[0][i] - r[1][i]) / (2 * kStep);
+          double analytic = 0;
+          for (int a = 0; a < ambient; ++a) analytic += jacobians[b][i * ambient + a] * plus_jacobian[a * tangent + d];
+          worst_relative = std::max(worst_relative, std::abs(analytic - numeric) / std::max(1.0, std::abs(numeric)));
+        }
+      }
+    }
+    // Central differences of a smooth function at a 1e-6 step: truncation ~1e-12 of the second
+    // derivative, rounding ~1e-16 / 1e-6 of the residual (hundreds): agreement to ~1e-7 (measured
+    // 7e-9 to 9e-8 over these tags).
+    std::printf("tag %d, %d blocks: worst relative difference %.1e\n", tag, n, worst_relative);
+    EXPECT_LT(worst_relative, 1e-6) << "block sizes " << n;
   }
 }
 
