@@ -45,8 +45,10 @@ struct RigCalibrationOptions {
   // Sequence numbers (BoardView::seq) of the views that show the board flat on the floor, face up.
   // An instant is a floor instant when one of its views has such a seq. Only used with "floor".
   std::vector<uint64_t> floor_seqs;
-  // Also refine every camera's intrinsics and distortion (with many views from one camera). Off by
-  // default: intrinsic calibration (calib/intrinsics.h) did that from more views of each camera.
+  // Also refine every camera's intrinsics and distortion, from all cameras' views at once. Off here,
+  // so that a caller holding trusted intrinsics keeps them; the session pipeline
+  // (tools/session_calibration.h) turns it on, because views that several cameras share pin each
+  // lens better than its own views do (measured there).
   bool refine_intrinsics = false;
   // With refine_intrinsics, the pinhole model's k3 too (IntrinsicsOptions::fit_k3); else it is held.
   bool fit_k3 = false;
