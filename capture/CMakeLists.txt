@@ -13,7 +13,8 @@ add_library(hanimcap_capture
   tag_code.cc
   tag_detector.cc
   tag_tracker.cc
-  detect_pipeline.cc)
+  detect_pipeline.cc
+  clock_alignment.cc)
 target_include_directories(hanimcap_capture PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_capture
   PUBLIC hanimcap_util Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json Threads::Threads

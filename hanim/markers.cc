@@ -88,6 +88,25 @@ std::vector<PlacedTag> PlaceTags(const Body& body, const MarkerSet& markers) {
   return out;
 }
 
+TagMount MountForPlacement(const Body& body, const TagMount& nominal, const Rigid& T_rest_tag) {
+  const Skeleton& skeleton = body.skeleton();
+  const std::string what = "marker " + nominal.family + " id " + std::to_string(nominal.id);
+  const int site = skeleton.SiteIndex(nominal.site);
+  if (site < 0) {
+    throw std::invalid_argument(what + ": no site '" + nominal.site + "' at LOA " + std::to_string(skeleton.loa()));
+  }
+  const int joint = nominal.segment.empty() ? skeleton.sites()[site].joint : SegmentJoint(skeleton, nominal.segment);
+  if (joint < 0) throw std::invalid_argument(what + ": no segment '" + nominal.segment + "'");
+  TagMount t = nominal;
+  const Eigen::Matrix3d R = T_rest_tag.rotation.normalized().toRotationMatrix();
+  t.normal = R.col(2);
+  // TagAxes(normal, 0) gives the unturned x0, y0; the rotation is the angle of R's x in that plane.
+  const Eigen::Matrix3d R0 = TagAxes(t.normal, 0);
+  t.rotation = std::atan2(R.col(0).dot(R0.col(1)), R.col(0).dot(R0.col(0)));
+  t.offset = (T_rest_tag.translation - body.site(site) - t.standoff * t.normal) / body.segment_scales()[joint];
+  return t;
+}
+
 MarkerSet MarkerSetFromYaml(const YAML::Node& root, const util::YamlReader& r, const std::string& at) {
   if (!at.empty() && !root.IsMap()) r.Fail(root, at, "expected a marker set (a map with format, version, tags), got " + util::Describe(root));
   if (at.empty()) r.ExpectFormat(root, "hanimcap-markers", 1);

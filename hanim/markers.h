@@ -55,6 +55,12 @@ struct PlacedTag {
 // the tag for an unknown site or segment, a zero normal, a non-positive size, duplicate ids.
 std::vector<PlacedTag> PlaceTags(const Body& body, const MarkerSet& markers);
 
+// The mount that puts a tag at T_rest_tag (tag frame -> humanoid rest coordinates of `body`) through
+// PlaceTags on `body`: `nominal`'s family, id, size, site, segment and standoff, with the offset,
+// normal (unit) and rotation solved. Subject calibration writes its estimated placements this way.
+// Throws std::invalid_argument as PlaceTags does for an unknown site or segment.
+TagMount MountForPlacement(const Body& body, const TagMount& nominal, const Rigid& T_rest_tag);
+
 // The four corners in the tag frame, apriltag's order.
 std::array<Eigen::Vector3d, 4> TagCornersInTagFrame(double size);
 

@@ -24,6 +24,13 @@ struct Motion {
 // Appends a frame at time `t_ns`.
 void AddFrame(Motion* motion, int64_t t_ns, Pose pose);
 
+// Appends `next` (of the same LOA, table and rate) after `motion`'s last frame, from one frame
+// period later on: first a blend of `blend_seconds` from motion's last pose to next's first (the
+// root translation linear, each joint's rotation by slerp, both eased in and out so that nothing
+// jumps in velocity either), then next's frames. Throws std::invalid_argument for motions that do not
+// fit together.
+void AppendMotion(Motion* motion, const Motion& next, double blend_seconds);
+
 // Frame times for `count` frames at `fps`, starting at 0, rounded to the nanosecond.
 std::vector<int64_t> FrameTimes(int count, double fps);
 

@@ -60,6 +60,12 @@ int Skeleton::JointIndex(std::string_view name) const {
   return it == joint_index_.end() ? -1 : it->second;
 }
 
+std::vector<int> Skeleton::ChainTo(int joint) const {
+  std::vector<int> chain;
+  for (int j = joint; j >= 0; j = joints_[j].parent) chain.insert(chain.begin(), j);
+  return chain;
+}
+
 int Skeleton::SiteIndex(std::string_view name) const {
   const auto it = site_index_.find(std::string(name));
   return it == site_index_.end() ? -1 : it->second;

@@ -54,6 +54,8 @@ class Skeleton {
   int SiteIndex(std::string_view name) const;
 
   const std::vector<int>& Children(int joint) const { return children_[joint]; }
+  // The joints from the root down to `joint`, both included: those whose rotation moves its segment.
+  std::vector<int> ChainTo(int joint) const;
   const std::vector<int>& SitesOf(int joint) const { return sites_of_[joint]; }
 
  private:

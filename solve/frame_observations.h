@@ -34,7 +34,7 @@ struct GroupingOptions {
   int64_t sync_tolerance_ns = 16'666'667;
   // Per session camera (indexed like FrameDetections::camera), added to its device t_ns to put all
   // cameras on one clock: each camera's median of (host - device) timestamps, as `hanimcap
-  // calibrate` aligns them (tools/session_calibration.cc). Needed because every camera stamps its
+  // calibrate` aligns them (capture/clock_alignment.h). Needed because every camera stamps its
   // frames by its own clock (rendered sessions: offsets up to 50 ms, more than a frame at 30 fps).
   // Empty: all 0 (the cameras share one clock).
   std::vector<int64_t> clock_shift_ns;

@@ -10,47 +10,13 @@
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
-#include <Eigen/Eigenvalues>
 
 #include "solve/joint_limits.h"
+#include "solve/residual_terms.h"
 #include "solve/sighting_cost.h"
 
 namespace solve {
 namespace {
-
-// Joints from the root down to `joint`, inclusive.
-std::vector<int> ChainTo(const hanim::Skeleton& skeleton, int joint) {
-  std::vector<int> chain;
-  for (int j = joint; j >= 0; j = skeleton.joints()[j].parent) chain.insert(chain.begin(), j);
-  return chain;
-}
-
-// W with W^T W = cov^-1, so that |W e| is the error in sigmas; cov's eigenvalues are floored at
-// min_sigma^2 (a detector's covariance can be optimistic, or zero when it has none).
-Eigen::Matrix2d Whitening(const Eigen::Matrix2d& cov, double min_sigma, int camera, int tag) {
-  if (!cov.allFinite()) {
-    throw std::invalid_argument("PoseSolver: corner covariance of tag " + std::to_string(tag) + " in camera " +
-                                std::to_string(camera) + " is not finite");
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(0.5 * (cov + cov.transpose()));
-  const Eigen::Vector2d inv_sigma = eig.eigenvalues().cwiseMax(min_sigma * min_sigma).cwiseSqrt().cwiseInverse();
-  return inv_sigma.asDiagonal() * eig.eigenvectors().transpose();
-}
-
-// The weak prior on one joint: its rotation's angle from the prediction (as a rotation vector).
-struct RotationPriorCost {
-  Eigen::Quaterniond prior_inverse;
-  double sigma_rad = 0;
-
-  template <typename T>
-  bool operator()(const T* quaternion, T* residuals) const {
-    const Eigen::Quaternion<T> d = prior_inverse.cast<T>() * Eigen::Map<const Eigen::Quaternion<T>>(quaternion);
-    const T wxyz[4] = {d.w(), d.x(), d.y(), d.z()};  // Ceres' order
-    ceres::QuaternionToAngleAxis(wxyz, residuals);
-    for (int i = 0; i < 3; ++i) residuals[i] /= T(sigma_rad);
-    return true;
-  }
-};
 
 struct TranslationPriorCost {
   Eigen::Vector3d prior;
@@ -76,9 +42,108 @@ PoseSolver::PoseSolver(hanim::Body body, std::vector<hanim::PlacedTag> tags, cal
     }
   }
   if (!(options_.min_corner_sigma_px > 0) || !(options_.huber_sigmas > 0) || !(options_.prior_rotation_sigma_rad > 0) ||
-      !(options_.prior_translation_sigma_m > 0) || !(options_.joint_limit_sigma_rad > 0)) {
+      !(options_.prior_translation_sigma_m > 0) || !(options_.joint_limit_sigma_rad > 0) ||
+      !(options_.extra_joint_sigma_rad > 0)) {
     throw std::invalid_argument("PoseSolverOptions: every sigma and huber_sigmas must be positive");
   }
+  limits_ = DefaultJointLimits(body_.skeleton());
+  const hanim::Skeleton loa1 = hanim::Skeleton::Build(1, body_.skeleton().table());
+  for (const hanim::Joint& j : body_.skeleton().joints()) beyond_loa1_.push_back(loa1.JointIndex(j.name) < 0);
+}
+
+std::vector<bool> PoseSolver::MovedJoints(const FrameObservations& frame) const {
+  std::vector<bool> moved(body_.num_joints(), false);
+  for (const TagSighting& s : frame.sightings) {
+    if (s.tag < 0 || s.tag >= static_cast<int>(tags_.size()) || s.camera < 0 ||
+        s.camera >= static_cast<int>(rig_.cameras.size())) {
+      throw std::out_of_range("PoseSolver: frame " + std::to_string(frame.frame) + " has a sighting of tag " +
+                              std::to_string(s.tag) + " in camera " + std::to_string(s.camera) + "; the solver has " +
+                              std::to_string(tags_.size()) + " tags and " + std::to_string(rig_.cameras.size()) +
+                              " cameras");
+    }
+    for (int j : body_.skeleton().ChainTo(tags_[s.tag].joint)) moved[j] = true;
+  }
+  return moved;
+}
+
+FrameResiduals PoseSolver::AddFrameResiduals(const FrameObservations& frame, const std::vector<bool>& moved,
+                                             double* translation, std::vector<Eigen::Vector4d>* q,
+                                             ceres::Problem* problem) const {
+  // Owned by the problem (one object may serve many blocks: Ceres deletes each once).
+  // Huber on a sighting's squared norm over its 4 corners: linear once their RMS whitened error
+  // exceeds huber_sigmas, so a wrong tag (all four corners off) pulls with bounded force.
+  auto* huber = new ceres::HuberLoss(2.0 * options_.huber_sigmas);
+  auto* quaternion_manifold = new ceres::EigenQuaternionManifold;
+  FrameResiduals out;
+  for (const TagSighting& s : frame.sightings) {
+    std::array<Eigen::Matrix2d, 4> whitening;
+    for (int k = 0; k < 4; ++k) whitening[k] = CornerWhitening(s.corner_cov[k], options_.min_corner_sigma_px, "PoseSolver", s.camera, s.tag);
+    auto* cost = new SightingCost(body_, tags_[s.tag], rig_.cameras[s.camera], s.corners, whitening);
+    std::vector<double*> blocks{translation};
+    for (int j : cost->chain()) blocks.push_back((*q)[j].data());
+    problem->AddResidualBlock(cost, huber, blocks);
+    out.costs.push_back(cost);
+    out.blocks.push_back(std::move(blocks));
+  }
+  if (out.costs.empty()) delete huber;
+  bool any_moved = false;
+  for (size_t j = 0; j < moved.size(); ++j) {
+    if (!moved[j]) continue;
+    problem->AddParameterBlock((*q)[j].data(), 4, quaternion_manifold);
+    any_moved = true;
+  }
+  if (!any_moved) delete quaternion_manifold;
+
+  for (const JointLimit& limit : limits_) {
+    if (!moved[limit.joint]) continue;
+    problem->AddResidualBlock(new ceres::AutoDiffCostFunction<JointLimitCost, 3, 4>(
+                                  new JointLimitCost{limit, options_.joint_limit_sigma_rad}),
+                              nullptr, (*q)[limit.joint].data());
+  }
+
+  for (size_t j = 0; j < moved.size(); ++j) {
+    if (!moved[j] || !beyond_loa1_[j]) continue;
+    problem->AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(
+                                  new RotationPriorCost{Eigen::Quaterniond::Identity(), options_.extra_joint_sigma_rad}),
+                              nullptr, (*q)[j].data());
+  }
+
+  // At LOA 1 and 2 nothing rides on the HumanoidRoot itself, and it and the sacroiliac both turn
+  // the pelvis: the root turned about the line from the sacroiliac's centre to vl5's, with those two
+  // turning back, moves no segment, so no tag can fix that one freedom (and the prior would only
+  // hold it where the previous frame left it, to drift as the subject turns). A weak pull of the
+  // sacroiliac toward identity fixes it as the built-in motions and BVH have it: the pelvis turns
+  // with the root. It leaves every segment where the tags put it.
+  const int sacroiliac = body_.skeleton().JointIndex("sacroiliac");
+  const bool root_carries_tags =
+      std::any_of(tags_.begin(), tags_.end(), [](const hanim::PlacedTag& t) { return t.joint == 0; });
+  if (sacroiliac >= 0 && moved[sacroiliac] && !root_carries_tags) {
+    problem->AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(new RotationPriorCost{
+                                  Eigen::Quaterniond::Identity(), options_.prior_rotation_sigma_rad}),
+                              nullptr, (*q)[sacroiliac].data());
+  }
+  return out;
+}
+
+ReprojectionStats PoseSolver::Reprojection(const FrameResiduals& residuals) const {
+  ReprojectionStats stats;
+  double sum_sq = 0;
+  for (size_t i = 0; i < residuals.costs.size(); ++i) {
+    const SightingCost& cost = *residuals.costs[i];
+    stats.corners += 4;
+    std::array<Eigen::Vector2d, 4> uv;
+    if (!cost.Project(residuals.blocks[i].data(), &uv)) {  // behind a camera: an outlier by any measure
+      stats.outliers += 4;
+      continue;
+    }
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector2d e = uv[k] - cost.observed()[k];
+      sum_sq += e.squaredNorm();
+      stats.outliers += (cost.whitening()[k] * e).norm() > options_.huber_sigmas;
+    }
+  }
+  stats.rms_px = stats.corners > 0 ? std::sqrt(sum_sq / stats.corners) : 0;
+  return stats;
 }
 
 PoseSolveStats PoseSolver::Solve(const FrameObservations& frame, const hanim::Pose& start, const hanim::Pose* prior,
@@ -99,56 +164,17 @@ PoseSolveStats PoseSolver::Solve(const FrameObservations& frame, const hanim::Po
   // joint keeps the prediction (the prior's rotation, or start's without one): nothing in this
   // frame says otherwise, and leaving it out keeps the problem small.
   const hanim::Pose held = prior ? *prior : start;
-  std::vector<bool> free(n, false);
+  const std::vector<bool> free = MovedJoints(frame);
   std::set<int> cameras;
-  for (const TagSighting& s : frame.sightings) {
-    if (s.tag < 0 || s.tag >= static_cast<int>(tags_.size()) || s.camera < 0 ||
-        s.camera >= static_cast<int>(rig_.cameras.size())) {
-      throw std::out_of_range("PoseSolver::Solve: frame " + std::to_string(frame.frame) + " has a sighting of tag " +
-                              std::to_string(s.tag) + " in camera " + std::to_string(s.camera) + "; the solver has " +
-                              std::to_string(tags_.size()) + " tags and " + std::to_string(rig_.cameras.size()) +
-                              " cameras");
-    }
-    for (int j : ChainTo(body_.skeleton(), tags_[s.tag].joint)) free[j] = true;
-    cameras.insert(s.camera);
-  }
+  for (const TagSighting& s : frame.sightings) cameras.insert(s.camera);
 
   // Parameter blocks: the root translation and one quaternion per joint, Eigen's storage order.
   Eigen::Vector3d translation = frame.sightings.empty() ? held.root_translation : start.root_translation;
   std::vector<Eigen::Vector4d> q(n);
   for (int j = 0; j < n; ++j) q[j] = (free[j] ? start.rotations[j] : held.rotations[j]).normalized().coeffs();
 
-  ceres::Problem::Options problem_options;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  ceres::EigenQuaternionManifold quaternion_manifold;
-  // Huber on a sighting's squared norm over its 4 corners: linear once their RMS whitened error
-  // exceeds huber_sigmas, so a wrong tag (all four corners off) pulls with bounded force.
-  ceres::HuberLoss huber(2.0 * options_.huber_sigmas);
-
-  std::vector<const SightingCost*> sighting_costs;
-  std::vector<std::vector<double*>> sighting_blocks;
-  for (const TagSighting& s : frame.sightings) {
-    std::array<Eigen::Matrix2d, 4> whitening;
-    for (int k = 0; k < 4; ++k) whitening[k] = Whitening(s.corner_cov[k], options_.min_corner_sigma_px, s.camera, s.tag);
-    auto* cost = new SightingCost(body_, tags_[s.tag], rig_.cameras[s.camera], s.corners, whitening);
-    std::vector<double*> blocks{translation.data()};
-    for (int j : cost->chain()) blocks.push_back(q[j].data());
-    problem.AddResidualBlock(cost, &huber, blocks);
-    sighting_costs.push_back(cost);
-    sighting_blocks.push_back(std::move(blocks));
-  }
-  for (int j = 0; j < n; ++j) {
-    if (free[j]) problem.SetManifold(q[j].data(), &quaternion_manifold);
-  }
-
-  for (const JointLimit& limit : DefaultJointLimits(body_.skeleton())) {
-    if (!free[limit.joint]) continue;
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<JointLimitCost, 3, 4>(
-                                 new JointLimitCost{limit, options_.joint_limit_sigma_rad}),
-                             nullptr, q[limit.joint].data());
-  }
+  ceres::Problem problem;
+  const FrameResiduals residuals = AddFrameResiduals(frame, free, translation.data(), &q, &problem);
   if (prior && !frame.sightings.empty()) {
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TranslationPriorCost, 3, 3>(new TranslationPriorCost{
                                  prior->root_translation, options_.prior_translation_sigma_m}),
@@ -159,21 +185,6 @@ PoseSolveStats PoseSolver::Solve(const FrameObservations& frame, const hanim::Po
                                    prior->rotations[j].normalized().conjugate(), options_.prior_rotation_sigma_rad}),
                                nullptr, q[j].data());
     }
-  }
-
-  // At LOA 1 and 2 nothing rides on the HumanoidRoot itself, and it and the sacroiliac both turn
-  // the pelvis: the root turned about the line from the sacroiliac's centre to vl5's, with those two
-  // turning back, moves no segment, so no tag can fix that one freedom (and the prior would only
-  // hold it where the previous frame left it, to drift as the subject turns). A weak pull of the
-  // sacroiliac toward identity fixes it as the built-in motions and BVH have it: the pelvis turns
-  // with the root. It leaves every segment where the tags put it.
-  const int sacroiliac = body_.skeleton().JointIndex("sacroiliac");
-  const bool root_carries_tags =
-      std::any_of(tags_.begin(), tags_.end(), [](const hanim::PlacedTag& t) { return t.joint == 0; });
-  if (sacroiliac >= 0 && free[sacroiliac] && !root_carries_tags) {
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(new RotationPriorCost{
-                                 Eigen::Quaterniond::Identity(), options_.prior_rotation_sigma_rad}),
-                             nullptr, q[sacroiliac].data());
   }
 
   PoseSolveStats stats;
@@ -200,21 +211,9 @@ PoseSolveStats PoseSolver::Solve(const FrameObservations& frame, const hanim::Po
     stats.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
     stats.converged = summary.termination_type == ceres::CONVERGENCE;
 
-    double sum_sq = 0;
-    for (size_t i = 0; i < sighting_costs.size(); ++i) {
-      const SightingCost& cost = *sighting_costs[i];
-      std::array<Eigen::Vector2d, 4> uv;
-      if (!cost.Project(sighting_blocks[i].data(), &uv)) {  // behind a camera: an outlier by any measure
-        stats.outliers += 4;
-        continue;
-      }
-      for (int k = 0; k < 4; ++k) {
-        const Eigen::Vector2d e = uv[k] - cost.observed()[k];
-        sum_sq += e.squaredNorm();
-        stats.outliers += (cost.whitening()[k] * e).norm() > options_.huber_sigmas;
-      }
-    }
-    stats.rms_px = std::sqrt(sum_sq / stats.corners);
+    const ReprojectionStats r = Reprojection(residuals);
+    stats.rms_px = r.rms_px;
+    stats.outliers = r.outliers;
   }
 
   pose->root_translation = translation;

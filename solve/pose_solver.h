@@ -13,6 +13,12 @@
 #include "hanim/markers.h"
 #include "hanim/pose.h"
 #include "solve/frame_observations.h"
+#include "solve/joint_limits.h"
+#include "solve/sighting_cost.h"
+
+namespace ceres {
+class Problem;
+}
 
 namespace solve {
 
@@ -27,6 +33,10 @@ struct PoseSolverOptions {
   // the tags do not see (a joint without tags, a frame with few observations).
   double prior_rotation_sigma_rad = 0.5;
   double prior_translation_sigma_m = 0.2;
+  // Above LOA 1 a chain holds joints no tag tells apart (an LOA 1 marker set has no tag between the
+  // five lumbar vertebrae): each joint LOA 1 lacks is pulled toward identity at this sigma, so that
+  // the bend goes to the LOA 1 joints of its chain and the extra ones move only where tags demand.
+  double extra_joint_sigma_rad = 0.1;
   // Soft joint limits (solve/joint_limits.h): beyond a limit the residual grows at this sigma.
   double joint_limit_sigma_rad = 0.05;
   int max_iterations = 50;
@@ -47,6 +57,18 @@ struct PoseSolveStats {
   double seconds = 0;    // wall time of the solve
 };
 
+// The sighting residuals one frame added to a problem, to measure the fit after the solve.
+struct FrameResiduals {
+  std::vector<const SightingCost*> costs;     // owned by the problem
+  std::vector<std::vector<double*>> blocks;   // each cost's parameter blocks
+};
+
+struct ReprojectionStats {
+  int corners = 0;
+  int outliers = 0;  // whitened residual above huber_sigmas, or behind the camera
+  double rms_px = 0;
+};
+
 class PoseSolver {
  public:
   // `tags` = hanim::PlaceTags(body, markers), indexed as TagSighting::tag.
@@ -57,15 +79,28 @@ class PoseSolver {
   PoseSolveStats Solve(const FrameObservations& frame, const hanim::Pose& start, const hanim::Pose* prior,
                        hanim::Pose* pose) const;
 
+  // The pieces Solve is built of, for problems over several frames (the smoothing pass): the joints
+  // whose rotation a frame's tags move (the chains from the root to their segments), and the frame's
+  // residuals (sightings, joint limits, the pelvis gauge; no prior) over the root translation block
+  // and one quaternion block per joint (Eigen's order), which it puts on the quaternion manifold
+  // where `moved`. Throws std::out_of_range for a sighting of a tag or camera the solver lacks.
+  std::vector<bool> MovedJoints(const FrameObservations& frame) const;
+  FrameResiduals AddFrameResiduals(const FrameObservations& frame, const std::vector<bool>& moved, double* translation,
+                                   std::vector<Eigen::Vector4d>* q, ceres::Problem* problem) const;
+  ReprojectionStats Reprojection(const FrameResiduals& residuals) const;
+
   const hanim::Body& body() const { return body_; }
   const std::vector<hanim::PlacedTag>& tags() const { return tags_; }
   const calib::Rig& rig() const { return rig_; }
+  const PoseSolverOptions& options() const { return options_; }
 
  private:
   hanim::Body body_;
   std::vector<hanim::PlacedTag> tags_;
   calib::Rig rig_;
   PoseSolverOptions options_;
+  std::vector<JointLimit> limits_;
+  std::vector<bool> beyond_loa1_;  // per joint: LOA 1 has no joint of its name
 };
 
 }  // namespace solve

@@ -42,7 +42,7 @@ SightingCost::SightingCost(const hanim::Body& body, const hanim::PlacedTag& tag,
                            const std::array<Eigen::Vector2d, 4>& observed,
                            const std::array<Eigen::Matrix2d, 4>& whitening)
     : body_(&body), camera_(&camera.camera), observed_(observed), whitening_(whitening) {
-  for (int j = tag.joint; j >= 0; j = body.skeleton().joints()[j].parent) chain_.insert(chain_.begin(), j);
+  chain_ = body.skeleton().ChainTo(tag.joint);
   const auto corners = hanim::TagCornersInTagFrame(tag.size);
   for (int k = 0; k < 4; ++k) corners_rest_[k] = tag.T_rest_tag * corners[k];
   const Eigen::Isometry3d T_cam_world = camera.T_world_cam.inverse();

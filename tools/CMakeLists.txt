@@ -13,11 +13,16 @@ add_library(hanimcap_bench
   progress.cc
   mrcal_peer.cc
   opencv_chessboard.cc
+  svg_chart.cc
+  solve_report.cc
+  session_solve.cc
+  bench_render.cc
+  bench_solve.cc
   ${CMAKE_CURRENT_BINARY_DIR}/mrcal_peer_script.cc)
 target_include_directories(hanimcap_bench PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_bench
-  PUBLIC hanimcap_capture hanimcap_calib hanimcap_synth
-  PRIVATE apriltag::apriltag opencv_aruco opencv_calib3d opencv_imgproc nlohmann_json::nlohmann_json fmt::fmt CLI11::CLI11)
+  PUBLIC hanimcap_capture hanimcap_calib hanimcap_synth hanimcap_solve
+  PRIVATE apriltag::apriltag opencv_aruco opencv_calib3d opencv_imgproc opencv_videoio nlohmann_json::nlohmann_json fmt::fmt CLI11::CLI11)
 
 add_executable(hanimcap
   main.cc
@@ -37,6 +42,7 @@ add_executable(hanimcap
   calibration_report.cc
   cmd_eval_rig.cc
   cmd_eval.cc
+  cmd_solve.cc
   cmd_bench.cc)
 target_link_libraries(hanimcap PRIVATE hanimcap_hanim hanimcap_capture hanimcap_calib hanimcap_synth hanimcap_solve hanimcap_bench opencv_videoio
   CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

@@ -12,6 +12,7 @@
 #include "calib/rig.h"
 #include "synth/board_render.h"
 #include "synth/chessboard_render.h"
+#include "tools/bench_render.h"
 #include "tools/mrcal_peer.h"
 #include "tools/opencv_chessboard.h"
 #include "tools/progress.h"
@@ -55,17 +56,6 @@ calib::RigEvaluation ScoreAligned(const calib::Rig& truth, const calib::Rig& est
   return e;
 }
 
-// Renders into `folder`, replacing what an earlier run left there.
-void Render(const std::string& label, const fs::path& folder, bool quiet, synth::SessionRenderOptions options,
-            const std::function<synth::SessionRenderSummary(const synth::SessionRenderOptions&)>& render) {
-  fs::remove_all(folder);
-  Progress progress("render " + label, quiet);
-  options.progress = [&progress](int done, int total) { progress.Update(done, total); };
-  const synth::SessionRenderSummary s = render(options);
-  progress.Finish();
-  Stage(quiet, fmt::format("{}: {} images in {}", label, s.images_written, folder.string()));
-}
-
 void Scored(CalibBenchResult* r, const calib::Rig& truth) {
   if (r->calibration.error.empty() && !r->calibration.rig.cameras.empty()) r->aligned = ScoreAligned(truth, r->calibration.rig);
 }
@@ -92,7 +82,7 @@ std::vector<CalibBenchResult> RunCalibBench(const CalibBenchOptions& options) {
 
   // Ours always runs: mrcal is given our detections.
   const fs::path aprilgrid = work / "aprilgrid";
-  Render("aprilgrid", aprilgrid, options.quiet, render_options, [&](const synth::SessionRenderOptions& o) {
+  RenderBenchSession("bench calib", "aprilgrid", aprilgrid.string(), options.quiet, render_options, [&](const synth::SessionRenderOptions& o) {
     return synth::RenderBoardSession(aprilgrid.string(), board, truth, motion, o);
   });
   SessionCalibrationOptions ours_options;
@@ -121,7 +111,7 @@ std::vector<CalibBenchResult> RunCalibBench(const CalibBenchOptions& options) {
   if (Wants(options, "opencv-chessboard")) {
     const synth::Chessboard chessboard = synth::ChessboardLike(board);
     const fs::path folder = work / "chessboard";
-    Render("chessboard", folder, options.quiet, render_options, [&](const synth::SessionRenderOptions& o) {
+    RenderBenchSession("bench calib", "chessboard", folder.string(), options.quiet, render_options, [&](const synth::SessionRenderOptions& o) {
       return synth::RenderChessboardSession(folder.string(), chessboard, truth, motion, o);
     });
     Stage(options.quiet, "opencv-chessboard: calibrateCamera per camera, stereoCalibrate for the poses");

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "calib/camera.h"
+#include "tools/svg_chart.h"
 #include "util/text_file.h"
 #include "util/xml.h"
 
@@ -18,73 +19,13 @@ namespace {
 
 constexpr double kRadToDeg = 180 / 3.14159265358979323846;
 
-// What the charts and tables colour, as the coverage map does: green fine, orange look, red bad.
-const char* const kGood = "#3a9d4a";
-const char* const kWarn = "#e08a00";
-const char* const kBad = "#d33a2c";
-
-// A tick step of 1, 2 or 5 times a power of ten giving about `ticks` ticks up to `max`.
-double NiceStep(double max, int ticks) {
-  const double raw = max / ticks;
-  const double decade = std::pow(10.0, std::floor(std::log10(raw)));
-  for (double m : {1.0, 2.0, 5.0})
-    if (m * decade >= raw) return m * decade;
-  return 10 * decade;
-}
-
-std::string Number(double v) { return fmt::format("{:g}", std::abs(v) < 1e-12 ? 0.0 : v); }
-
-struct Bar {
-  double value = 0;
-  std::string colour;
-  std::string tooltip;
-};
-
-// A bar chart as inline SVG: bars left to right, a y axis with ticks, optionally a dashed reference
-// line (e.g. the RMS) and x labels at some bars, under their middles or (a histogram's bin edges)
-// their left edges.
-std::string BarChart(const std::vector<Bar>& bars, const std::vector<std::pair<int, std::string>>& x_labels,
-                     bool labels_at_left_edges,
-                     const std::string& x_title, const std::string& y_title, double reference,
-                     const std::string& reference_label) {
-  const double w = 560, h = 210, left = 52, bottom = 36, top = 22, right = 10;
-  double max = reference;
-  for (const Bar& b : bars) max = std::max(max, b.value);
-  if (!(max > 0)) max = 1;
-  const double step = NiceStep(max, 4);
-  max = std::ceil(max / step) * step;
-  const double plot_w = w - left - right, plot_h = h - top - bottom;
-  const double bar_w = plot_w / std::max<size_t>(1, bars.size());
-  auto y_of = [&](double v) { return top + plot_h * (1 - v / max); };
-  std::ostringstream s;
-  s << fmt::format(R"(<svg class="chart" viewBox="0 0 {} {}" width="{}" height="{}">)", w, h, w, h);
-  for (double v = 0; v <= max + step / 2; v += step) {
-    s << fmt::format(R"(<line x1="{}" y1="{:.1f}" x2="{}" y2="{:.1f}" stroke="#ddd"/>)", left, y_of(v), w - right, y_of(v));
-    s << fmt::format(R"(<text x="{}" y="{:.1f}" text-anchor="end" class="tick">{}</text>)", left - 4, y_of(v) + 4, Number(v));
-  }
-  for (size_t i = 0; i < bars.size(); ++i) {
-    const double x = left + i * bar_w, y = y_of(bars[i].value);
-    s << fmt::format(R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{:.1f}" fill="{}"><title>{}</title></rect>)",
-                     x + 0.1 * bar_w, y, std::max(0.8 * bar_w, 1.0), top + plot_h - y, bars[i].colour, util::EscapeXml(bars[i].tooltip));
-  }
-  for (const auto& [i, label] : x_labels)
-    s << fmt::format(R"(<text x="{:.1f}" y="{}" text-anchor="middle" class="tick">{}</text>)",
-                     left + (i + (labels_at_left_edges ? 0 : 0.5)) * bar_w,
-                     top + plot_h + 14, util::EscapeXml(label));
-  if (reference > 0) {
-    s << fmt::format(R"(<line x1="{}" y1="{:.1f}" x2="{}" y2="{:.1f}" stroke="#333" stroke-dasharray="5,3"/>)", left,
-                     y_of(reference), w - right, y_of(reference));
-    s << fmt::format(R"(<text x="{}" y="{}" text-anchor="end" class="tick">- - - {}</text>)", w - right, top - 6,
-                     util::EscapeXml(reference_label));
-  }
-  s << fmt::format(R"(<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="#333"/>)", left, top + plot_h, w - right, top + plot_h);
-  s << fmt::format(R"(<text x="{}" y="{}" text-anchor="middle" class="axis">{}</text>)", left + plot_w / 2, h - 4,
-                   util::EscapeXml(x_title));
-  s << fmt::format(R"~(<text x="12" y="{}" text-anchor="middle" class="axis" transform="rotate(-90 12 {})">{}</text>)~",
-                   top + plot_h / 2, top + plot_h / 2, util::EscapeXml(y_title));
-  s << "</svg>";
-  return s.str();
-}
+using svg::Bar;
+using svg::BarChart;
+using svg::kBad;
+using svg::kGood;
+using svg::kWarn;
+using svg::NiceStep;
+using svg::Number;
 
 const char* ErrorColour(double e, double rms) { return e < 2 * rms ? kGood : e < 4 * rms ? kWarn : kBad; }
 
@@ -365,25 +306,6 @@ std::string RigSection(const CalibrationReport& report) {
   return s.str();
 }
 
-const char* const kStyle = R"(
-body { font-family: system-ui, sans-serif; margin: 24px auto; max-width: 1280px; color: #222; }
-h1 { font-size: 1.5em; } h2 { border-bottom: 2px solid #ccc; padding-bottom: 4px; margin-top: 36px; }
-h3 { margin: 10px 0 6px; font-size: 1.05em; }
-table { border-collapse: collapse; margin: 6px 0 12px; } td, th { border: 1px solid #ccc; padding: 3px 8px; text-align: right; }
-th { background: #f2f2f2; } td:first-child { text-align: left; }
-table.grid td { width: 80px; height: 28px; text-align: center; }
-.good { background: #e4f4e4; } .warn { background: #fdebd0; } .bad { color: #d33a2c; } .badrow td { color: #d33a2c; }
-.goodbox, .warnbox, .badbox { padding: 8px 12px; border-radius: 4px; margin: 8px 0; }
-.goodbox { background: #e4f4e4; } .warnbox { background: #fdebd0; } .badbox { background: #f8d7d3; }
-.warnbox ul, .badbox ul { margin: 4px 0; }
-.row { display: flex; flex-wrap: wrap; gap: 24px; align-items: flex-start; }
-figure { margin: 0; } figcaption { font-size: 0.85em; color: #555; max-width: 640px; }
-img { max-width: 640px; border: 1px solid #ccc; }
-.note { font-size: 0.85em; color: #555; max-width: 520px; }
-svg text.tick { font-size: 11px; fill: #555; } svg text.axis { font-size: 12px; fill: #333; }
-svg text.label { font-size: 13px; fill: #1b4fa0; font-weight: 600; }
-svg.topview { border: 1px solid #ccc; background: #fcfcfc; }
-)";
 
 }  // namespace
 
@@ -393,7 +315,7 @@ void WriteCalibrationReport(const CalibrationReport& report, const std::string& 
   if (ec) throw std::runtime_error("cannot create the report folder " + dir + ": " + ec.message());
   std::ostringstream html;
   html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>hanimcap calibration: "
-       << util::EscapeXml(report.session) << "</title><style>" << kStyle << "</style></head><body>\n";
+       << util::EscapeXml(report.session) << "</title><style>" << svg::kReportStyle << "</style></head><body>\n";
   html << "<h1>Calibration of " << util::EscapeXml(report.session) << "</h1>";
   const calib::Board& b = report.board;
   html << fmt::format("<p>Board {}: {} x {} tags ({}), {:g} mm black squares. Rig written to <code>{}</code>.</p>",

@@ -1,5 +1,5 @@
 // hanimcap bench KIND ...: accuracy and speed figures as JSON lines on stdout (DESIGN.md's bench
-// contract), a table for people on stderr. One sub-command per kind: detect, calib (solve to come).
+// contract), a table for people on stderr. One sub-command per kind: detect, calib, solve.
 #include <algorithm>
 #include <cstdio>
 #include <memory>
@@ -10,6 +10,7 @@
 
 #include "tools/bench_calib.h"
 #include "tools/bench_detect.h"
+#include "tools/bench_solve.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
 
@@ -130,6 +131,57 @@ void AddBenchCalibCommand(CLI::App& bench) {
   });
 }
 
+void AddBenchSolveCommand(CLI::App& bench) {
+  struct Args {
+    SolveBenchOptions options;
+    std::vector<std::string> camera_sets;
+    bool no_baseline = false;
+    bool table = false;
+  };
+  auto args = std::make_shared<Args>();
+  SolveBenchOptions& o = args->options;
+  CLI::App* cmd = bench.add_subcommand(
+      "solve", "The whole pipeline against a rendered session's truth: our solver and triangulate-then-fit, per camera set");
+  cmd->add_option("--scenario", o.scenario, "Name of the scenario in the results")->capture_default_str();
+  cmd->add_option("--rig", o.rig_file, "The true rig")->capture_default_str();
+  cmd->add_option("--markers", o.markers_file, "The marker set as specified (markers.yaml)")->capture_default_str();
+  cmd->add_option("--board", o.board_file, "The board of the rig's calibration session")->capture_default_str();
+  cmd->add_option("--rom-seconds", o.rom_seconds, "Range of motion (the subject calibration's frames)")->capture_default_str();
+  cmd->add_option("--walk-seconds", o.walk_seconds, "Walk after it")->capture_default_str();
+  cmd->add_option("--squat-seconds", o.squat_seconds, "Squats at the end")->capture_default_str();
+  cmd->add_option("--fps", o.fps, "Frame rate of the cameras")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--seed", o.seed, "Seed of the subject, room, noise and timing")->capture_default_str();
+  cmd->add_option("--noise", o.noise, "Gaussian read noise sigma, DN")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--jpeg-quality", o.jpeg_quality, "MJPEG quality")->check(CLI::Range(1, 100))->capture_default_str();
+  cmd->add_option("--calib-views", o.calibration.views_per_camera, "Board poses per camera in the rig's calibration session")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_flag("--true-rig", o.true_rig, "Solve with the true rig instead of calibrating it");
+  cmd->add_flag("--true-subject", o.true_subject, "Solve with the true subject instead of calibrating it");
+  cmd->add_option("--cameras", args->camera_sets,
+                  "A camera set, comma-separated names (repeatable); default: all, the first two, the first one");
+  cmd->add_flag("--no-baseline", args->no_baseline, "Skip triangulate-then-fit");
+  cmd->add_flag("--smooth", o.smooth, "Our solver's smoothing pass");
+  cmd->add_option("--work", o.work_dir, "Folder for the rendered sessions (replaced, unless --reuse)")->capture_default_str();
+  cmd->add_flag("--reuse", o.reuse, "Keep the motion session an earlier run rendered with the same options");
+  cmd->add_flag("--table", args->table, "Print the table on stdout, after the JSON lines, instead of on stderr");
+  cmd->add_flag("--quiet", o.quiet, "No progress display and no stage lines");
+  cmd->callback([args] {
+    SolveBenchOptions options = args->options;
+    options.baseline = !args->no_baseline;
+    for (const std::string& set : args->camera_sets) {
+      options.camera_sets.push_back(SplitList(set));
+      if (options.camera_sets.back().empty()) throw UsageError("--cameras: an empty camera set");
+    }
+    if (!(options.rom_seconds > 0) || options.walk_seconds < 0 || options.squat_seconds < 0)
+      throw UsageError("--rom-seconds must be positive (the subject calibration's frames), the others not negative");
+    const SolveBenchReport report = RunSolveBench(options);
+    for (const std::string& line : SolveBenchJson(options, report)) std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+    std::fprintf(args->table ? stdout : stderr, "%s", SolveBenchTable(report).c_str());
+  });
+}
+
 }  // namespace
 
 void AddBenchCommand(CLI::App& app) {
@@ -137,6 +189,7 @@ void AddBenchCommand(CLI::App& app) {
   bench->require_subcommand(1);
   AddBenchDetectCommand(*bench);
   AddBenchCalibCommand(*bench);
+  AddBenchSolveCommand(*bench);
 }
 
 }  // namespace hanimcap

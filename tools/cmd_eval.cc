@@ -52,14 +52,11 @@ void AddEvalCommand(CLI::App& app) {
     const hanim::Subject truth_subject = hanim::ReadSubject((truth_dir / "subject.yaml").string());
     const hanim::Motion truth = ReadMotion((truth_dir / "motion.json").string());
     const hanim::Motion estimate = ReadMotion(args->motion);
-    hanim::Subject est_subject = truth_subject;
-    if (!args->subject.empty()) {
-      est_subject = hanim::ReadSubject(args->subject);
-    } else {
-      // The same proportions, at the estimate's level of articulation.
-      est_subject.loa = estimate.loa;
-      est_subject.table = estimate.table;
-    }
+    hanim::Subject est_subject = args->subject.empty() ? truth_subject : hanim::ReadSubject(args->subject);
+    // The subject's proportions, at the estimate's level of articulation (scales are per H-Anim 1.1
+    // segment, whatever the LOA).
+    est_subject.loa = estimate.loa;
+    est_subject.table = estimate.table;
     const solve::MotionError e =
         solve::EvaluateMotion(hanim::MakeBody(truth_subject), truth, hanim::MakeBody(est_subject), estimate);
     nlohmann::ordered_json per_joint = nlohmann::ordered_json::object();

@@ -28,7 +28,9 @@ void AddDetectCommand(CLI::App& app);
 void AddCalibrateCommand(CLI::App& app);
 void AddEvalRigCommand(CLI::App& app);
 void AddEvalCommand(CLI::App& app);
-// `bench` and its sub-commands (bench detect; bench calib and bench solve to come).
+void AddSolveCommand(CLI::App& app);
+void AddCalibrateSubjectCommand(CLI::App& app);
+// `bench` and its sub-commands (bench detect, bench calib, bench solve).
 void AddBenchCommand(CLI::App& app);
 
 }  // namespace hanimcap

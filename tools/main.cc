@@ -25,6 +25,8 @@ int main(int argc, char** argv) {
   hanimcap::AddDetectCommand(app);
   hanimcap::AddCalibrateCommand(app);
   hanimcap::AddEvalRigCommand(app);
+  hanimcap::AddCalibrateSubjectCommand(app);
+  hanimcap::AddSolveCommand(app);
   hanimcap::AddEvalCommand(app);
   hanimcap::AddBenchCommand(app);
   try {

@@ -15,6 +15,7 @@
 #include "calib/camera_lens.h"
 #include "calib/rig_calibration.h"
 #include "capture/apriltag_family.h"
+#include "capture/clock_alignment.h"
 #include "capture/session_reader.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
@@ -25,23 +26,6 @@ namespace {
 // A short line on stderr for each step after the detection (the progress display's place).
 void Stage(bool quiet, const std::string& line) {
   if (!quiet) std::fprintf(stderr, "calibrate: %s\n", line.c_str());
-}
-
-int64_t Median(std::vector<int64_t> v) {
-  if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
-
-// Views of several cameras are matched by time, but each camera stamps its frames by its own clock
-// (V4L2 device timestamps; rendered sessions give each camera an offset of up to 50 ms, more than
-// a frame at 30 fps). The host's timestamps share one clock but carry the USB latency's jitter, so
-// each camera's device clock is moved onto the host's by the median of (host - device) over its
-// frames: device precision, host alignment (to the difference of the cameras' mean latencies).
-void AlignClocks(const std::vector<std::vector<int64_t>>& host_minus_device, BoardDetection* d) {
-  for (size_t c = 0; c < host_minus_device.size(); ++c) d->clock_shift_ns.push_back(Median(host_minus_device[c]));
-  for (calib::BoardView& v : d->views) v.t_ns += d->clock_shift_ns[v.camera];
-  for (size_t c = 0; c < d->last_t_ns.size(); ++c) d->last_t_ns[c] += d->clock_shift_ns[c];
 }
 
 // `lenses`: per camera, the lens the corners are refined with (none when empty).
@@ -56,12 +40,12 @@ BoardDetection DetectBoard(capture::SessionReader& reader, const calib::Board& b
   d.views_per_camera.assign(n, 0);
   d.last_t_ns.assign(n, 0);
   d.any_frame.assign(n, false);
-  std::vector<std::vector<int64_t>> host_minus_device(n);
+  capture::ClockAlignment clocks(static_cast<int>(n));
   Progress progress(label, quiet);
   d.stats = capture::DetectSession(
       reader, options,
       [&](const capture::FrameDetections& frame, const capture::Frame& data) {
-        if (data.host_t_ns != 0) host_minus_device[frame.camera].push_back(data.host_t_ns - data.t_ns);
+        clocks.Add(frame.camera, data);
         if (!d.any_frame[frame.camera] || frame.t_ns > d.last_t_ns[frame.camera]) d.last_t_ns[frame.camera] = frame.t_ns;
         d.any_frame[frame.camera] = true;
         if (std::optional<calib::BoardView> view = calib::ExtractBoardView(board, frame)) {
@@ -72,7 +56,10 @@ BoardDetection DetectBoard(capture::SessionReader& reader, const calib::Board& b
       },
       [&](int done, int total) { progress.Update(done, total); });
   progress.Finish();
-  AlignClocks(host_minus_device, &d);
+  // Views of several cameras are matched by time: every camera's clock onto the host's.
+  d.clock_shift_ns = clocks.Shifts();
+  for (calib::BoardView& v : d.views) v.t_ns += d.clock_shift_ns[v.camera];
+  for (size_t c = 0; c < n; ++c) d.last_t_ns[c] += d.clock_shift_ns[c];
   d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return d;
 }

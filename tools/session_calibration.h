@@ -32,7 +32,7 @@ struct SessionCalibrationOptions {
 };
 
 // The board views of a session (the last detection's, when there are two), their t_ns moved onto
-// one clock for all cameras (see session_calibration.cc, AlignClocks).
+// one clock for all cameras (capture/clock_alignment.h).
 struct BoardDetection {
   std::vector<calib::BoardView> views;  // all cameras, in the session's order
   std::vector<int> views_per_camera;

@@ -22,6 +22,29 @@ TEST(BuiltinMotions, ValidAtEveryLoa) {
   EXPECT_THROW(BuiltinMotion("moonwalk", Skeleton::Build(1), 1, 30), std::invalid_argument);
 }
 
+TEST(AppendMotion, BlendsFromOneMotionIntoTheNextWithoutAJump) {
+  const Skeleton s = Skeleton::Build(1);
+  Motion m = BuiltinMotion("squat", s, 1.0, 30);
+  const Motion walk = BuiltinMotion("walk", s, 1.0, 30);
+  const Pose last = m.frames.back();
+  AppendMotion(&m, walk, 0.5);
+  EXPECT_NO_THROW(CheckMotion(m, s));
+  ASSERT_EQ(m.num_frames(), 30 + 15 + 30);
+  for (int f = 1; f < m.num_frames(); ++f) EXPECT_NEAR(m.t_ns[f] - m.t_ns[f - 1], 33333333, 1) << f;
+  // The blend's 15 frames run from the squat's last pose to the walk's first along a smoothstep
+  // w(u) = 3u^2 - 2u^3, u = k / 16: the root's steps are the differences of w times the distance.
+  const auto step = [&](int f) { return (m.frames[f].root_translation - m.frames[f - 1].root_translation).norm(); };
+  const auto w = [](double u) { return u * u * (3 - 2 * u); };
+  const double distance = (walk.frames[0].root_translation - last.root_translation).norm();
+  EXPECT_NEAR(step(30), w(1.0 / 16) * distance, 1e-12);
+  EXPECT_NEAR(step(37), (w(8.0 / 16) - w(7.0 / 16)) * distance, 1e-12);
+  EXPECT_NEAR(step(45), (1 - w(15.0 / 16)) * distance, 1e-12);
+  EXPECT_EQ(m.frames[45].root_translation, walk.frames[0].root_translation);
+  EXPECT_LT(AngleBetween(m.frames[30].rotations[3], last.rotations[3]), AngleBetween(walk.frames[0].rotations[3], last.rotations[3]));
+  Motion other = BuiltinMotion("walk", s, 1.0, 60);
+  EXPECT_THROW(AppendMotion(&other, walk, 0.5), std::invalid_argument);
+}
+
 TEST(BuiltinMotions, WaveRaisesTheRightHand) {
   const Skeleton s = Skeleton::Build(1);
   const Body body(s);

@@ -199,6 +199,43 @@ TEST(SubjectYaml, RoundTripAndBody) {
                 "markers.tags[0].normal", 5);
 }
 
+// Subject calibration writes its estimated placements as mounts: PlaceTags must give them back, on a
+// scaled body, for tags turned and moved every way (normals near vertical included: the crown's).
+TEST(MountForPlacement, PlaceTagsReproducesThePlacement) {
+  Subject subject;
+  subject.segment_scales = {{"l_forearm", 1.08}, {"skull", 0.93}, {"l_thigh", 1.05}, {"pelvis", 0.97}};
+  const Body body = MakeBody(subject);
+  const MarkerSet markers = DefaultMarkerSet();
+  const std::vector<PlacedTag> placed = PlaceTags(body, markers);
+  for (size_t t = 0; t < markers.tags.size(); ++t) {
+    const double a = 0.7 * t;
+    const Eigen::Vector3d axis = Eigen::Vector3d(std::cos(a), std::sin(2 * a), 0.5).normalized();
+    const Rigid wanted{Eigen::Quaterniond(Eigen::AngleAxisd(0.05 + 0.1 * (t % 7), axis)) * placed[t].T_rest_tag.rotation,
+                       placed[t].T_rest_tag.translation + 0.01 * Eigen::Vector3d(std::sin(a), std::cos(a), -0.5)};
+    const TagMount mount = MountForPlacement(body, markers.tags[t], wanted);
+    EXPECT_EQ(mount.family, markers.tags[t].family);
+    EXPECT_EQ(mount.id, markers.tags[t].id);
+    EXPECT_EQ(mount.size, markers.tags[t].size);
+    EXPECT_EQ(mount.site, markers.tags[t].site);
+    EXPECT_EQ(mount.segment, markers.tags[t].segment);
+    EXPECT_EQ(mount.standoff, markers.tags[t].standoff);
+    MarkerSet one;
+    one.tags = {mount};
+    const PlacedTag back = PlaceTags(body, one).at(0);
+    EXPECT_EQ(back.joint, placed[t].joint);
+    EXPECT_LT((back.T_rest_tag.translation - wanted.translation).norm(), 1e-12) << t;
+    EXPECT_LT((back.T_rest_tag.rotation.toRotationMatrix() - wanted.rotation.toRotationMatrix()).norm(), 1e-12) << t;
+  }
+  // The nominal placement gives back the nominal mount.
+  const TagMount same = MountForPlacement(body, markers.tags[5], placed[5].T_rest_tag);
+  EXPECT_LT((same.offset - markers.tags[5].offset).norm(), 1e-12);
+  EXPECT_LT((same.normal - markers.tags[5].normal.normalized()).norm(), 1e-12);
+  EXPECT_NEAR(same.rotation, markers.tags[5].rotation, 1e-12);
+  TagMount unknown = markers.tags[0];
+  unknown.site = "l_wingtip";
+  EXPECT_THROW(MountForPlacement(body, unknown, placed[0].T_rest_tag), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace hanim
 

@@ -1,0 +1,96 @@
+// A whole session's motion, frame by frame in time order: each frame warm-started from the previous
+// one and held weakly to a constant-velocity prediction, initialised from its tags alone at the start
+// and after the track was lost; frames with too few tags bridged from their neighbours with a
+// stated confidence (never NaN); then, optionally, a smoothing pass over the whole sequence.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "hanim/motion.h"
+#include "solve/frame_observations.h"
+#include "solve/pose_init.h"
+#include "solve/pose_solver.h"
+#include "solve/triangulate.h"
+
+namespace solve {
+
+enum class FrameStatus {
+  kSolved,       // solved from the previous frame
+  kInitialised,  // solved from its own tags' initial pose (first frame, or the track was lost)
+  kBridged,      // too few tags: interpolated between the nearest solved frames (or held at the end)
+};
+const char* FrameStatusName(FrameStatus status);  // "solved", "initialised", "bridged"
+
+struct SmoothingOptions {
+  bool enabled = false;  // SolveMethod::kReprojection only
+  // The smoothing pass: per joint and for the root, a penalty on the second difference of the
+  // rotations (as rotation vectors) and of the translation over time, at these sigmas per frame^2,
+  // against each frame's tags. Chosen so that a 60 fps walk's accelerations pass unchanged.
+  double rotation_accel_sigma_rad = 0.02;
+  double translation_accel_sigma_m = 0.003;
+  int window = 60;  // frames per sliding window (overlapping by half)
+};
+
+enum class SolveMethod {
+  kReprojection,        // the pose solver: every tag corner's reprojection error (PoseSolver)
+  // The baseline, for comparison only: each frame's tag centres triangulated, then the skeleton
+  // fitted to the points (solve/triangulate.h); tracking, bridging and smoothing as above.
+  kTriangulateThenFit,
+};
+
+struct MotionSolveOptions {
+  SolveMethod method = SolveMethod::kReprojection;
+  PoseSolverOptions solver;
+  InitOptions init;
+  TriangulationOptions triangulation;  // kTriangulateThenFit
+  FitOptions fit;                      // kTriangulateThenFit
+  SmoothingOptions smoothing;
+  // A frame with fewer sightings (kTriangulateThenFit: triangulated tags) is bridged, not solved:
+  // too few tags fix no skeleton.
+  int min_sightings = 3;
+  // A solved frame whose reprojection RMS exceeds this, or with over half its corners outliers, has
+  // lost track: it is solved again from its own initial pose and the better of the two kept.
+  double lost_rms_px = 3.0;
+  // Called after every frame with the frames done and the total.
+  std::function<void(int done, int total)> progress;
+};
+
+struct SolvedFrame {
+  int frame = 0;
+  int64_t t_ns = 0;
+  FrameStatus status = FrameStatus::kBridged;
+  // 1 for a frame solved from enough tags in several cameras; lower with fewer cameras and tags;
+  // for a bridged frame it falls with the distance (in time) to the nearest solved frame.
+  double confidence = 0;
+  // Zero for a bridged frame. kTriangulateThenFit: sightings = the tags triangulated, rms_px = 0, the
+  // fit's residual in rms_mm.
+  PoseSolveStats stats;
+  double rms_mm = 0;
+};
+
+struct MotionSolveSummary {
+  int frames = 0;
+  int solved = 0;
+  int initialised = 0;
+  int bridged = 0;
+  double rms_px = 0;           // over the corners of every solved frame
+  double solve_seconds = 0;    // thread CPU time of the per-frame solves
+  double ms_per_frame = 0;     // solve_seconds over the solved frames
+  double smoothing_seconds = 0;
+};
+
+struct MotionSolution {
+  hanim::Motion motion;            // t_ns from 0 at the first frame
+  std::vector<SolvedFrame> frames; // one per motion frame
+  MotionSolveSummary summary;
+};
+
+// Solves every frame of `frames` (GroupObservations', in time order) with `solver`'s body, tags and
+// rig (and its options, for kTriangulateThenFit too: the body, tags and rig are the same). The motion's LOA and table are the solver body's skeleton's; fps is the nominal rate.
+// Throws std::invalid_argument for frames out of time order.
+MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames, double fps,
+                           const MotionSolveOptions& options = {});
+
+}  // namespace solve

@@ -1,0 +1,45 @@
+// Terms the per-frame pose solver and subject calibration share: the whitening of a detected
+// corner and the prior on a joint rotation.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include <ceres/rotation.h>
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+
+namespace solve {
+
+// W with W^T W = cov^-1, so that |W e| is the error in sigmas; cov's eigenvalues are floored at
+// min_sigma^2 (a detector's covariance can be optimistic, or zero when it has none). `where` names
+// the caller, camera and tag in the message for a covariance that is not finite.
+inline Eigen::Matrix2d CornerWhitening(const Eigen::Matrix2d& cov, double min_sigma, const char* where, int camera,
+                                       int tag) {
+  if (!cov.allFinite()) {
+    throw std::invalid_argument(std::string(where) + ": corner covariance of tag " + std::to_string(tag) +
+                                " in camera " + std::to_string(camera) + " is not finite");
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(0.5 * (cov + cov.transpose()));
+  const Eigen::Vector2d inv_sigma = eig.eigenvalues().cwiseMax(min_sigma * min_sigma).cwiseSqrt().cwiseInverse();
+  return inv_sigma.asDiagonal() * eig.eigenvectors().transpose();
+}
+
+// A joint rotation's angle from a prior (as a rotation vector, in sigmas). Quaternion in Eigen's
+// storage order (x, y, z, w).
+struct RotationPriorCost {
+  Eigen::Quaterniond prior_inverse;
+  double sigma_rad = 0;
+
+  template <typename T>
+  bool operator()(const T* quaternion, T* residuals) const {
+    const Eigen::Quaternion<T> d = prior_inverse.cast<T>() * Eigen::Map<const Eigen::Quaternion<T>>(quaternion);
+    const T wxyz[4] = {d.w(), d.x(), d.y(), d.z()};  // Ceres' order
+    ceres::QuaternionToAngleAxis(wxyz, residuals);
+    for (int i = 0; i < 3; ++i) residuals[i] /= T(sigma_rad);
+    return true;
+  }
+};
+
+}  // namespace solve

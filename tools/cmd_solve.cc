@@ -1,0 +1,165 @@
+// hanimcap solve SESSION --out MOTION.{x3d,wrl,bvh,json} ... : the H-Anim motion of a recorded
+// session (tools/session_solve.h), with an optional report; and hanimcap calibrate-subject SESSION
+// --out subject.yaml: the subject calibration alone. Both take the same inputs.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "hanim/subject.h"
+#include "tools/commands.h"
+#include "tools/motion_io.h"
+#include "tools/session_solve.h"
+#include "tools/solve_report.h"
+
+namespace hanimcap {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct InputArgs {
+  std::string session;
+  std::string rig;
+  std::string markers;
+  std::string subject;
+  int loa = 1;
+  std::vector<std::string> cameras;
+  double subject_seconds = SessionSolveOptions{}.subject_seconds;
+  bool time_offsets = false;
+  bool quiet = false;
+};
+
+void AddInputOptions(CLI::App* cmd, InputArgs* a) {
+  cmd->add_option("SESSION", a->session, "Session folder (recorded or rendered)")->required();
+  cmd->add_option("--rig", a->rig, "Calibrated rig (rig.yaml from `hanimcap calibrate`); default: SESSION/rig.yaml");
+  cmd->add_option("--markers", a->markers, "Marker set (markers.yaml); default: SESSION/markers.yaml, or the subject's");
+  cmd->add_option("--subject", a->subject, "Subject (subject.yaml from `hanimcap calibrate-subject`); default: the default body");
+  cmd->add_option("--loa", a->loa, "H-Anim level of articulation to solve: 1 or 2")->capture_default_str();
+  cmd->add_option("--camera", a->cameras, "Use only this camera of the rig (repeatable); default: all");
+  cmd->add_option("--subject-seconds", a->subject_seconds, "Seconds from the start used to calibrate the subject")
+      ->capture_default_str();
+  cmd->add_flag("--time-offsets", a->time_offsets,
+                "Also estimate each camera's time offset when calibrating the subject (rigs not hardware-synchronised)");
+  cmd->add_flag("--quiet", a->quiet, "No progress display and no summary");
+}
+
+SessionSolveOptions MakeOptions(const InputArgs& a) {
+  if (a.loa != 1 && a.loa != 2) throw UsageError("--loa " + std::to_string(a.loa) + ": hanimcap solves LOA 1 or 2");
+  if (!(a.subject_seconds > 0)) throw UsageError("--subject-seconds must be positive");
+  SessionSolveOptions o;
+  o.rig_file = a.rig;
+  o.markers_file = a.markers;
+  o.subject_file = a.subject;
+  o.loa = a.loa;
+  o.cameras = a.cameras;
+  o.subject_seconds = a.subject_seconds;
+  o.subject_calibration.estimate_time_offsets = a.time_offsets;
+  o.quiet = a.quiet;
+  return o;
+}
+
+void PrintSubjectCalibration(const solve::SubjectCalibration& c) {
+  std::printf("  subject: %d frames, reprojection RMS %.3f -> %.3f px; %zu segment scales, %zu tag mounts (%.1f s)\n",
+              c.stats.frames, c.stats.rms_px_before, c.stats.rms_px_after, c.scales.size(), c.mounts.size(),
+              c.stats.seconds);
+  for (const solve::SegmentScaleEstimate& s : c.scales) {
+    if (std::abs(s.scale - 1) > 0.01) std::printf("    %-14s scale %.3f +- %.3f\n", s.segment.c_str(), s.scale, s.sigma);
+  }
+  for (size_t k = 0; k < c.time_offset_s.size(); ++k) {
+    if (c.time_offset_sigma_s[k] > 0)
+      std::printf("    camera %zu time offset %+.2f +- %.2f ms\n", k, 1e3 * c.time_offset_s[k], 1e3 * c.time_offset_sigma_s[k]);
+  }
+}
+
+void PrintSummary(const std::string& session, const SessionSolve& s) {
+  const solve::MotionSolveSummary& m = s.solution.summary;
+  std::printf("hanimcap solve: %s: %d frames from %zu camera%s, LOA %d (%d joints)\n", session.c_str(), m.frames,
+              s.rig.cameras.size(), s.rig.cameras.size() == 1 ? "" : "s", s.solution.motion.loa,
+              s.solution.motion.frames.empty() ? 0 : static_cast<int>(s.solution.motion.frames[0].rotations.size()));
+  std::printf("  %d solved, %d initialised, %d bridged (too few tags; interpolated, confidence stated per frame)\n",
+              m.solved, m.initialised, m.bridged);
+  std::printf("  reprojection RMS %.3f px; %.2f ms per frame solved (one core), detection %.1f s, total %.1f s\n", m.rms_px,
+              m.ms_per_frame, s.detect_seconds, s.seconds);
+  if (s.grouping.unknown_tags > 0)
+    std::printf("  %d detections of tags not in the marker set ignored\n", s.grouping.unknown_tags);
+}
+
+}  // namespace
+
+void AddSolveCommand(CLI::App& app) {
+  struct Args {
+    InputArgs in;
+    std::vector<std::string> outs;
+    std::string report;
+    std::string subject_out;
+    bool calibrate_subject = false;
+    bool smooth = false;
+    std::string hanim;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("solve", "Solve the H-Anim motion of a session (writes X3D, VRML, BVH or JSON)");
+  AddInputOptions(cmd, &args->in);
+  cmd->add_option("--out", args->outs, "Motion file to write: .x3d, .wrl, .bvh or .json (repeatable)")->required();
+  cmd->add_option("--report", args->report, "Folder for the HTML report (plots, overlay images and videos)");
+  cmd->add_flag("--calibrate-subject", args->calibrate_subject,
+                "Calibrate the subject (segment scales, tag mounts) from the session's first seconds first");
+  cmd->add_option("--subject-out", args->subject_out, "Write the subject solved with (subject.yaml)");
+  cmd->add_flag("--smooth", args->smooth, "A smoothing pass over the whole motion after the per-frame solve");
+  cmd->add_option("--hanim", args->hanim, "Joint names in the files: 1.1 or 2.0 (default: per format)");
+  cmd->callback([args] {
+    SessionSolveOptions options = MakeOptions(args->in);
+    options.calibrate_subject = args->calibrate_subject;
+    options.motion.smoothing.enabled = args->smooth;
+    MotionWriteOptions write;
+    write.naming = ParseNaming(args->hanim);
+    for (const std::string& out : args->outs) {
+      const std::string ext = fs::path(out).extension().string();
+      if (ext != ".x3d" && ext != ".wrl" && ext != ".bvh" && ext != ".json")
+        throw UsageError("--out " + out + ": the motion is written as .x3d, .wrl, .bvh or .json");
+    }
+    const SessionSolve s = SolveSession(args->in.session, options);
+    const hanim::Body body = hanim::MakeBody(s.subject);
+    write.scene.info = {"authorName=hanimcap solve", "session=" + fs::path(args->in.session).filename().string()};
+    for (const std::string& out : args->outs) WriteMotionFile(out, body, &s.solution.motion, write);
+    if (!args->subject_out.empty()) hanim::WriteSubject(s.subject, args->subject_out);
+    if (!args->report.empty()) {
+      SolveReportOptions report;
+      report.quiet = args->in.quiet;
+      WriteSolveReport(args->report, args->in.session, s, report);
+    }
+    if (args->in.quiet) return;
+    PrintSummary(args->in.session, s);
+    if (s.subject_calibration) PrintSubjectCalibration(*s.subject_calibration);
+    for (const std::string& out : args->outs) std::printf("  wrote %s\n", out.c_str());
+    if (!args->subject_out.empty()) std::printf("  wrote %s\n", args->subject_out.c_str());
+    if (!args->report.empty()) std::printf("  report: %s/index.html\n", args->report.c_str());
+  });
+}
+
+void AddCalibrateSubjectCommand(CLI::App& app) {
+  struct Args {
+    InputArgs in;
+    std::string out;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "calibrate-subject", "Calibrate the subject's proportions and tag mounts from a session's first seconds (subject.yaml)");
+  AddInputOptions(cmd, &args->in);
+  cmd->add_option("--out", args->out, "Subject file to write (subject.yaml)")->required();
+  cmd->callback([args] {
+    SessionSolveOptions options = MakeOptions(args->in);
+    options.calibrate_subject = true;
+    options.solve_motion = false;
+    const SessionSolve s = SolveSession(args->in.session, options);
+    hanim::WriteSubject(s.subject, args->out);
+    if (args->in.quiet) return;
+    std::printf("hanimcap calibrate-subject: %s\n", args->in.session.c_str());
+    PrintSubjectCalibration(*s.subject_calibration);
+    std::printf("  wrote %s\n", args->out.c_str());
+  });
+}
+
+}  // namespace hanimcap
