@@ -133,9 +133,18 @@ MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<FrameObse
         if (options.progress) options.progress(static_cast<int>(i) + 1, static_cast<int>(frames.size()));
         continue;  // bridged
       }
-      const FitStats fit = FitSkeletonToPoints(solver.body(), solver.tags(), points, tracking ? prediction : initial_pose(),
-                                               &poses[i], options.fit);
+      FitStats fit = FitSkeletonToPoints(solver.body(), solver.tags(), points, tracking ? prediction : initial_pose(),
+                                         &poses[i], options.fit);
       f.status = tracking ? FrameStatus::kSolved : FrameStatus::kInitialised;
+      if (tracking && fit.rms_mm > options.lost_rms_mm) {  // lost, as the corner solver's case below
+        hanim::Pose again;
+        const FitStats s = FitSkeletonToPoints(solver.body(), solver.tags(), points, initial_pose(), &again, options.fit);
+        if (s.rms_mm < fit.rms_mm) {
+          fit = s;
+          poses[i] = std::move(again);
+          f.status = FrameStatus::kInitialised;
+        }
+      }
       f.stats.sightings = fit.points;
       f.stats.iterations = fit.iterations;
       f.stats.converged = fit.converged;

@@ -53,6 +53,8 @@ struct MotionSolveOptions {
   // A solved frame whose reprojection RMS exceeds this, or with over half its corners outliers, has
   // lost track: it is solved again from its own initial pose and the better of the two kept.
   double lost_rms_px = 3.0;
+  // kTriangulateThenFit's test: the fitted tag centres this far from the triangulated ones (RMS).
+  double lost_rms_mm = 20.0;
   // Called after every frame with the frames done and the total.
   std::function<void(int done, int total)> progress;
 };

@@ -325,6 +325,23 @@ SubjectCalibration CalibrateSubject(const hanim::Subject& nominal, const calib::
   // The given poses are of MakeBody(nominal), shifted vertically at rest; the model is not.
   const Eigen::Vector3d nominal_shift = nominal_body.center(0) - skeleton.joints()[0].center;
 
+  // Which scales the sightings can tell (SubjectCalibrationOptions::min_scale_frames).
+  std::vector<int> frames_telling(n, 0);
+  for (int i : chosen) {
+    std::vector<int> tags_on(n, 0);  // seen tags riding on each segment in this frame
+    for (const TagSighting& s : frames[i].sightings) ++tags_on[placed[s.tag].joint];
+    std::vector<int> subtree = tags_on;  // seen tags on each segment and every segment below it
+    for (int j = n - 1; j > 0; --j) subtree[skeleton.joints()[j].parent] += subtree[j];
+    for (int j = 0; j < n; ++j) {
+      // A child's centre shows where tags below it and tags elsewhere meet.
+      bool tells = skeleton.Children(j).empty() && tags_on[j] >= 2;
+      for (int c : skeleton.Children(j)) tells = tells || (subtree[c] > 0 && subtree[0] - subtree[c] > 0);
+      frames_telling[j] += tells;
+    }
+  }
+  std::vector<bool> observable(n);
+  for (int j = 0; j < n; ++j) observable[j] = frames_telling[j] >= options.min_scale_frames;
+
   // The parameter blocks; a scale, mount or time offset enters the problem only where a sighting uses it.
   struct FrameBlocks {
     Eigen::Vector3d translation;
@@ -454,7 +471,7 @@ SubjectCalibration CalibrateSubject(const hanim::Subject& nominal, const calib::
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ScalarPriorCost, 1, 1>(
                                  new ScalarPriorCost{nominal_scales[j], options.scale_sigma * nominal_scales[j]}),
                              nullptr, &scales[j]);
-    if (!options.estimate_scales) problem.SetParameterBlockConstant(&scales[j]);
+    if (!options.estimate_scales || !observable[j]) problem.SetParameterBlockConstant(&scales[j]);
   }
   for (int t = 0; t < num_tags; ++t) {
     if (!tag_seen[t]) continue;
@@ -516,7 +533,7 @@ SubjectCalibration CalibrateSubject(const hanim::Subject& nominal, const calib::
   }
   std::vector<double*> shared;
   for (int j = 0; j < n; ++j) {
-    if (scale_used[j] && options.estimate_scales) shared.push_back(&scales[j]);
+    if (scale_used[j] && observable[j] && options.estimate_scales) shared.push_back(&scales[j]);
   }
   for (int t = 0; t < num_tags; ++t) {
     if (tag_seen[t] && options.estimate_mounts) shared.push_back(mounts[t].data());
@@ -537,7 +554,7 @@ SubjectCalibration CalibrateSubject(const hanim::Subject& nominal, const calib::
   out.subject = nominal;
   if (options.estimate_scales) {
     for (int j = 0; j < n; ++j) {
-      if (!scale_used[j]) continue;
+      if (!scale_used[j] || !observable[j]) continue;
       const std::string& segment = skeleton.joints()[j].segment;
       out.subject.segment_scales[segment] = scales[j];
       out.scales.push_back({segment, scales[j], sigma(&scales[j])});

@@ -29,6 +29,13 @@ struct SubjectCalibrationOptions {
   double mount_position_sigma_m = 0.01;
   double mount_rotation_sigma_rad = 0.1745;  // 10 deg
   bool estimate_scales = true;
+  // A segment's scale places its child joints' centres, which only the tags on both sides of a joint
+  // show: it is estimated only from this many frames, among those used, in which tags were seen below
+  // one of its children and elsewhere on the body (for a segment without children, hand, foot or
+  // head: two of its own tags, whose spread it scales). Otherwise it keeps its nominal value: from a few frames the
+  // scale would follow the mounts and the noise (measured on a rendered range of motion whose right
+  // shank showed one tag and its foot almost none: calf 0.79 against a true 0.97).
+  int min_scale_frames = 10;
   bool estimate_mounts = true;
   // Per camera (but the first) a time offset in seconds, at this prior sigma; off for a
   // hardware-synchronised rig.

@@ -1,5 +1,8 @@
 #include "solve/triangulate.h"
 
+#include "solve/joint_limits.h"
+#include "solve/residual_terms.h"
+
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -57,21 +60,6 @@ class PointResidual {
 };
 
 // The rotation vector of a joint's change from its start rotation, in sigmas.
-struct RotationPrior {
-  Eigen::Quaterniond start;
-  double sigma;
-
-  template <typename T>
-  bool operator()(const T* q_xyzw, T* residual) const {
-    const Eigen::Map<const Eigen::Quaternion<T>> q(q_xyzw);
-    const Eigen::Quaternion<T> delta = start.cast<T>().conjugate() * q;
-    const T wxyz[4] = {delta.w(), delta.x(), delta.y(), delta.z()};
-    ceres::QuaternionToAngleAxis(wxyz, residual);
-    for (int k = 0; k < 3; ++k) residual[k] /= T(sigma);
-    return true;
-  }
-};
-
 }  // namespace
 
 TriangulatedPoint TriangulatePoint(const calib::Rig& rig, const std::vector<PointObservation>& observations,
@@ -177,8 +165,6 @@ FitStats FitSkeletonToPoints(const hanim::Body& body, const std::vector<hanim::P
   if (static_cast<int>(start.rotations.size()) != n)
     throw std::invalid_argument("FitSkeletonToPoints: the start pose has " + std::to_string(start.rotations.size()) +
                                 " joint rotations, the body " + std::to_string(n) + " joints");
-  const auto& joints = body.skeleton().joints();
-
   Eigen::Vector3d translation = start.root_translation;
   std::vector<Eigen::Quaterniond> rotations = start.rotations;
   for (auto& q : rotations) q.normalize();
@@ -190,8 +176,7 @@ FitStats FitSkeletonToPoints(const hanim::Body& body, const std::vector<hanim::P
       throw std::invalid_argument("FitSkeletonToPoints: tag index " + std::to_string(tp.tag) +
                                   " is not in the marker set (" + std::to_string(tags.size()) + " tags)");
     const hanim::PlacedTag& tag = tags[tp.tag];
-    std::vector<int> chain;
-    for (int j = tag.joint; j >= 0; j = joints[j].parent) chain.insert(chain.begin(), j);
+    const std::vector<int> chain = body.skeleton().ChainTo(tag.joint);
     std::vector<Eigen::Vector3d> centers;
     std::vector<double*> blocks = {translation.data()};
     for (int j : chain) {
@@ -200,8 +185,8 @@ FitStats FitSkeletonToPoints(const hanim::Body& body, const std::vector<hanim::P
       if (!in_problem[j]) {
         in_problem[j] = true;
         problem.AddParameterBlock(rotations[j].coeffs().data(), 4, new ceres::EigenQuaternionManifold);
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPrior, 3, 4>(
-                                     new RotationPrior{rotations[j], options.prior_rotation_sigma_rad}),
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(
+                                     new RotationPriorCost{rotations[j].conjugate(), options.prior_rotation_sigma_rad}),
                                  nullptr, rotations[j].coeffs().data());
       }
     }
@@ -211,6 +196,15 @@ FitStats FitSkeletonToPoints(const hanim::Body& body, const std::vector<hanim::P
     for (size_t i = 0; i < chain.size(); ++i) cost->AddParameterBlock(4);
     cost->SetNumResiduals(3);
     problem.AddResidualBlock(cost, new ceres::HuberLoss(options.huber_sigmas), blocks);
+  }
+
+  // The pose solver's soft joint limits, so that both methods know the same anatomy: a limb whose
+  // only triangulated tag leaves its twist free does not swing through the impossible.
+  for (const JointLimit& limit : DefaultJointLimits(body.skeleton())) {
+    if (!in_problem[limit.joint]) continue;
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<JointLimitCost, 3, 4>(
+                                 new JointLimitCost{limit, options.joint_limit_sigma_rad}),
+                             nullptr, rotations[limit.joint].coeffs().data());
   }
 
   FitStats stats;

@@ -65,6 +65,7 @@ struct FitOptions {
   // A weak pull toward the start pose (per joint, the rotation vector of the change), which only
   // holds what the points leave free: a segment's twist about the line to its only tag.
   double prior_rotation_sigma_rad = 1.0;
+  double joint_limit_sigma_rad = 0.05;  // as PoseSolverOptions'
   int max_iterations = 100;
 };
 

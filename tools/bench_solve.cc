@@ -130,7 +130,7 @@ SolveBenchReport RunSolveBench(const SolveBenchOptions& o) {
   const hanim::Body truth_body = hanim::MakeBody(truth_subject);
 
   Stage(o.quiet, "detecting the subject's tags");
-  const SessionDetections detections = DetectSessionTags(session, markers.tags.front().family, o.quiet);
+  const SessionDetections detections = DetectSessionTags(session, markers.tags.front().family, o.quad_decimate, o.quiet);
   report.pipeline.images = detections.stats.frames;
   report.pipeline.detect_s = detections.seconds;
   report.pipeline.duration_s = truth_motion.DurationSeconds() + 1 / o.fps;
@@ -159,12 +159,16 @@ SolveBenchReport RunSolveBench(const SolveBenchOptions& o) {
       s.calibrate_subject = true;
     }
     Stage(o.quiet, "solving with " + Join(cameras));
+    const auto scored = [&](const std::string& method, const SessionSolve& solved) {
+      SolveBenchResult r;
+      r.method = method;
+      r.cameras = cameras;
+      r.error = solve::EvaluateMotion(truth_body, truth_motion, hanim::MakeBody(solved.subject), solved.solution.motion);
+      r.summary = solved.solution.summary;
+      return r;
+    };
     const SessionSolve ours = SolveDetections(session, detections, s);
-    SolveBenchResult r;
-    r.method = "hanimcap";
-    r.cameras = cameras;
-    r.error = solve::EvaluateMotion(truth_body, truth_motion, hanim::MakeBody(ours.subject), ours.solution.motion);
-    r.summary = ours.solution.summary;
+    SolveBenchResult r = scored("hanimcap", ours);
     if (ours.subject_calibration) ScoreSubject(truth_subject, *ours.subject_calibration, &r);
     if (cameras.size() == rig.cameras.size()) report.pipeline.solve_s = ours.solution.summary.solve_seconds;
     report.results.push_back(r);
@@ -180,13 +184,7 @@ SolveBenchReport RunSolveBench(const SolveBenchOptions& o) {
       b.motion.smoothing.enabled = false;
       b.motion.method = solve::SolveMethod::kTriangulateThenFit;
       Stage(o.quiet, "triangulate-then-fit with " + Join(cameras));
-      const SessionSolve base = SolveDetections(session, detections, b);
-      SolveBenchResult t;
-      t.method = "triangulate";
-      t.cameras = cameras;
-      t.error = solve::EvaluateMotion(truth_body, truth_motion, hanim::MakeBody(base.subject), base.solution.motion);
-      t.summary = base.solution.summary;
-      report.results.push_back(t);
+      report.results.push_back(scored("triangulate", SolveDetections(session, detections, b)));
     }
   }
   const double busy = report.pipeline.detect_s + report.pipeline.solve_s;
@@ -230,6 +228,7 @@ std::vector<std::string> SolveBenchJson(const SolveBenchOptions& o, const SolveB
                        {"solve_s", p.solve_s},
                        {"realtime_factor", p.realtime_factor},
                        {"true_rig", o.true_rig},
+                       {"quad_decimate", o.quad_decimate},
                        {"rig_position_err_mm", p.rig_position_err_mm},
                        {"rig_rotation_err_deg", p.rig_rotation_err_deg}}
                       .dump());

@@ -13,6 +13,7 @@
 #include "solve/motion_solver.h"
 #include "synth/subject_variation.h"
 #include "tools/board_session.h"
+#include "tools/session_solve.h"
 
 namespace hanimcap {
 
@@ -57,6 +58,7 @@ struct SolveBenchOptions {
   std::vector<std::vector<std::string>> camera_sets;
   bool baseline = true;  // also triangulate-then-fit, for sets of two cameras or more
   bool smooth = false;   // our solver's smoothing pass
+  double quad_decimate = SessionSolveOptions{}.quad_decimate;  // the detector's
   std::string work_dir = "out/bench/solve";
   bool reuse = false;    // keep the sessions rendered by an earlier run with the same options
   bool quiet = false;

@@ -162,6 +162,9 @@ void AddBenchSolveCommand(CLI::App& bench) {
                   "A camera set, comma-separated names (repeatable); default: all, the first two, the first one");
   cmd->add_flag("--no-baseline", args->no_baseline, "Skip triangulate-then-fit");
   cmd->add_flag("--smooth", o.smooth, "Our solver's smoothing pass");
+  cmd->add_option("--quad-decimate", o.quad_decimate, "The detector's quad search decimation (1: full resolution)")
+      ->check(CLI::Range(1.0, 4.0))
+      ->capture_default_str();
   cmd->add_option("--work", o.work_dir, "Folder for the rendered sessions (replaced, unless --reuse)")->capture_default_str();
   cmd->add_flag("--reuse", o.reuse, "Keep the motion session an earlier run rendered with the same options");
   cmd->add_flag("--table", args->table, "Print the table on stdout, after the JSON lines, instead of on stderr");

@@ -32,6 +32,7 @@ void AddEvalCommand(CLI::App& app) {
     std::string session;
     std::string motion;
     std::string subject;
+    bool table = false;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("eval", "Compare a solved motion with a rendered session's truth (JSON)");
@@ -39,6 +40,7 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("MOTION", args->motion, "The solved motion (hanimcap's motion .json)")->required();
   cmd->add_option("--subject", args->subject,
                   "The subject the motion was solved with (subject.yaml); default: the session's true subject");
+  cmd->add_flag("--table", args->table, "Also a table for people, on stderr (the JSON stays alone on stdout)");
   cmd->callback([args] {
     if (fs::path(args->motion).extension() != ".json")
       throw UsageError(args->motion + ": eval reads hanimcap's motion .json (write one with `hanimcap solve --out M.json`)");
@@ -68,6 +70,12 @@ void AddEvalCommand(CLI::App& app) {
                                         {"frames", e.frames},
                                         {"unmatched_frames", e.unmatched_frames}};
     std::printf("%s\n", out.dump().c_str());
+    if (!args->table) return;
+    std::fprintf(stderr, "%-14s %10s %12s\n", "joint", "error mm", "angle deg");
+    for (const solve::JointError& j : e.per_joint)
+      std::fprintf(stderr, "%-14s %10.1f %12.2f\n", j.joint.c_str(), j.mpjpe_mm, j.angle_rmse_deg);
+    std::fprintf(stderr, "%-14s %10.1f %12.2f   (MPJPE and joint-angle RMSE over %d frames)\n", "all", e.mpjpe_mm,
+                 e.joint_angle_rmse_deg, e.frames);
   });
 }
 

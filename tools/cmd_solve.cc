@@ -29,6 +29,7 @@ struct InputArgs {
   std::vector<std::string> cameras;
   double subject_seconds = SessionSolveOptions{}.subject_seconds;
   bool time_offsets = false;
+  double quad_decimate = SessionSolveOptions{}.quad_decimate;
   bool quiet = false;
 };
 
@@ -43,6 +44,10 @@ void AddInputOptions(CLI::App* cmd, InputArgs* a) {
       ->capture_default_str();
   cmd->add_flag("--time-offsets", a->time_offsets,
                 "Also estimate each camera's time offset when calibrating the subject (rigs not hardware-synchronised)");
+  cmd->add_option("--quad-decimate", a->quad_decimate,
+                  "The tag detector's quad search decimation: 1 finds the most small tags; 1.5 detects faster")
+      ->check(CLI::Range(1.0, 4.0))
+      ->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "No progress display and no summary");
 }
 
@@ -57,6 +62,7 @@ SessionSolveOptions MakeOptions(const InputArgs& a) {
   o.cameras = a.cameras;
   o.subject_seconds = a.subject_seconds;
   o.subject_calibration.estimate_time_offsets = a.time_offsets;
+  o.quad_decimate = a.quad_decimate;
   o.quiet = a.quiet;
   return o;
 }

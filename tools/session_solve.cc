@@ -83,7 +83,8 @@ solve::MotionSolution SolveFrames(const hanim::Subject& subject, const calib::Ri
 
 }  // namespace
 
-SessionDetections DetectSessionTags(const std::string& session, const std::string& family, bool quiet) {
+SessionDetections DetectSessionTags(const std::string& session, const std::string& family, double quad_decimate,
+                                    bool quiet) {
   const auto t0 = std::chrono::steady_clock::now();
   capture::SessionReaderOptions reader_options;
   reader_options.decode = false;  // the pipeline's workers decode, one per camera
@@ -92,6 +93,7 @@ SessionDetections DetectSessionTags(const std::string& session, const std::strin
   for (const capture::CameraInfo& c : reader.cameras()) out.camera_names.push_back(c.name);
   capture::DetectPipelineOptions options;
   options.tracker.detector.family = family;
+  options.tracker.detector.quad_decimate = quad_decimate;
   capture::ClockAlignment clocks(static_cast<int>(reader.cameras().size()));
   Progress progress("detect", quiet);
   out.stats = capture::DetectSession(
@@ -191,7 +193,7 @@ SessionSolve SolveSession(const std::string& session, const SessionSolveOptions&
   } else {
     family = MarkerFamily(hanim::ReadSubject(options.subject_file).markers, options.subject_file);
   }
-  return SolveDetections(session, DetectSessionTags(session, family, options.quiet), options);
+  return SolveDetections(session, DetectSessionTags(session, family, options.quad_decimate, options.quiet), options);
 }
 
 }  // namespace hanimcap

@@ -38,6 +38,12 @@ struct SessionSolveOptions {
   // False: stop after the subject calibration (SessionSolve::solution stays empty).
   bool solve_motion = true;
   solve::MotionSolveOptions motion;
+  // The detector's quad search decimation (capture::TagDetectorOptions::quad_decimate; its default,
+  // 1.5, suits boards). Body tags are small: at 1 (full resolution) the search finds 29 % of the
+  // 10-12 px tags instead of 15 %, and 66 % of the 12-14 px ones instead of 50 % (studio4 bench
+  // session), for 1.2-2x the detection time; the bench's MPJPE with 4 cameras falls from 31.8 to 24.5
+  // mm and the whole pipeline stays faster than real time for 4 x 720p60 on 2 cores (1.26x).
+  double quad_decimate = 1;
   // Only these cameras (names) of the rig; empty: all.
   std::vector<std::string> cameras;
   bool quiet = false;  // no progress display and no stage lines on stderr
@@ -67,7 +73,9 @@ struct SessionDetections {
   capture::DetectPipelineStats stats;
   double seconds = 0;
 };
-SessionDetections DetectSessionTags(const std::string& session, const std::string& family, bool quiet);
+// `quad_decimate` as SessionSolveOptions'.
+SessionDetections DetectSessionTags(const std::string& session, const std::string& family, double quad_decimate,
+                                    bool quiet);
 
 // Throws std::runtime_error naming the file and what to do when the rig, marker set or subject cannot
 // be read or do not fit the session (no camera of the rig in it, a camera asked for that the rig

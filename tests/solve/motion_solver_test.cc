@@ -168,9 +168,10 @@ TEST(SolveMotion, TheTriangulateThenFitBaselineRunsTheSameSequence) {
     EXPECT_GT(s.frames[i].stats.sightings, 15) << i;  // tags seen by two cameras or more: measured 17-27
     EXPECT_GT(s.frames[i].rms_mm, 0) << i;
   }
-  // Measured worst 14.2 mm (the corner solver: 0.63 mm on the same frames): where a segment keeps one
-  // triangulated tag, nothing fixes its twist about the line to that tag, nor where its child's joint
-  // lies, which is what the baseline costs (triangulate_test: 0.6-2.1 mm on frames that see more).
+  // Measured worst 7.5 mm (the corner solver: 0.63 mm on the same frames): where a segment keeps one
+  // triangulated tag, only the joint limits hold its twist about the line to that tag and where its
+  // child's joint lies, which is what the baseline costs (triangulate_test: 0.6-2.1 mm on frames
+  // that see more).
   std::printf("baseline: worst mean joint error %.2f mm\n", worst);
   EXPECT_LT(worst, 20);
   EXPECT_GT(worst, 2 * 0.63);

@@ -67,15 +67,15 @@ TEST_F(SolveCli, WritesLoa1AndLoa2MotionsThatValidateAndScore) {
 
     // Scored on the LOA 1 joints against the truth, with the true subject. The studio's cameras see
     // most tags at 9-16 px, where the detector finds few (docs/BENCHMARKS.md): the trunk and arms are
-    // seen and land within a millimetre at LOA 1 (measured 0.04-0.65 mm) and a few at LOA 2 (0.3-3.1
-    // mm: the extra vertebrae, which no tag tells apart, share the trunk's bend), but no tag of the
-    // right shank and foot is found in these frames, so the knee stays as the initial pose left it
-    // (48 deg off) and the right ankle and foot are 28-31 cm off: 34.0 and 35.6 mm over all joints.
+    // seen and land within a millimetre at LOA 1 (measured 0.04-0.53 mm) and a few at LOA 2 (0.3-2.1
+    // mm: the extra vertebrae, which no tag tells apart, share the trunk's bend), but few tags of the
+    // right shank and none of its foot are found in these frames: the knee is 25-27 deg off and the
+    // right ankle and foot 12-14 cm, which make most of the 14.8 (LOA 1) and 16.2 mm over all joints.
     const nlohmann::json e = Eval(stem.string() + ".json", truth_subject);
     EXPECT_EQ(e["frames"].get<int>(), 6);
     for (const char* joint : {"HumanoidRoot", "vl5", "skullbase", "r_shoulder", "l_elbow", "r_wrist", "l_hip", "l_knee"})
       EXPECT_LT(e["per_joint"][joint]["mpjpe_mm"].get<double>(), loa == 1 ? 1.0 : 5.0) << joint << ": " << e.dump();
-    EXPECT_LT(e["mpjpe_mm"].get<double>(), 40) << e.dump();
+    EXPECT_LT(e["mpjpe_mm"].get<double>(), 25) << e.dump();
   }
   if (!HaveProgram("xmllint") || !fs::exists(kSchema)) GTEST_SKIP() << "no xmllint or no " << kSchema;
   const fs::path log = dir_ / "xmllint.txt";
