@@ -24,7 +24,8 @@ Accel AccelWeights(double h1, double h2, double h) {
 // The rotation change from a to b, as a rotation vector in a's frame.
 template <typename T>
 Eigen::Matrix<T, 3, 1> Change(const T* a, const T* b) {
-  const Eigen::Quaternion<T> d = Eigen::Map<const Eigen::Quaternion<T>>(a).conjugate() * Eigen::Map<const Eigen::Quaternion<T>>(b);
+  const Eigen::Quaternion<T> d =
+      Eigen::Map<const Eigen::Quaternion<T>>(a).conjugate() * Eigen::Map<const Eigen::Quaternion<T>>(b);
   const T wxyz[4] = {d.w(), d.x(), d.y(), d.z()};
   Eigen::Matrix<T, 3, 1> v;
   ceres::QuaternionToAngleAxis(wxyz, v.data());

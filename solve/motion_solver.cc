@@ -189,7 +189,8 @@ MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<FrameObse
     SolvedFrame& f = out.frames[i];
     const int64_t t = frames[i].t_ns;
     if (prev >= 0 && next >= 0) {
-      const double w = static_cast<double>(t - frames[prev].t_ns) / static_cast<double>(frames[next].t_ns - frames[prev].t_ns);
+      const double w =
+          static_cast<double>(t - frames[prev].t_ns) / static_cast<double>(frames[next].t_ns - frames[prev].t_ns);
       poses[i] = Interpolate(poses[prev], poses[next], w);
     } else if (prev >= 0 || next >= 0) {
       poses[i] = poses[prev >= 0 ? prev : next];

@@ -27,7 +27,9 @@ struct SmoothingOptions {
   bool enabled = false;  // SolveMethod::kReprojection only
   // The smoothing pass: per joint and for the root, a penalty on the second difference of the
   // rotations (as rotation vectors) and of the translation over time, at these sigmas per frame^2,
-  // against each frame's tags. Chosen so that a 60 fps walk's accelerations pass unchanged.
+  // against each frame's tags. Sized on a walk: a knee swinging 0.5 rad at 1 Hz accelerates by
+  // 0.5 (2 pi)^2 = 20 rad/s^2, 0.0055 rad per frame^2 at 60 fps (0.022 at 30 fps); the pelvis by
+  // about 2 m/s^2, 0.0006 m per frame^2. Such motion costs under a sigma, noise several.
   double rotation_accel_sigma_rad = 0.02;
   double translation_accel_sigma_m = 0.003;
   int window = 60;  // frames per sliding window (overlapping by half)
@@ -90,7 +92,8 @@ struct MotionSolution {
 };
 
 // Solves every frame of `frames` (GroupObservations', in time order) with `solver`'s body, tags and
-// rig (and its options, for kTriangulateThenFit too: the body, tags and rig are the same). The motion's LOA and table are the solver body's skeleton's; fps is the nominal rate.
+// rig (and its options, for kTriangulateThenFit too: the body, tags and rig are the same). The
+// motion's LOA and table are the solver body's skeleton's; fps is the nominal rate.
 // Throws std::invalid_argument for frames out of time order.
 MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames, double fps,
                            const MotionSolveOptions& options = {});

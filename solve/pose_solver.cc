@@ -77,7 +77,8 @@ FrameResiduals PoseSolver::AddFrameResiduals(const FrameObservations& frame, con
   FrameResiduals out;
   for (const TagSighting& s : frame.sightings) {
     std::array<Eigen::Matrix2d, 4> whitening;
-    for (int k = 0; k < 4; ++k) whitening[k] = CornerWhitening(s.corner_cov[k], options_.min_corner_sigma_px, "PoseSolver", s.camera, s.tag);
+    for (int k = 0; k < 4; ++k)
+      whitening[k] = CornerWhitening(s.corner_cov[k], options_.min_corner_sigma_px, "PoseSolver", s.camera, s.tag);
     auto* cost = new SightingCost(body_, tags_[s.tag], rig_.cameras[s.camera], s.corners, whitening);
     std::vector<double*> blocks{translation};
     for (int j : cost->chain()) blocks.push_back((*q)[j].data());

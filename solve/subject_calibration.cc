@@ -180,6 +180,13 @@ void CheckOptions(const SubjectCalibrationOptions& o) {
 }
 
 // Up to `max_frames` of the frames with at least `min_sightings` sightings, spread evenly.
+// The shortest side of a sighting's quad, px.
+double ShortestSide(const TagSighting& s) {
+  double side = (s.corners[0] - s.corners[3]).norm();
+  for (int k = 0; k < 3; ++k) side = std::min(side, (s.corners[k + 1] - s.corners[k]).norm());
+  return side;
+}
+
 std::vector<int> ChooseFrames(const std::vector<FrameObservations>& frames, const SubjectCalibrationOptions& o) {
   std::vector<int> usable;
   for (size_t i = 0; i < frames.size(); ++i) {
@@ -329,7 +336,8 @@ SubjectCalibration CalibrateSubject(const hanim::Subject& nominal, const calib::
   std::vector<int> frames_telling(n, 0);
   for (int i : chosen) {
     std::vector<int> tags_on(n, 0);  // seen tags riding on each segment in this frame
-    for (const TagSighting& s : frames[i].sightings) ++tags_on[placed[s.tag].joint];
+    for (const TagSighting& s : frames[i].sightings)
+      if (ShortestSide(s) >= options.min_tag_side_px) ++tags_on[placed[s.tag].joint];
     std::vector<int> subtree = tags_on;  // seen tags on each segment and every segment below it
     for (int j = n - 1; j > 0; --j) subtree[skeleton.joints()[j].parent] += subtree[j];
     for (int j = 0; j < n; ++j) {
@@ -393,6 +401,7 @@ SubjectCalibration CalibrateSubject(const hanim::Subject& nominal, const calib::
     }
 
     for (const TagSighting& s : frame.sightings) {
+      if (ShortestSide(s) < options.min_tag_side_px) continue;
       auto* r = new SightingResidual;
       r->tag = tag_models[s.tag];
       r->chain = skeleton.ChainTo(placed[s.tag].joint);

@@ -45,6 +45,12 @@ struct SubjectCalibrationOptions {
   // min_sightings sightings (more frames cost time and add little once every joint has moved).
   int max_frames = 60;
   int min_sightings = 8;
+  // Sightings of tags shorter than this on a side are left out (0: none). The depth a small tag's
+  // size gives is biased by the slightest bias of its corners, and the joint solve carries that into
+  // the scales and mounts. Worth it only where most tags are larger: on the bundled walk (front3, tags
+  // of 6-22 px) 14 px lowers the solve's MPJPE from 39.5 to 30.8 mm, in the studio4 bench (most tags
+  // 8-16 px) it leaves too few and raises it from 24.6 to 30.6 mm (11 px: 39.2 and 26.1 mm).
+  double min_tag_side_px = 0;
   // The reprojection residuals are whitened and robust as in the pose solver.
   double min_corner_sigma_px = 0.05;
   double huber_sigmas = 3.0;

@@ -30,6 +30,7 @@ struct InputArgs {
   double subject_seconds = SessionSolveOptions{}.subject_seconds;
   bool time_offsets = false;
   double quad_decimate = SessionSolveOptions{}.quad_decimate;
+  double min_tag_side = solve::SubjectCalibrationOptions{}.min_tag_side_px;
   bool quiet = false;
 };
 
@@ -41,6 +42,10 @@ void AddInputOptions(CLI::App* cmd, InputArgs* a) {
   cmd->add_option("--loa", a->loa, "H-Anim level of articulation to solve: 1 or 2")->capture_default_str();
   cmd->add_option("--camera", a->cameras, "Use only this camera of the rig (repeatable); default: all");
   cmd->add_option("--subject-seconds", a->subject_seconds, "Seconds from the start used to calibrate the subject")
+      ->capture_default_str();
+  cmd->add_option("--min-tag-side", a->min_tag_side,
+                  "Subject calibration leaves out tags shorter than this on a side, px (their depth is biased)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_flag("--time-offsets", a->time_offsets,
                 "Also estimate each camera's time offset when calibrating the subject (rigs not hardware-synchronised)");
@@ -62,6 +67,7 @@ SessionSolveOptions MakeOptions(const InputArgs& a) {
   o.cameras = a.cameras;
   o.subject_seconds = a.subject_seconds;
   o.subject_calibration.estimate_time_offsets = a.time_offsets;
+  o.subject_calibration.min_tag_side_px = a.min_tag_side;
   o.quad_decimate = a.quad_decimate;
   o.quiet = a.quiet;
   return o;

@@ -26,6 +26,14 @@ namespace {
 constexpr double kSigmaPx = 0.3;
 constexpr double kDeg = std::numbers::pi / 180.0;
 
+// Projected corners carry Gaussian noise and no bias at any size, so every tag is used (the default
+// leaves out small tags, whose detected corners are biased enough to bias their depth).
+SubjectCalibrationOptions AllTags() {
+  SubjectCalibrationOptions o;
+  o.min_tag_side_px = 0;
+  return o;
+}
+
 struct Truth {
   hanim::Subject subject;
   hanim::Body body;
@@ -105,7 +113,7 @@ TEST(SubjectCalibration, ModelMatchesBodyAndPlaceTags) {
   std::vector<FrameObservations> frames;
   for (size_t i = 0; i < poses.size(); ++i)
     frames.push_back(solve_test::Project(truth.body, truth.tags, rig, poses[i], 0, 1));
-  SubjectCalibrationOptions options;
+  SubjectCalibrationOptions options = AllTags();
   options.max_iterations = 0;
   const SubjectCalibration c = CalibrateSubject(truth.subject, rig, frames, poses, options);
   std::printf("exact projections with the truth subject: rms %.3g px over %d sightings\n", c.stats.rms_px_before,
@@ -134,7 +142,7 @@ TEST(SubjectCalibration, RecoversScalesAndMounts) {
     for (int j = 0; j < skeleton.num_joints(); ++j) turns[j] = turns[j] || p.rotations[j].vec().norm() > 0.01;
   }
 
-  const SubjectCalibration c = CalibrateSubject(Nominal(), rig, frames, start);
+  const SubjectCalibration c = CalibrateSubject(Nominal(), rig, frames, start, AllTags());
   std::printf("%d frames, %d sightings, %d iterations (converged %d), %.2f s; rms %.3f px before, %.3f px after\n",
               c.stats.frames, c.stats.sightings, c.stats.iterations, c.stats.converged, c.stats.seconds,
               c.stats.rms_px_before, c.stats.rms_px_after);
@@ -247,7 +255,7 @@ TEST(SubjectCalibration, RecoversCameraTimeOffsets) {
     truth_poses.push_back(walk.frames.at(t_ms));
   }
   const std::vector<hanim::Pose> start = NominalPoses(rig, frames, truth_poses);
-  SubjectCalibrationOptions options;
+  SubjectCalibrationOptions options = AllTags();
   options.estimate_time_offsets = true;
   const SubjectCalibration c = CalibrateSubject(Nominal(), rig, frames, start, options);
   std::printf("%d frames, %d sightings, %d iterations, %.2f s; rms %.3f px before, %.3f px after\n", c.stats.frames,
@@ -276,10 +284,10 @@ TEST(SubjectCalibration, RejectsTooFewFramesAndMismatchedSizes) {
   std::vector<FrameObservations> frames = Observe(truth, rig, poses);
   // Only 4 frames with min_sightings sightings: the others see 3 tags.
   for (size_t i = 4; i < frames.size(); ++i) frames[i].sightings.resize(3);
-  EXPECT_THROW(CalibrateSubject(nominal, rig, frames, poses), std::runtime_error);
+  EXPECT_THROW(CalibrateSubject(nominal, rig, frames, poses, AllTags()), std::runtime_error);
   std::vector<hanim::Pose> fewer = poses;
   fewer.pop_back();
-  EXPECT_THROW(CalibrateSubject(nominal, rig, frames, fewer), std::invalid_argument);
+  EXPECT_THROW(CalibrateSubject(nominal, rig, frames, fewer, AllTags()), std::invalid_argument);
 }
 
 TEST(SubjectCalibration, HeldScalesAndMountsStayNominal) {
@@ -287,7 +295,7 @@ TEST(SubjectCalibration, HeldScalesAndMountsStayNominal) {
   const Truth truth = MakeTruth(synth::DrawSubject(hanim::DefaultMarkerSet(), 1, hanim::Table::kCorrected, 3));
   const std::vector<hanim::Pose> poses = MotionSamples(truth.body.skeleton(), {"arms"}, 5);
   const std::vector<FrameObservations> frames = Observe(truth, rig, poses);
-  SubjectCalibrationOptions options;
+  SubjectCalibrationOptions options = AllTags();
   options.estimate_scales = false;
   options.estimate_mounts = false;
   const SubjectCalibration c = CalibrateSubject(Nominal(), rig, frames, NominalPoses(rig, frames, poses), options);
