@@ -193,20 +193,10 @@ PoseSolveStats PoseSolver::Solve(const FrameObservations& frame, const hanim::Po
   stats.corners = 4 * stats.sightings;
   stats.cameras = static_cast<int>(cameras.size());
   if (!frame.sightings.empty()) {
-    ceres::Solver::Options solver_options;
-    // A sighting touches 3-7 of the 19 parameter blocks: sparse normal equations are 2.5x faster
-    // than dense ones here (measured 0.13 vs 0.33 ms per iteration, 4 cameras, ~110 sightings).
-    solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    // The start is usually the previous frame, close enough for Gauss-Newton steps: Ceres' default
-    // region (1e4) damps the first steps and took 10 iterations from the previous frame, this 4.
-    // Levenberg-Marquardt still shrinks the region after a failed step.
-    solver_options.initial_trust_region_radius = 1e8;
-    solver_options.max_num_iterations = options_.max_iterations;
-    solver_options.function_tolerance = options_.function_tolerance;
-    solver_options.gradient_tolerance = options_.gradient_tolerance;
-    solver_options.parameter_tolerance = options_.parameter_tolerance;
-    solver_options.num_threads = options_.num_threads;
-    solver_options.logging_type = ceres::SILENT;
+    // Sparse normal equations are 2.5x faster than dense ones here (measured 0.13 against 0.33 ms per
+    // iteration, 4 cameras, ~110 sightings).
+    const ceres::Solver::Options solver_options =
+        PoseSolverCeresOptions(options_, options_.max_iterations, options_.num_threads);
     ceres::Solver::Summary summary;
     ceres::Solve(solver_options, &problem, &summary);
     stats.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;

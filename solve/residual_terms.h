@@ -1,14 +1,17 @@
-// Terms the per-frame pose solver and subject calibration share: the whitening of a detected
-// corner and the prior on a joint rotation.
+// What the per-frame pose solver and subject calibration share: the whitening of a detected corner,
+// the prior on a joint rotation, and the solver's settings.
 #pragma once
 
 #include <stdexcept>
 #include <string>
 
 #include <ceres/rotation.h>
+#include <ceres/solver.h>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+
+#include "solve/pose_solver.h"
 
 namespace solve {
 
@@ -41,5 +44,23 @@ struct RotationPriorCost {
     return true;
   }
 };
+
+// Levenberg-Marquardt on sparse normal equations (a sighting touches few of the parameter blocks:
+// 3-7 of a frame's 19, and a frame's sightings none of the other frames'), with the tolerances of
+// `o`. The start is close (the previous frame, or a first solve per frame), close enough for
+// Gauss-Newton steps: Ceres' default first trust region (1e4) damps them and took 10 iterations
+// from the previous frame where this takes 4; a failed step still shrinks the region.
+inline ceres::Solver::Options PoseSolverCeresOptions(const PoseSolverOptions& o, int max_iterations, int num_threads) {
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  options.initial_trust_region_radius = 1e8;
+  options.max_num_iterations = max_iterations;
+  options.function_tolerance = o.function_tolerance;
+  options.gradient_tolerance = o.gradient_tolerance;
+  options.parameter_tolerance = o.parameter_tolerance;
+  options.num_threads = num_threads;
+  options.logging_type = ceres::SILENT;
+  return options;
+}
 
 }  // namespace solve

@@ -513,17 +513,10 @@ SubjectCalibration CalibrateSubject(const hanim::Subject& nominal, const calib::
   out.stats.sightings = static_cast<int>(residuals.size());
   out.stats.rms_px_before = rms_px();
 
-  ceres::Solver::Options solver_options;
   // Each frame's blocks touch only that frame's sightings, the shared ones (scales, mounts, time
-  // offsets) many: sparse normal equations.
-  solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  solver_options.initial_trust_region_radius = 1e8;
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.function_tolerance = pose_defaults.function_tolerance;
-  solver_options.gradient_tolerance = pose_defaults.gradient_tolerance;
-  solver_options.parameter_tolerance = pose_defaults.parameter_tolerance;
-  solver_options.num_threads = options.num_threads;
-  solver_options.logging_type = ceres::SILENT;
+  // offsets) many.
+  const ceres::Solver::Options solver_options =
+      PoseSolverCeresOptions(pose_defaults, options.max_iterations, options.num_threads);
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
   out.stats.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
