@@ -90,7 +90,11 @@ SessionDetections DetectSessionTags(const std::string& session, const std::strin
   reader_options.decode = false;  // the pipeline's workers decode, one per camera
   capture::SessionReader reader(session, reader_options);
   SessionDetections out;
-  for (const capture::CameraInfo& c : reader.cameras()) out.camera_names.push_back(c.name);
+  for (const capture::CameraInfo& c : reader.cameras()) {
+    out.camera_names.push_back(c.name);
+    out.fps = std::max(out.fps, c.fps);
+  }
+  if (!(out.fps > 0)) out.fps = 30;  // a session.json without rates: the common webcam rate
   capture::DetectPipelineOptions options;
   options.tracker.detector.family = family;
   options.tracker.detector.quad_decimate = quad_decimate;
@@ -132,14 +136,7 @@ SessionSolve SolveDetections(const std::string& session, const SessionDetections
   out.detect = detections.stats;
   out.detect_seconds = detections.seconds;
 
-  double fps = 0;
-  {
-    capture::SessionReaderOptions reader_options;
-    reader_options.decode = false;
-    const capture::SessionReader reader(session, reader_options);
-    for (const capture::CameraInfo& c : reader.cameras()) fps = std::max(fps, c.fps);
-  }
-  if (!(fps > 0)) fps = 30;
+  const double fps = detections.fps;
 
   auto group = [&] {
     solve::GroupingOptions grouping;

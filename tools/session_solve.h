@@ -68,6 +68,7 @@ struct SessionSolve {
 // 1 cameras of one session): every frame of every camera searched for tags of `family`.
 struct SessionDetections {
   std::vector<std::string> camera_names;
+  double fps = 0;  // the highest of the cameras' nominal rates (30 when session.json gives none)
   std::vector<int64_t> clock_shift_ns;
   std::vector<capture::FrameDetections> detections;
   capture::DetectPipelineStats stats;
