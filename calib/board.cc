@@ -11,7 +11,7 @@
 #include "util/text_file.h"
 #include "util/yaml_reader.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 int NumTags(const Board& board) { return board.rows * board.cols; }
 
@@ -218,4 +218,4 @@ std::string BoardToYaml(const Board& board) {
 
 void WriteBoard(const Board& board, const std::string& path) { util::WriteTextFileAtomically(path, BoardToYaml(board)); }
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -16,7 +16,7 @@
 
 #include "util/format_error.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 struct Board {
   std::string family = "tag36h11";  // tag36h11 or tagStandard41h12 (the families hanimcap detects)
@@ -84,4 +84,4 @@ Board ParseBoard(const std::string& yaml, const std::string& source_name = "<boa
 std::string BoardToYaml(const Board& board);
 void WriteBoard(const Board& board, const std::string& path);
 
-}  // namespace calib
+}  // namespace hanimcap::calib

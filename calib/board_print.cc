@@ -17,7 +17,7 @@
 #include "capture/apriltag_family.h"
 #include "util/text_file.h"
 
-namespace calib {
+namespace hanimcap::calib {
 namespace {
 
 constexpr double kMarginMm = 10;      // white paper around everything: printers do not print the edge
@@ -258,4 +258,4 @@ void PrintBoard(const Board& board, const std::string& path, const BoardPrintOpt
   util::WriteTextFileAtomically(path, bytes);
 }
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -9,7 +9,7 @@
 
 #include "calib/board.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 // Where everything goes on the page, in mm from the page's top-left corner (x right, y down).
 struct BoardPage {
@@ -41,4 +41,4 @@ struct BoardPrintOptions {
 // std::runtime_error when writing fails.
 void PrintBoard(const Board& board, const std::string& path, const BoardPrintOptions& options = {});
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-namespace calib {
+namespace hanimcap::calib {
 
 std::optional<BoardView> ExtractBoardView(const Board& board, const capture::FrameDetections& frame, int min_tags) {
   BoardView view;
@@ -21,4 +21,4 @@ std::optional<BoardView> ExtractBoardView(const Board& board, const capture::Fra
   return view;
 }
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -11,7 +11,7 @@
 #include "calib/board.h"
 #include "capture/tag_observation.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 struct BoardCorner {
   int tag_id = 0;
@@ -33,4 +33,4 @@ struct BoardView {
 // when fewer than `min_tags` of the board's tags were seen: too few for a pose.
 std::optional<BoardView> ExtractBoardView(const Board& board, const capture::FrameDetections& frame, int min_tags = 4);
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -6,7 +6,7 @@
 
 #include <Eigen/LU>
 
-namespace calib {
+namespace hanimcap::calib {
 
 const char* CameraModelName(CameraModel model) {
   switch (model) {
@@ -189,4 +189,4 @@ bool UnprojectPixel(const Camera& camera, const Eigen::Vector2d& uv, Eigen::Vect
   return true;
 }
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -10,7 +10,7 @@
 
 #include <Eigen/Core>
 
-namespace calib {
+namespace hanimcap::calib {
 
 enum class CameraModel {
   kPinholeRadtan,       // pinhole + OpenCV radial-tangential: k1 k2 p1 p2 k3 (cv::projectPoints, Kalibr radtan)
@@ -111,4 +111,4 @@ bool PixelToNormalized(const Camera& camera, const Eigen::Vector2d& uv, Eigen::V
 // For the fisheye model this stays accurate up to 90 degrees off the axis, where x/z, y/z do not.
 bool UnprojectPixel(const Camera& camera, const Eigen::Vector2d& uv, Eigen::Vector3d* ray);
 
-}  // namespace calib
+}  // namespace hanimcap::calib

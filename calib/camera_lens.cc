@@ -1,6 +1,6 @@
 #include "calib/camera_lens.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 capture::LensUndistortion LensOf(const Camera& camera) {
   capture::LensUndistortion lens;
@@ -18,4 +18,4 @@ capture::LensUndistortion LensOf(const Camera& camera) {
   return lens;
 }
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -5,11 +5,11 @@
 #include "calib/camera.h"
 #include "capture/corner_refine.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 // Pixels <-> the pixels of the same camera without distortion (fx x + cx, fy y + cy for the
 // normalised ray (x, y)). Undistorting fails where PixelToNormalized does; the maps hold a copy of
 // the camera, so the result outlives it and may be copied across threads.
 capture::LensUndistortion LensOf(const Camera& camera);
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -2,7 +2,7 @@
 
 #include <stdexcept>
 
-namespace calib {
+namespace hanimcap::calib {
 
 namespace {
 
@@ -134,4 +134,4 @@ Rig ExampleRig(std::string_view name) {
                               "'; expected studio4, desk2, mono1, trio640, close4 or front3");
 }
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -19,11 +19,11 @@
 
 #include "calib/rig.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 const std::vector<std::string>& ExampleRigNames();  // {"studio4", "desk2", "mono1", "trio640", "close4", "front3"}
 
 // Throws std::invalid_argument for a name not in ExampleRigNames().
 Rig ExampleRig(std::string_view name);
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -21,7 +21,7 @@
 
 #include "util/text_file.h"
 
-namespace calib {
+namespace hanimcap::calib {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
@@ -732,4 +732,4 @@ void WriteCoverageMap(const IntrinsicsResult& result, int width, int height, con
   });
 }
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -17,7 +17,7 @@
 #include "calib/board_view.h"
 #include "calib/camera.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 struct IntrinsicsOptions {
   CameraModel model = CameraModel::kPinholeRadtan;
@@ -129,4 +129,4 @@ IntrinsicsResult CalibrateIntrinsics(const Board& board, const std::vector<Board
 // std::runtime_error when the PNG cannot be written.
 void WriteCoverageMap(const IntrinsicsResult& result, int width, int height, const std::string& png_path);
 
-}  // namespace calib
+}  // namespace hanimcap::calib

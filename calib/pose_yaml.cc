@@ -2,7 +2,7 @@
 
 #include "calib/rig.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 Eigen::Isometry3d ParsePose(const util::YamlReader& reader, const YAML::Node& node, const std::string& field) {
   using util::Describe;
@@ -38,4 +38,4 @@ std::string PoseToYaml(const Eigen::Isometry3d& pose, const std::string& indent)
   return text;
 }
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -9,7 +9,7 @@
 
 #include "util/yaml_reader.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 // [[r00, r01, r02, tx], ..., [0, 0, 0, 1]] with an orthonormal rotation (RotationError in rig.h).
 Eigen::Isometry3d ParsePose(const util::YamlReader& reader, const YAML::Node& node, const std::string& field);
@@ -17,4 +17,4 @@ Eigen::Isometry3d ParsePose(const util::YamlReader& reader, const YAML::Node& no
 // The rows as a YAML block list, each line "<indent>- [a, b, c, d]\n".
 std::string PoseToYaml(const Eigen::Isometry3d& pose, const std::string& indent);
 
-}  // namespace calib
+}  // namespace hanimcap::calib

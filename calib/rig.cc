@@ -18,7 +18,7 @@
 #include "util/text_file.h"
 #include "util/yaml_reader.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 bool RigCamera::operator==(const RigCamera& other) const {
   return camera == other.camera && T_world_cam.matrix() == other.T_world_cam.matrix() &&
@@ -241,4 +241,4 @@ std::string RigToYaml(const Rig& rig) {
 
 void WriteRig(const Rig& rig, const std::string& path) { util::WriteTextFileAtomically(path, RigToYaml(rig)); }
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -16,7 +16,7 @@
 #include "calib/camera.h"
 #include "util/format_error.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 struct RigCamera {
   Camera camera;
@@ -96,4 +96,4 @@ Rig ParseRig(const std::string& yaml, const std::string& source_name = "<rig>");
 std::string RigToYaml(const Rig& rig);
 void WriteRig(const Rig& rig, const std::string& path);
 
-}  // namespace calib
+}  // namespace hanimcap::calib

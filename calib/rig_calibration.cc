@@ -16,7 +16,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/calib3d.hpp>
 
-namespace calib {
+namespace hanimcap::calib {
 
 namespace {
 
@@ -688,4 +688,4 @@ RigCalibrationResult CalibrateRig(const Board& board, const std::vector<Camera>&
   return result;
 }
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -33,7 +33,7 @@
 #include "calib/camera.h"
 #include "calib/rig.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 struct RigCalibrationOptions {
   // Views of different cameras whose t_ns lie within this of an instant's first view show the board
@@ -111,4 +111,4 @@ struct RigCalibrationResult {
 RigCalibrationResult CalibrateRig(const Board& board, const std::vector<Camera>& cameras,
                                   const std::vector<BoardView>& views, const RigCalibrationOptions& options = {});
 
-}  // namespace calib
+}  // namespace hanimcap::calib

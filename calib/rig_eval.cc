@@ -8,7 +8,7 @@
 
 #include <Eigen/Dense>
 
-namespace calib {
+namespace hanimcap::calib {
 
 namespace {
 
@@ -155,4 +155,4 @@ RigEvaluation EvaluateRig(const Rig& truth, const Rig& estimate, RigAlignment al
   return eval;
 }
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -10,7 +10,7 @@
 
 #include "calib/rig.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 struct CameraError {
   std::string camera;
@@ -76,4 +76,4 @@ struct RigEvaluation {
 // not hold the same cameras, or when their image sizes differ, or when kRigid cannot align them.
 RigEvaluation EvaluateRig(const Rig& truth, const Rig& estimate, RigAlignment alignment = RigAlignment::kNone);
 
-}  // namespace calib
+}  // namespace hanimcap::calib

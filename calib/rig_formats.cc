@@ -13,7 +13,7 @@
 #include "util/text_file.h"
 #include "util/yaml_reader.h"
 
-namespace calib {
+namespace hanimcap::calib {
 namespace {
 
 using util::Describe;
@@ -636,4 +636,4 @@ void WriteRigAs(const Rig& rig, RigFormat format, const std::string& path) {
   util::WriteTextFileAtomically(path, ExportRig(rig, format));
 }
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -43,7 +43,7 @@
 
 #include "calib/rig.h"
 
-namespace calib {
+namespace hanimcap::calib {
 
 enum class RigFormat { kHanimcap, kKalibr, kOpenCv };
 const char* RigFormatName(RigFormat format);  // "hanimcap" | "kalibr" | "opencv"
@@ -70,4 +70,4 @@ std::string ExportRig(const Rig& rig, RigFormat format);
 // Replaces `path` only by a complete new file.
 void WriteRigAs(const Rig& rig, RigFormat format, const std::string& path);
 
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -13,7 +13,7 @@ extern "C" {
 #include <apriltag/tagStandard52h13.h>
 }
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 struct FamilyFunctions {
@@ -86,4 +86,4 @@ const apriltag_family& SharedApriltagFamily(const std::string& name) {
   return *it->second;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -7,7 +7,7 @@
 
 struct apriltag_family;
 
-namespace capture {
+namespace hanimcap::capture {
 
 using ApriltagFamilyPtr = std::unique_ptr<apriltag_family, void (*)(apriltag_family*)>;
 
@@ -28,4 +28,4 @@ ApriltagFamilyPtr CreateApriltagFamily(const std::string& name);
 // for codes, cell layout and tag images. Throws std::invalid_argument naming the known families.
 const apriltag_family& SharedApriltagFamily(const std::string& name);
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -3,7 +3,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace capture {
+namespace hanimcap::capture {
 
 void ClockAlignment::Add(int camera, const Frame& frame) {
   if (camera < 0 || camera >= static_cast<int>(medians_.size()))
@@ -35,4 +35,4 @@ std::vector<int64_t> ClockAlignment::Shifts() const {
   return shifts;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

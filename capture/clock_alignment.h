@@ -13,7 +13,7 @@
 
 #include "capture/frame.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 class ClockAlignment {
  public:
@@ -38,4 +38,4 @@ class ClockAlignment {
   std::vector<RunningMedian> medians_;
 };
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -8,7 +8,7 @@
 
 #include <Eigen/LU>
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using Vec2 = Eigen::Vector2d;
@@ -428,4 +428,4 @@ CornerRefinement RefineTagCorners(const cv::Mat& gray, const std::array<Eigen::V
   return result;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -12,7 +12,7 @@
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
 
-namespace capture {
+namespace hanimcap::capture {
 
 // A lens, for the refinement only: the map from image pixels to the pixels of an ideal pinhole
 // camera (same focal length and principal point, no distortion), where the tag's straight edges
@@ -77,4 +77,4 @@ struct CornerRefinement {
 CornerRefinement RefineTagCorners(const cv::Mat& gray, const std::array<Eigen::Vector2d, 4>& corners,
                                   const CornerRefineOptions& options = {});
 
-}  // namespace capture
+}  // namespace hanimcap::capture

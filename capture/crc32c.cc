@@ -7,7 +7,7 @@
 #include <nmmintrin.h>
 #endif
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 constexpr uint32_t kPolynomial = 0x82F63B78u;  // 0x1EDC6F41, bit-reversed
@@ -78,4 +78,4 @@ const Crc32cFunction kCrc32c = PickCrc32c();
 
 uint32_t Crc32c(const void* data, size_t size, uint32_t crc) { return kCrc32c(data, size, crc); }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -12,7 +12,7 @@
 #include <utility>
 
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 // A FIFO between two threads. Close(): no more items, Pop drains what is left. Cancel(): stop now,
@@ -189,4 +189,4 @@ DetectPipelineStats DetectSession(SessionReader& session, const DetectPipelineOp
   return stats;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

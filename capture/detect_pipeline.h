@@ -10,7 +10,7 @@
 #include "capture/session_reader.h"
 #include "capture/tag_tracker.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 struct DetectPipelineOptions {
   TagTrackerOptions tracker;
@@ -48,4 +48,4 @@ FrameDetections DetectFrame(const CameraInfo& camera, GrayDecoder& decoder, TagT
 DetectPipelineStats DetectSession(SessionReader& session, const DetectPipelineOptions& options,
                                   const DetectionSink& sink, const DetectProgress& progress = {});
 
-}  // namespace capture
+}  // namespace hanimcap::capture

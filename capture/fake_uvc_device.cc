@@ -26,7 +26,7 @@
 #include "capture/session_reader.h"
 #include "util/cpu_time.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 FakeClock::~FakeClock() = default;
 
@@ -1014,4 +1014,4 @@ FakeDeviceSpec ParseFakeDeviceName(const std::string& device) {
   return spec;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

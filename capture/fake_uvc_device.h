@@ -20,7 +20,7 @@
 
 #include "capture/v4l2_syscalls.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 // Time as the fake device sees it. Simulated: Now() moves only when someone waits (SleepUntil jumps
 // there at once), so tests are exact and fast. Real: CLOCK_MONOTONIC, and waiting really sleeps
@@ -204,4 +204,4 @@ class FakeUvcDevice : public V4L2Syscalls {
   std::unique_ptr<State> state_;
 };
 
-}  // namespace capture
+}  // namespace hanimcap::capture

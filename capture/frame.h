@@ -6,7 +6,7 @@
 
 #include <opencv2/core/mat.hpp>
 
-namespace capture {
+namespace hanimcap::capture {
 
 // Frame::flags. Bits 0-15 describe what the camera (or the capture code) saw and are recorded in
 // sessions; bits 16-31 are set by readers only and are never written to disk.
@@ -30,4 +30,4 @@ struct Frame {
   cv::Mat gray;                   // CV_8UC1 decoding of data; empty when not decoded or undecodable
 };
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -1,6 +1,6 @@
 #include "capture/frame_source.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 FrameSource::~FrameSource() = default;
 
@@ -18,4 +18,4 @@ std::optional<PixelFormat> ParsePixelFormat(const std::string& name) {
   return std::nullopt;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -8,7 +8,7 @@
 
 #include "capture/frame.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 enum class PixelFormat {
   kMjpeg,  // each frame one JPEG image (V4L2 fourcc MJPG)
@@ -38,4 +38,4 @@ class FrameSource {
   virtual std::optional<Frame> Next() = 0;
 };
 
-}  // namespace capture
+}  // namespace hanimcap::capture

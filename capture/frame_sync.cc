@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cstdlib>
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 struct Member {
@@ -97,4 +97,4 @@ std::vector<FrameSet> GroupFramesByTime(const std::vector<std::vector<std::pair<
   return sets;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-namespace capture {
+namespace hanimcap::capture {
 
 struct FrameSet {
   int64_t t_ns = 0;  // the instant: the time of the first camera's frame that started the set
@@ -31,4 +31,4 @@ struct FrameSyncStats {
 std::vector<FrameSet> GroupFramesByTime(const std::vector<std::vector<std::pair<int64_t, int64_t>>>& times,
                                         int64_t tolerance_ns, FrameSyncStats* stats = nullptr);
 
-}  // namespace capture
+}  // namespace hanimcap::capture

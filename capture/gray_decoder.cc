@@ -4,7 +4,7 @@
 
 #include <turbojpeg.h>
 
-namespace capture {
+namespace hanimcap::capture {
 
 GrayDecoder::~GrayDecoder() { Reset(); }
 
@@ -64,4 +64,4 @@ bool GrayDecoder::Decode(const uint8_t* data, size_t size, PixelFormat format, i
   return true;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -10,7 +10,7 @@
 
 #include "capture/frame_source.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 class GrayDecoder {
  public:
@@ -35,4 +35,4 @@ class GrayDecoder {
   void* handle_ = nullptr;  // tjhandle, created on first use
 };
 
-}  // namespace capture
+}  // namespace hanimcap::capture

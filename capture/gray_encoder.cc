@@ -5,7 +5,7 @@
 
 #include <turbojpeg.h>
 
-namespace capture {
+namespace hanimcap::capture {
 
 GrayEncoder::~GrayEncoder() {
   if (handle_) tjDestroy(handle_);
@@ -34,4 +34,4 @@ std::vector<uint8_t> EncodeGrayJpeg(const uint8_t* gray, int width, int height, 
   return encoder.Encode(gray, width, height, 0, quality);
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

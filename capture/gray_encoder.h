@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace capture {
+namespace hanimcap::capture {
 
 class GrayEncoder {
  public:
@@ -27,4 +27,4 @@ class GrayEncoder {
 // One image with an encoder of its own.
 std::vector<uint8_t> EncodeGrayJpeg(const uint8_t* gray, int width, int height, int quality);
 
-}  // namespace capture
+}  // namespace hanimcap::capture

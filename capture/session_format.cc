@@ -6,7 +6,7 @@
 
 #include "capture/crc32c.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using nlohmann::json;
@@ -258,4 +258,4 @@ RecordHeaderStatus DecodeRecordHeader(const uint8_t* in, RecordHeader* h) {
   return RecordHeaderStatus::kOk;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

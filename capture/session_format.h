@@ -11,7 +11,7 @@
 
 #include "capture/frame_source.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 // A session that cannot be opened or created: missing folder or file, malformed manifest. The
 // message names the file and, for the manifest, the field.
@@ -100,4 +100,4 @@ void EncodeRecordHeader(const RecordHeader& header, uint8_t* out);
 // Reads kRecordHeaderSize bytes; *header is filled only when the result is kOk.
 RecordHeaderStatus DecodeRecordHeader(const uint8_t* in, RecordHeader* header);
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -14,7 +14,7 @@
 
 #include "capture/crc32c.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 namespace fs = std::filesystem;
@@ -282,4 +282,4 @@ void SessionReader::Rewind() {
   for (Stream& s : streams_) s.next = 0;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

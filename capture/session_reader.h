@@ -13,7 +13,7 @@
 #include "capture/gray_decoder.h"
 #include "capture/session_format.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 // Something wrong in a frame file, found while opening or reading. Frames before it are readable;
 // the reader resynchronises on the next valid record after it where there is one.
@@ -101,4 +101,4 @@ class SessionReader : public FrameSource {
   GrayDecoder decoder_;
 };
 
-}  // namespace capture
+}  // namespace hanimcap::capture

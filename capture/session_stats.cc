@@ -5,7 +5,7 @@
 
 #include "capture/frame.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 StreamStats ComputeStreamStats(const std::vector<RecordInfo>& records) {
   StreamStats st;
@@ -55,4 +55,4 @@ StreamStats ComputeStreamStats(const std::vector<RecordInfo>& records) {
   return st;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -8,7 +8,7 @@
 
 #include "capture/session_reader.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 struct SequenceGap {
   size_t index = 0;       // frame index of the last frame before the gap
@@ -36,4 +36,4 @@ struct StreamStats {
 
 StreamStats ComputeStreamStats(const std::vector<RecordInfo>& records);
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -12,7 +12,7 @@
 
 #include "capture/crc32c.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 namespace fs = std::filesystem;
@@ -246,4 +246,4 @@ bool SessionWriter::Close() {
   return ok();
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -12,7 +12,7 @@
 #include "capture/frame.h"
 #include "capture/session_format.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 struct SessionWriterOptions {
   // How often each frame file is fdatasync'ed. Every record is handed to the kernel as soon as it
@@ -73,4 +73,4 @@ class SessionWriter {
   std::string error_;
 };
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -17,7 +17,7 @@ extern "C" {
 
 #include "capture/apriltag_family.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using Vec2 = Eigen::Vector2d;
@@ -160,4 +160,4 @@ CodeCheck CheckTagCode(const cv::Mat& gray, const std::array<Eigen::Vector2d, 4>
   return check;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -8,7 +8,7 @@
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
 
-namespace capture {
+namespace hanimcap::capture {
 
 struct CodeCheck {
   int hamming = 99;   // bits that differ from the expected code (99: could not be read)
@@ -21,4 +21,4 @@ struct CodeCheck {
 CodeCheck CheckTagCode(const cv::Mat& gray, const std::array<Eigen::Vector2d, 4>& corners,
                        const std::string& family, int id);
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -9,7 +9,7 @@
 
 #include "capture/corner_refine.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 // What an unrefined corner is worth to a solver: apriltag's corners (shifted to OpenCV's
@@ -174,4 +174,4 @@ bool CheckQuadShape(const std::array<Eigen::Vector2d, 4>& corners, int width, in
   return true;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

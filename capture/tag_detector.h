@@ -13,7 +13,7 @@
 #include "capture/corner_refine.h"
 #include "capture/tag_observation.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 struct TagDetectorOptions {
   std::string family = "tag36h11";
@@ -88,4 +88,4 @@ int RemoveDuplicateIds(std::vector<TagObservation>* tags, std::vector<int>* dupl
 bool CheckQuadShape(const std::array<Eigen::Vector2d, 4>& corners, int width, int height,
                     const TagDetectorOptions& options, Rejection* why);
 
-}  // namespace capture
+}  // namespace hanimcap::capture

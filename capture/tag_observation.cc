@@ -9,7 +9,7 @@
 
 #include "util/format_error.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using Json = nlohmann::ordered_json;  // keys in the documented order
@@ -214,4 +214,4 @@ std::vector<FrameDetections> ReadDetections(const std::string& path, const std::
   return frames;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

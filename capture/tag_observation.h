@@ -11,7 +11,7 @@
 
 #include <Eigen/Core>
 
-namespace capture {
+namespace hanimcap::capture {
 
 struct TagObservation {
   int camera = 0;  // index into the session's cameras
@@ -67,4 +67,4 @@ std::string DetectionsToJsonLine(const FrameDetections& frame, const std::string
 // malformed or an unknown camera name.
 std::vector<FrameDetections> ReadDetections(const std::string& path, const std::vector<std::string>& cameras);
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -7,7 +7,7 @@
 #include "capture/corner_refine.h"
 #include "capture/tag_code.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 // Two observations of one id show the same tag when no corner is further apart than a quarter of
@@ -199,4 +199,4 @@ cv::Rect TagTracker::SubjectBox(const cv::Size& image) const {
   return box & cv::Rect(0, 0, image.width, image.height);
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

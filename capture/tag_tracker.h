@@ -10,7 +10,7 @@
 #include "capture/tag_detector.h"
 #include "capture/tag_observation.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 // The defaults were chosen on the detection benchmark's arms-close4 frames (480 frames, 4 cameras,
 // docs/BENCHMARKS.md): searching the subject every 8th frame and the image every 32nd missed 158
@@ -86,4 +86,4 @@ class TagTracker {
   uint64_t last_seq_ = 0;
 };
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -10,7 +10,7 @@
 #include <cmath>
 #include <cstring>
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 constexpr int kMinBuffers = 4;
@@ -464,4 +464,4 @@ std::vector<std::string> ListVideoDevices() {
   return out;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -17,7 +17,7 @@
 #include "capture/frame_source.h"
 #include "capture/v4l2_syscalls.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 // A device that cannot be used, in words a user can act on: which device, what failed, what to do.
 struct V4L2Error : std::runtime_error {
@@ -168,4 +168,4 @@ DeviceDescription DescribeDevice(V4L2Syscalls& sys, const std::string& device);
 // /dev/video* in number order (each may be a capture node or not: DescribeDevice tells).
 std::vector<std::string> ListVideoDevices();
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -8,7 +8,7 @@
 
 #include <cerrno>
 
-namespace capture {
+namespace hanimcap::capture {
 
 V4L2Syscalls::~V4L2Syscalls() = default;
 
@@ -43,4 +43,4 @@ V4L2Syscalls& RealV4L2Syscalls() {
   return real;
 }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

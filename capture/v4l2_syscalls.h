@@ -10,7 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace capture {
+namespace hanimcap::capture {
 
 class V4L2Syscalls {
  public:
@@ -29,4 +29,4 @@ class V4L2Syscalls {
 // The real system calls (ioctl retried on EINTR, as every V4L2 program must).
 V4L2Syscalls& RealV4L2Syscalls();
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -13,7 +13,7 @@
 #include "capture/gray_decoder.h"
 #include "capture/gray_encoder.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 namespace fs = std::filesystem;
@@ -243,4 +243,4 @@ const VideoFileStats& VideoFileSource::stats(int camera) const { return streams_
 
 uint64_t VideoFileSource::estimated_frames(int camera) const { return streams_.at(camera)->estimated; }
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -11,7 +11,7 @@
 
 #include "capture/frame_source.h"
 
-namespace capture {
+namespace hanimcap::capture {
 
 struct VideoFile {
   std::string path;
@@ -71,4 +71,4 @@ class VideoFileSource : public FrameSource {
   VideoFileSourceOptions options_;
 };
 
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -6,7 +6,7 @@
 
 #include <Eigen/Core>
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 // Which variant of the annex values to use. The raw annex has a few errata (hanim/data/errata.tsv);
 // rendering and solving use the corrected variant unless told otherwise.
@@ -64,4 +64,4 @@ struct SiteInfo {
 
 const std::vector<SiteInfo>& SiteSegments();
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

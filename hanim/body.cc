@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 double LowestPoint(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
@@ -70,4 +70,4 @@ double Body::SegmentLength(int joint) const {
   return length;
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

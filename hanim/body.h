@@ -9,7 +9,7 @@
 #include "hanim/pose.h"
 #include "hanim/skeleton.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 class Body {
  public:
@@ -80,4 +80,4 @@ std::vector<Vec3<T>> SitePositions(const Body& body, const std::vector<RigidT<T>
   return out;
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -8,7 +8,7 @@
 #include "hanim/body.h"
 #include "hanim/rotation.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -219,4 +219,4 @@ Motion BuiltinMotion(const std::string& name, const Skeleton& skeleton, double s
   throw std::invalid_argument("unknown built-in motion '" + name + "' (known: " + known + ")");
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

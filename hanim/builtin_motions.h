@@ -8,7 +8,7 @@
 #include "hanim/motion.h"
 #include "hanim/skeleton.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 // Every frame the default pose (the subject-calibration hold).
 Motion HoldMotion(const Skeleton& skeleton, double seconds, double fps);
@@ -29,4 +29,4 @@ Motion ArmWavesMotion(const Skeleton& skeleton, double seconds, double fps);
 Motion BuiltinMotion(const std::string& name, const Skeleton& skeleton, double seconds, double fps);
 std::vector<std::string> BuiltinMotionNames();
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -15,7 +15,7 @@
 
 #include "hanim/format_error.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
@@ -445,4 +445,4 @@ BvhFile ReadBvh(std::istream& in, const std::string& source_name) {
   return file;
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

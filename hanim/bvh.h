@@ -13,7 +13,7 @@
 #include "hanim/motion.h"
 #include "hanim/rotation.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 struct BvhOptions {
   EulerOrder order;                  // rotation channel order of every joint (default ZXY)
@@ -33,4 +33,4 @@ struct BvhFile {
 // hierarchy that contradicts H-Anim's.
 BvhFile ReadBvh(std::istream& in, const std::string& source_name);
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

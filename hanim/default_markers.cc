@@ -11,7 +11,7 @@
 
 #include "hanim/markers.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 struct Spot {
@@ -100,4 +100,4 @@ MarkerSet DefaultMarkerSet() {
   return m;
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -3,8 +3,8 @@
 
 #include "util/format_error.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 using FormatError = util::FormatError;
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

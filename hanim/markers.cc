@@ -9,7 +9,7 @@
 #include "hanim/markers_yaml.h"
 #include "util/text_file.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
@@ -172,4 +172,4 @@ void WriteMarkerSet(const MarkerSet& markers, const std::string& path) {
   util::WriteTextFileAtomically(path, MarkerSetToYaml(markers));
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -13,7 +13,7 @@
 #include "hanim/format_error.h"
 #include "hanim/pose.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 // Where one tag is mounted, in humanoid rest coordinates (the default pose).
 //
@@ -83,4 +83,4 @@ void WriteMarkerSet(const MarkerSet& markers, const std::string& path);
 // more on pelvis, torso and head (docs/MARKERS.md says where to stick each).
 MarkerSet DefaultMarkerSet();
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -7,10 +7,10 @@
 #include "hanim/markers.h"
 #include "util/yaml_reader.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 // `node` is the marker-set map (format, version, name, description, tags); `field` its path in
 // the document ("" at the top, "markers" inside subject.yaml).
 MarkerSet MarkerSetFromYaml(const YAML::Node& node, const util::YamlReader& r, const std::string& field);
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 void AddFrame(Motion* motion, int64_t t_ns, Pose pose) {
   motion->t_ns.push_back(t_ns);
@@ -69,4 +69,4 @@ void CheckMotion(const Motion& motion, const Skeleton& skeleton) {
   }
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

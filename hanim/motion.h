@@ -8,7 +8,7 @@
 #include "hanim/pose.h"
 #include "hanim/skeleton.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 struct Motion {
   int loa = 1;                       // the skeleton the rotations refer to: Skeleton::Build(loa, table)
@@ -38,4 +38,4 @@ std::vector<int64_t> FrameTimes(int count, double fps);
 // wrong rotation count, timestamps out of order, non-finite or non-unit rotations.
 void CheckMotion(const Motion& motion, const Skeleton& skeleton);
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -16,7 +16,7 @@
 
 #include "hanim/format_error.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 using nlohmann::json;
@@ -276,4 +276,4 @@ Motion ReadMotionJson(std::istream& in, const std::string& source_name) {
   return motion;
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -19,7 +19,7 @@
 
 #include "hanim/motion.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 void WriteMotionJson(std::ostream& out, const Motion& motion);
 
@@ -27,4 +27,4 @@ void WriteMotionJson(std::ostream& out, const Motion& motion);
 // (unknown LOA, wrong joint list, wrong counts, non-unit quaternions, times out of order).
 Motion ReadMotionJson(std::istream& in, const std::string& source_name);
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -7,7 +7,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 template <typename T>
 using Vec3 = Eigen::Matrix<T, 3, 1>;
@@ -42,4 +42,4 @@ struct PoseT {
 };
 using Pose = PoseT<double>;
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

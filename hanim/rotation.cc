@@ -3,7 +3,7 @@
 #include <cctype>
 #include <cmath>
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 Eigen::Vector3d Axis(int a) { return Eigen::Vector3d::Unit(a); }
@@ -109,4 +109,4 @@ std::vector<Eigen::Quaterniond> LocalRotations(const Skeleton& skeleton, const s
   return r;
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -14,7 +14,7 @@
 #include "hanim/pose.h"
 #include "hanim/skeleton.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 // Euler axis order as the composition R = R_axes[0](a0) * R_axes[1](a1) * R_axes[2](a2), which is
 // how BVH reads a channel list ("ZXY" means Rz * Rx * Ry). All twelve orders are supported: the six
@@ -46,4 +46,4 @@ double AngleBetween(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
 std::vector<Eigen::Quaterniond> GlobalRotations(const Skeleton& skeleton, const Pose& pose);
 std::vector<Eigen::Quaterniond> LocalRotations(const Skeleton& skeleton, const std::vector<Eigen::Quaterniond>& global);
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

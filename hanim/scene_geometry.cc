@@ -8,7 +8,7 @@
 
 #include "hanim/rotation.h"
 
-namespace hanim::scene {
+namespace hanimcap::hanim::scene {
 namespace {
 
 // Bones are thin cylinders: thick enough to see on a whole-body view, thin enough that a finger
@@ -247,4 +247,4 @@ std::string TranslationKeyValues(const Motion& motion) {
   return out;
 }
 
-}  // namespace hanim::scene
+}  // namespace hanimcap::hanim::scene

@@ -18,7 +18,7 @@
 #include "hanim/pose.h"
 #include "hanim/scene_writer.h"
 
-namespace hanim::scene {
+namespace hanimcap::hanim::scene {
 
 // ---- Numbers ----------------------------------------------------------------------------------
 // Both encodings read the same number and MF list syntax, so these strings go into either.
@@ -132,4 +132,4 @@ struct WriterState {
 // Indentation for nesting depth `depth` (two spaces a level).
 inline std::string Pad(int depth) { return std::string(2 * depth, ' '); }
 
-}  // namespace hanim::scene
+}  // namespace hanimcap::hanim::scene

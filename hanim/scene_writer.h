@@ -9,7 +9,7 @@
 #include "hanim/body.h"
 #include "hanim/motion.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 struct SceneOptions {
   std::string humanoid_name = "hanimcap";  // HAnimHumanoid name; DEF names are <name>_<node name>
@@ -27,4 +27,4 @@ void WriteX3d(std::ostream& out, const Body& body, const Motion* motion, const S
 // VRML97 with the H-Anim 1.1 PROTOs (Humanoid, Joint, Segment, Site) and 1.1 names.
 void WriteVrml(std::ostream& out, const Body& body, const Motion* motion, const SceneOptions& options = {});
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -2,7 +2,7 @@
 
 #include <stdexcept>
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 Skeleton Skeleton::Build(int loa, Table table) {
   if (loa < 0 || loa > 3) throw std::invalid_argument("H-Anim LOA must be 0, 1, 2 or 3, not " + std::to_string(loa));
@@ -71,4 +71,4 @@ int Skeleton::SiteIndex(std::string_view name) const {
   return it == site_index_.end() ? -1 : it->second;
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

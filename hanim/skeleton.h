@@ -12,7 +12,7 @@
 
 #include "hanim/annex.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 // Which edition's names a file uses: H-Anim 1.1 (VRML97, X3D 3.x) or HAnim 2.0 (X3D 4.0).
 enum class Naming { kHAnim11, kHAnim20 };
@@ -71,4 +71,4 @@ class Skeleton {
   std::unordered_map<std::string, int> site_index_;
 };
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

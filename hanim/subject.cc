@@ -6,7 +6,7 @@
 #include "hanim/markers_yaml.h"
 #include "util/text_file.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 Body MakeBody(const Subject& subject) {
   Skeleton skeleton = Skeleton::Build(subject.loa, subject.table);
@@ -83,4 +83,4 @@ void WriteSubject(const Subject& subject, const std::string& path) {
   util::WriteTextFileAtomically(path, SubjectToYaml(subject));
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -8,7 +8,7 @@
 #include "hanim/body.h"
 #include "hanim/markers.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 struct Subject {
   std::string name;
@@ -30,4 +30,4 @@ Subject ParseSubject(const std::string& yaml, const std::string& source_name = "
 std::string SubjectToYaml(const Subject& subject);
 void WriteSubject(const Subject& subject, const std::string& path);
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

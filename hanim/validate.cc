@@ -7,7 +7,7 @@
 
 #include "hanim/skeleton.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 std::string Mm(double metres) {
@@ -123,4 +123,4 @@ std::vector<ValidationIssue> ValidateTables(Table table, const ValidationOptions
   return out;
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

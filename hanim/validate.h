@@ -7,7 +7,7 @@
 
 #include "hanim/annex.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 
 struct ValidationIssue {
   enum class Kind { kMirrorMismatch, kWrongSide, kFingerOrder };
@@ -30,4 +30,4 @@ std::vector<ValidationIssue> ValidateTables(Table table, const ValidationOptions
 
 const char* IssueKindName(ValidationIssue::Kind kind);
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -8,7 +8,7 @@
 #include "hanim/scene_geometry.h"
 #include "hanim/scene_writer.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 using scene::DefName;
@@ -301,4 +301,4 @@ void WriteVrml(std::ostream& out, const Body& body, const Motion* motion, const 
   WriteInterpolators(s);
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -11,7 +11,7 @@
 #include "hanim/scene_writer.h"
 #include "util/xml.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 using scene::DefName;
@@ -226,4 +226,4 @@ void WriteX3d(std::ostream& out, const Body& body, const Motion* motion, const S
       << "</X3D>\n";
 }
 
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -9,7 +9,7 @@
 
 #include "capture/frame_sync.h"
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 // The same tag in another frame of the camera, or null.
@@ -154,4 +154,4 @@ std::vector<FrameObservations> GroupObservations(const std::vector<capture::Fram
   return out;
 }
 
-}  // namespace solve
+}  // namespace hanimcap::solve

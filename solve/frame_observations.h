@@ -14,7 +14,7 @@
 #include "capture/tag_observation.h"
 #include "hanim/markers.h"
 
-namespace solve {
+namespace hanimcap::solve {
 
 struct TagSighting {
   int camera = 0;  // index into the rig's cameras
@@ -113,4 +113,4 @@ std::vector<TagSighting> InstantSightings(const InstantFrames& instant,
                                           const hanim::MarkerSet& markers, GroupingStats* stats = nullptr,
                                           const SightingTiming* timing = nullptr);
 
-}  // namespace solve
+}  // namespace hanimcap::solve

@@ -3,7 +3,7 @@
 #include <numbers>
 #include <string>
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -60,4 +60,4 @@ Eigen::Vector3d LimitExcess(const JointLimit& limit, const Eigen::Quaterniond& r
   return excess;
 }
 
-}  // namespace solve
+}  // namespace hanimcap::solve

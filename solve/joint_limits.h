@@ -18,7 +18,7 @@
 
 #include "hanim/skeleton.h"
 
-namespace solve {
+namespace hanimcap::solve {
 
 struct JointLimit {
   int joint = 0;
@@ -68,4 +68,4 @@ struct JointLimitCost {
 // How far `rotation` lies outside `limit`, per axis in radians (0 inside), signed as the residual.
 Eigen::Vector3d LimitExcess(const JointLimit& limit, const Eigen::Quaterniond& rotation);
 
-}  // namespace solve
+}  // namespace hanimcap::solve

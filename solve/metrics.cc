@@ -10,7 +10,7 @@
 #include "hanim/rotation.h"
 #include "hanim/skeleton.h"
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 constexpr double kDegPerRad = 180 / std::numbers::pi;
@@ -129,4 +129,4 @@ MotionError EvaluateMotion(const hanim::Body& truth_body, const hanim::Motion& t
   return error;
 }
 
-}  // namespace solve
+}  // namespace hanimcap::solve

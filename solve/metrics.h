@@ -9,7 +9,7 @@
 #include "hanim/body.h"
 #include "hanim/motion.h"
 
-namespace solve {
+namespace hanimcap::solve {
 
 struct JointError {
   std::string joint;          // H-Anim 1.1 name
@@ -43,4 +43,4 @@ struct EvaluationOptions {
 MotionError EvaluateMotion(const hanim::Body& truth_body, const hanim::Motion& truth, const hanim::Body& est_body,
                            const hanim::Motion& estimate, const EvaluationOptions& options = {});
 
-}  // namespace solve
+}  // namespace hanimcap::solve

@@ -7,7 +7,7 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 // Weights that turn three samples at uneven times into a second difference per nominal frame^2:
@@ -156,4 +156,4 @@ void SmoothMotion(const PoseSolver& solver, const std::vector<FrameObservations>
   *poses = std::move(result);
 }
 
-}  // namespace solve
+}  // namespace hanimcap::solve

@@ -10,7 +10,7 @@
 #include "solve/motion_solver.h"
 #include "solve/pose_solver.h"
 
-namespace solve {
+namespace hanimcap::solve {
 
 // `poses` (one per frame, the per-frame solution, bridged frames included) are refined in place.
 // Windows of options.window frames overlap by half; each frame keeps the result of the window in
@@ -18,4 +18,4 @@ namespace solve {
 void SmoothMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames, const SmoothingOptions& options,
                   std::vector<hanim::Pose>* poses);
 
-}  // namespace solve
+}  // namespace hanimcap::solve

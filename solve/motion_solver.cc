@@ -9,7 +9,7 @@
 #include "solve/motion_tracker.h"
 #include "util/cpu_time.h"
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 hanim::Pose Interpolate(const hanim::Pose& a, const hanim::Pose& b, double f) {
@@ -94,4 +94,4 @@ MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<FrameObse
   return out;
 }
 
-}  // namespace solve
+}  // namespace hanimcap::solve

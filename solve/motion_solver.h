@@ -14,7 +14,7 @@
 #include "solve/pose_solver.h"
 #include "solve/triangulate.h"
 
-namespace solve {
+namespace hanimcap::solve {
 
 enum class FrameStatus {
   kSolved,       // solved from the previous frame
@@ -100,4 +100,4 @@ struct MotionSolution {
 MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames, double fps,
                            const MotionSolveOptions& options = {});
 
-}  // namespace solve
+}  // namespace hanimcap::solve

@@ -12,7 +12,7 @@
 #include "solve/triangulate.h"
 #include "util/cpu_time.h"
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 // q1 carried on by the change from q0 to q1, `ratio` times over (ratio 1: the same change again).
@@ -160,4 +160,4 @@ SolvedFrame MotionTracker::Step(const FrameObservations& frame, hanim::Pose* pos
   return f;
 }
 
-}  // namespace solve
+}  // namespace hanimcap::solve

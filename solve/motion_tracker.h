@@ -14,7 +14,7 @@
 #include "solve/motion_solver.h"
 #include "solve/pose_solver.h"
 
-namespace solve {
+namespace hanimcap::solve {
 
 // A bridged frame's confidence, `gap_ns` (either way) from a solved frame of `solved_confidence`:
 // halved every 0.1 s.
@@ -54,4 +54,4 @@ class MotionTracker {
   int corners_ = 0;
 };
 
-}  // namespace solve
+}  // namespace hanimcap::solve

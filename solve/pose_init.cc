@@ -12,7 +12,7 @@
 
 #include "hanim/rotation.h"
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -318,4 +318,4 @@ InitialPose EstimateInitialPose(const hanim::Body& body, const std::vector<hanim
   return result;
 }
 
-}  // namespace solve
+}  // namespace hanimcap::solve

@@ -12,7 +12,7 @@
 #include "hanim/pose.h"
 #include "solve/frame_observations.h"
 
-namespace solve {
+namespace hanimcap::solve {
 
 struct InitOptions {
   // Two estimates of a segment's pose agree when their rotations differ by less than this and
@@ -48,4 +48,4 @@ InitialPose EstimateInitialPose(const hanim::Body& body, const std::vector<hanim
                                 const calib::Rig& rig, const FrameObservations& frame,
                                 const InitOptions& options = {});
 
-}  // namespace solve
+}  // namespace hanimcap::solve

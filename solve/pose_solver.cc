@@ -15,7 +15,7 @@
 #include "solve/residual_terms.h"
 #include "solve/sighting_cost.h"
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 struct TranslationPriorCost {
@@ -214,4 +214,4 @@ PoseSolveStats PoseSolver::Solve(const FrameObservations& frame, const hanim::Po
   return stats;
 }
 
-}  // namespace solve
+}  // namespace hanimcap::solve

@@ -20,7 +20,7 @@ namespace ceres {
 class Problem;
 }
 
-namespace solve {
+namespace hanimcap::solve {
 
 struct PoseSolverOptions {
   // Residuals are in units of the detector's sigma (each corner whitened by its covariance, whose
@@ -103,4 +103,4 @@ class PoseSolver {
   std::vector<bool> beyond_loa1_;  // per joint: LOA 1 has no joint of its name
 };
 
-}  // namespace solve
+}  // namespace hanimcap::solve

@@ -13,7 +13,7 @@
 
 #include "solve/pose_solver.h"
 
-namespace solve {
+namespace hanimcap::solve {
 
 // W with W^T W = cov^-1, so that |W e| is the error in sigmas; cov's eigenvalues are floored at
 // min_sigma^2 (a detector's covariance can be optimistic, or zero when it has none). `where` names
@@ -63,4 +63,4 @@ inline ceres::Solver::Options PoseSolverCeresOptions(const PoseSolverOptions& o,
   return options;
 }
 
-}  // namespace solve
+}  // namespace hanimcap::solve

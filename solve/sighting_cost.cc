@@ -2,7 +2,7 @@
 
 #include <ceres/jet.h>
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 Eigen::Matrix3d Skew(const Eigen::Vector3d& a) {
@@ -97,4 +97,4 @@ bool SightingCost::Evaluate(double const* const* parameters, double* residuals, 
   return true;
 }
 
-}  // namespace solve
+}  // namespace hanimcap::solve

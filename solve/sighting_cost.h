@@ -22,7 +22,7 @@
 #include "hanim/body.h"
 #include "hanim/markers.h"
 
-namespace solve {
+namespace hanimcap::solve {
 
 class SightingCost final : public ceres::CostFunction {
  public:
@@ -52,4 +52,4 @@ class SightingCost final : public ceres::CostFunction {
   std::array<Eigen::Matrix2d, 4> whitening_;
 };
 
-}  // namespace solve
+}  // namespace hanimcap::solve

@@ -17,7 +17,7 @@
 #include "solve/joint_limits.h"
 #include "solve/residual_terms.h"
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
@@ -595,4 +595,4 @@ SubjectCalibration CalibrateSubject(const hanim::Subject& nominal, const calib::
   return out;
 }
 
-}  // namespace solve
+}  // namespace hanimcap::solve

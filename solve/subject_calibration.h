@@ -18,7 +18,7 @@
 #include "solve/frame_observations.h"
 #include "solve/pose_solver.h"
 
-namespace solve {
+namespace hanimcap::solve {
 
 struct SubjectCalibrationOptions {
   // Priors toward the nominal subject: each segment's scale toward its nominal value (relative),
@@ -103,4 +103,4 @@ SubjectCalibration CalibrateSubject(const hanim::Subject& nominal, const calib::
                                     const std::vector<FrameObservations>& frames, const std::vector<hanim::Pose>& poses,
                                     const SubjectCalibrationOptions& options = {});
 
-}  // namespace solve
+}  // namespace hanimcap::solve

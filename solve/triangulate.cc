@@ -14,7 +14,7 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 // The pixel of world point X (3 values of T) in `cam`; false behind the camera.
@@ -232,4 +232,4 @@ FitStats FitSkeletonToPoints(const hanim::Body& body, const std::vector<hanim::P
   return stats;
 }
 
-}  // namespace solve
+}  // namespace hanimcap::solve

@@ -15,7 +15,7 @@
 #include "hanim/pose.h"
 #include "solve/frame_observations.h"
 
-namespace solve {
+namespace hanimcap::solve {
 
 struct PointObservation {
   int camera = 0;      // index into the rig
@@ -84,4 +84,4 @@ FitStats FitSkeletonToPoints(const hanim::Body& body, const std::vector<hanim::P
                              const std::vector<TagPoint>& points, const hanim::Pose& start, hanim::Pose* pose,
                              const FitOptions& options = {});
 
-}  // namespace solve
+}  // namespace hanimcap::solve

@@ -10,7 +10,7 @@
 #include "capture/apriltag_family.h"
 #include "synth/random.h"
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -383,4 +383,4 @@ BoardMotion PlanBoardMotion(const calib::Board& board, const calib::Rig& rig, co
   return motion;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

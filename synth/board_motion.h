@@ -15,7 +15,7 @@
 #include "calib/board.h"
 #include "calib/rig.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 struct BoardMotionOptions {
   int views_per_camera = 40;  // poses held in front of each camera
@@ -76,4 +76,4 @@ bool BoardInView(const calib::Board& board, const calib::RigCamera& camera, cons
 // The centre of the board's grid of black squares, board frame.
 Eigen::Vector3d BoardCentre(const calib::Board& board);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -14,7 +14,7 @@
 #include "synth/session_output.h"
 #include "synth/studio.h"
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 namespace fs = std::filesystem;
@@ -211,4 +211,4 @@ SessionRenderSummary RenderBoardSession(const std::string& folder, const calib::
   return RenderPrintSession(folder, print, truth, rig, motion, options);
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

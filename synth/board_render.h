@@ -23,7 +23,7 @@
 #include "synth/tag_pattern.h"
 #include "synth/tag_truth.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 // A printed board: black squares on a white card, each square drawn from a pattern: an AprilTag's
 // image (its white border included), or one black cell (a chessboard's square,
@@ -78,4 +78,4 @@ SessionRenderSummary RenderPrintSession(const std::string& folder, const BoardPr
 SessionRenderSummary RenderBoardSession(const std::string& folder, const calib::Board& board, const calib::Rig& rig,
                                         const BoardMotion& motion, const SessionRenderOptions& options);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

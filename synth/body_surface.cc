@@ -8,7 +8,7 @@
 #include "hanim/annex.h"
 #include "synth/intersect.h"
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 // The joint that carries segment `segment` (an H-Anim 1.1 name, possibly of LOA 3) at the body's
@@ -406,4 +406,4 @@ std::vector<Solid> MakeBodySurface(const hanim::Body& body, const std::vector<Ta
   return solids;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

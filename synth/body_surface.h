@@ -14,7 +14,7 @@
 #include "hanim/body.h"
 #include "hanim/pose.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 struct Solid {
   enum class Kind { kRoundCone, kEllipsoid };
@@ -67,4 +67,4 @@ std::vector<Solid> MakeBodySurface(const hanim::Body& body, const std::vector<Ta
 std::vector<double> LiftTags(const std::vector<Solid>& solids, const std::vector<TagFootprint>& tags,
                              const BodySurfaceOptions& options = {});
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -8,7 +8,7 @@
 
 #include "synth/session_output.h"
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 using json = nlohmann::json;
@@ -122,4 +122,4 @@ SessionRenderSummary RenderChessboardSession(const std::string& folder, const Ch
   return RenderPrintSession(folder, print, truth, rig, motion, options);
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

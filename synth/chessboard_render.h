@@ -14,7 +14,7 @@
 #include "synth/board_render.h"
 #include "synth/session_render.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 // squares_x x squares_y squares, black and white in turn, on a white card with a quiet zone one
 // square wide around them (the white OpenCV's detector needs beyond the outer squares).
@@ -62,4 +62,4 @@ BoardPrint MakeChessboardPrint(const Chessboard& chessboard);
 SessionRenderSummary RenderChessboardSession(const std::string& folder, const Chessboard& chessboard, const calib::Rig& rig,
                                              const BoardMotion& motion, const SessionRenderOptions& options);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

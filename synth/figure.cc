@@ -1,6 +1,6 @@
 #include "synth/figure.h"
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 std::vector<TagFootprint> Footprints(const Figure& f) {
@@ -31,4 +31,4 @@ Figure MakeFigure(const hanim::Subject& subject, const TagPrintOptions& print, c
   return f;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

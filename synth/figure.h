@@ -10,7 +10,7 @@
 #include "synth/body_surface.h"
 #include "synth/tag_pattern.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 struct Figure {
   // The subject as rendered: the given one, except that a tag its marker set puts inside its own
@@ -28,4 +28,4 @@ struct Figure {
 Figure MakeFigure(const hanim::Subject& subject, const TagPrintOptions& print = {},
                   const BodySurfaceOptions& surface = {});
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -4,7 +4,7 @@
 
 #include "synth/random.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 std::vector<CameraTimeline> PlanFrames(int cameras, int frames, double fps, const TimingOptions& o, uint64_t seed) {
   std::vector<CameraTimeline> out(cameras);
@@ -32,4 +32,4 @@ std::vector<CameraTimeline> PlanFrames(int cameras, int frames, double fps, cons
   return out;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -9,7 +9,7 @@
 #include <functional>
 #include <vector>
 
-namespace synth {
+namespace hanimcap::synth {
 
 struct TimingOptions {
   double clock_offset_max = 0.05;   // s: each camera's clock reads true time + U(-max, max)
@@ -43,4 +43,4 @@ struct CameraTimeline {
 // One timeline per camera, drawn from (seed, camera): the same for the same seed.
 std::vector<CameraTimeline> PlanFrames(int cameras, int frames, double fps, const TimingOptions& options, uint64_t seed);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

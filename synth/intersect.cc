@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 double IntersectSphere(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& c, double r,
@@ -123,4 +123,4 @@ double EllipsoidLevel(const Eigen::Vector3d& p, const Eigen::Vector3d& c, const 
   return (axes.transpose() * (p - c)).cwiseQuotient(radii).squaredNorm();
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -8,7 +8,7 @@
 
 #include <Eigen/Core>
 
-namespace synth {
+namespace hanimcap::synth {
 
 constexpr double kMiss = std::numeric_limits<double>::infinity();
 
@@ -29,4 +29,4 @@ double IntersectEllipsoid(const Eigen::Vector3d& o, const Eigen::Vector3d& d, co
 double EllipsoidLevel(const Eigen::Vector3d& p, const Eigen::Vector3d& c, const Eigen::Matrix3d& axes,
                       const Eigen::Vector3d& radii);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

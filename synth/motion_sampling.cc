@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
-namespace synth {
+namespace hanimcap::synth {
 
 hanim::Pose PoseAt(const hanim::Motion& m, int64_t t) {
   if (m.frames.empty()) throw std::invalid_argument("the motion has no frames");
@@ -30,4 +30,4 @@ hanim::Motion Resample(const hanim::Motion& motion, const std::vector<int64_t>& 
   return out;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

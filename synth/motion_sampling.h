@@ -7,7 +7,7 @@
 
 #include "hanim/motion.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 // Slerp of each rotation and lerp of the root translation between the frames around t_ns (on the
 // motion's own time axis); the first or last frame outside the motion. Throws
@@ -17,4 +17,4 @@ hanim::Pose PoseAt(const hanim::Motion& motion, int64_t t_ns);
 // The motion sampled at `times` (on its own time axis), re-timed to start at 0.
 hanim::Motion Resample(const hanim::Motion& motion, const std::vector<int64_t>& times, double fps);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <numbers>
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 uint64_t SplitMix64(uint64_t x) {
@@ -90,4 +90,4 @@ const GaussianTable& StandardGaussianTable() {
   return table;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

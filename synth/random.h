@@ -9,7 +9,7 @@
 #include <random>
 #include <vector>
 
-namespace synth {
+namespace hanimcap::synth {
 
 enum class Stream : uint64_t {
   kSubject = 1,  // body height and segment scales
@@ -58,4 +58,4 @@ class GaussianTable {
 
 const GaussianTable& StandardGaussianTable();
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -5,7 +5,7 @@
 #include <numeric>
 #include <stdexcept>
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 // 0 for "nothing but the room", else object + 1 and the region within it.
@@ -178,4 +178,4 @@ void RenderScene(const RayMap& map, const std::vector<float>& background, const 
   }
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -17,7 +17,7 @@
 #include "synth/room.h"
 #include "synth/scene.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 struct RasterOptions {
   // Samples for a pixel an edge crosses, on a rank-1 lattice: every sample has its own row and
@@ -40,4 +40,4 @@ std::vector<float> RenderRoom(const RayMap& map, const calib::RigCamera& camera,
 void RenderScene(const RayMap& map, const std::vector<float>& background, const CameraScene& scene,
                  const RasterOptions& options, std::vector<float>* image);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

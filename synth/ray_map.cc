@@ -4,7 +4,7 @@
 
 #include <Eigen/LU>
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
@@ -126,4 +126,4 @@ RayMap MakeRayMap(const calib::Camera& camera) {
   return map;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -12,7 +12,7 @@
 
 #include "calib/camera.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 // Bounds in normalised image coordinates (x/z, y/z), of a tile's rays or of an object's projection.
 struct NormBox {
@@ -68,4 +68,4 @@ inline Eigen::Vector3d InterpolateRay(const RayMap& map, int px, int py, double 
   return (1 - fy) * ((1 - fx) * a + fx * b) + fy * ((1 - fx) * c + fx * d);
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

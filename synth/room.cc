@@ -6,7 +6,7 @@
 #include "synth/random.h"
 #include "synth/value_noise.h"
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 constexpr uint32_t kFloor = 1, kCeiling = 2, kWall = 3;
@@ -119,4 +119,4 @@ RoomSample TraceRoom(const Room& room, const Eigen::Vector3d& o, const Eigen::Ve
   return s;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

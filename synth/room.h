@@ -10,7 +10,7 @@
 
 #include "calib/rig.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 // How a surface is lit, shared by the room and the figure: a distant key light plus ambient light.
 struct Lighting {
@@ -63,4 +63,4 @@ struct RoomSample {
 // (the texture is what costs).
 RoomSample TraceRoom(const Room& room, const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, bool shade = true);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

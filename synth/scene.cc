@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 NormBox BoxOf(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
@@ -208,4 +208,4 @@ bool Occluded(const CameraScene& scene, const Eigen::Vector3d& p, const int* obj
   return false;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -17,7 +17,7 @@
 #include "synth/room.h"
 #include "synth/tag_pattern.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 // Reflectances of the printed tags (the body's are in BodySurfaceOptions).
 struct TagMaterials {
@@ -98,4 +98,4 @@ float Shade(const CameraScene& scene, const Hit& hit);
 // camera centre to the camera-frame point p.
 bool Occluded(const CameraScene& scene, const Eigen::Vector3d& p, const int* objects, int count, int skip);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace synth {
+namespace hanimcap::synth {
 
 void Expose(const std::vector<float>& radiance, const SensorOptions& o, Rng& rng, std::vector<uint8_t>* gray) {
   const size_t n = radiance.size();
@@ -32,4 +32,4 @@ void Expose(const std::vector<float>& radiance, const SensorOptions& o, Rng& rng
   }
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

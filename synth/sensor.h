@@ -7,7 +7,7 @@
 
 #include "synth/random.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 struct SensorOptions {
   double black_level = 10;   // DN read for no light
@@ -21,4 +21,4 @@ struct SensorOptions {
 // radiance (row-major) -> 8-bit gray. Draws from `rng` only when there is noise.
 void Expose(const std::vector<float>& radiance, const SensorOptions& options, Rng& rng, std::vector<uint8_t>* gray);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -13,7 +13,7 @@
 #include "synth/random.h"
 #include "synth/sensor.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -135,4 +135,4 @@ void WriteTextFile(const std::string& path, const std::string& text) {
   if (!out) throw capture::SessionError("cannot write " + path);
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

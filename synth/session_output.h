@@ -15,7 +15,7 @@
 #include "synth/frame_timing.h"
 #include "synth/session_render.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 // Throws std::invalid_argument for settings that cannot be rendered (frame rate, frames, blur,
 // exposure, JPEG quality).
@@ -56,4 +56,4 @@ void WriteImage(capture::SessionWriter* writer, const calib::RigCamera& rig_came
 // Throws capture::SessionError when the file cannot be written.
 void WriteTextFile(const std::string& path, const std::string& text);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -13,7 +13,7 @@
 #include "synth/motion_sampling.h"
 #include "synth/session_output.h"
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 namespace fs = std::filesystem;
@@ -103,4 +103,4 @@ SessionRenderSummary RenderSession(const std::string& folder, const hanim::Motio
   return summary;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

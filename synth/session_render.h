@@ -16,7 +16,7 @@
 #include "synth/sensor.h"
 #include "synth/studio.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 struct SessionRenderOptions {
   uint64_t seed = 1;  // room texture, sensor noise, timing; the subject is drawn by the caller
@@ -52,4 +52,4 @@ SessionRenderSummary RenderSession(const std::string& folder, const hanim::Motio
                                    const hanim::MarkerSet& nominal, const hanim::Subject& subject,
                                    const SessionRenderOptions& options);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -5,7 +5,7 @@
 
 #include "hanim/body.h"
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 std::vector<hanim::Rigid> Transforms(const Figure& figure, const hanim::Pose& pose) {
@@ -68,4 +68,4 @@ std::vector<TagTruth> TruthAt(const Studio& studio, int camera, const hanim::Pos
   return ComputeTagTruth(studio.figure, world, cam, studio.rays[camera], scene, studio.options.truth);
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

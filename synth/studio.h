@@ -18,7 +18,7 @@
 #include "synth/tag_pattern.h"
 #include "synth/tag_truth.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 struct StudioOptions {
   Lighting lighting;
@@ -66,4 +66,4 @@ std::vector<float> RenderRadiance(const Studio& studio, int camera, const std::v
 // The truth of every tag in front of camera `camera` at `pose`.
 std::vector<TagTruth> TruthAt(const Studio& studio, int camera, const hanim::Pose& pose);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

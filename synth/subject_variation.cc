@@ -9,7 +9,7 @@
 #include "hanim/skeleton.h"
 #include "synth/random.h"
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 // "l_thigh" and "r_thigh" share one proportion draw; midline segments have their own.
@@ -76,4 +76,4 @@ hanim::Subject DrawSubject(const hanim::MarkerSet& nominal, int loa, hanim::Tabl
   return s;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -9,7 +9,7 @@
 #include "hanim/markers.h"
 #include "hanim/subject.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 // All Gaussian; sizes are clipped at 2.5 sigma so that no draw gives an implausible body.
 struct SubjectVariationOptions {
@@ -30,4 +30,4 @@ hanim::Subject DrawSubject(const hanim::MarkerSet& nominal, int loa, hanim::Tabl
 // The default body (every scale 1) wearing `markers` exactly as specified.
 hanim::Subject NominalSubject(const hanim::MarkerSet& markers, int loa, hanim::Table table);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

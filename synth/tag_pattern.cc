@@ -11,7 +11,7 @@ extern "C" {
 
 #include "capture/apriltag_family.h"
 
-namespace synth {
+namespace hanimcap::synth {
 bool IsSupportedFamily(const std::string& family) { return capture::IsApriltagFamily(family); }
 
 void TagPattern::CellAt(double x, double y, int* column, int* row) const {
@@ -49,4 +49,4 @@ TagPattern MakeTagPattern(const std::string& family, int id, double size, const 
   return p;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace synth {
+namespace hanimcap::synth {
 
 struct TagPrintOptions {
   // White paper around the family's pattern, in cells beyond the family's own white border
@@ -41,4 +41,4 @@ bool IsSupportedFamily(const std::string& family);
 // lacks, or a size or margin that is not positive / non-negative.
 TagPattern MakeTagPattern(const std::string& family, int id, double size, const TagPrintOptions& options = {});
 
-}  // namespace synth
+}  // namespace hanimcap::synth

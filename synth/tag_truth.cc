@@ -3,7 +3,7 @@
 #include "calib/camera.h"
 #include "hanim/markers.h"
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 bool InImage(const calib::RigCamera& camera, const RayMap& map, const Eigen::Vector3d& p_cam) {
@@ -73,4 +73,4 @@ std::vector<TagTruth> ComputeTagTruth(const Figure& figure, const std::vector<ha
   return out;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -14,7 +14,7 @@
 #include "synth/ray_map.h"
 #include "synth/scene.h"
 
-namespace synth {
+namespace hanimcap::synth {
 
 struct TagTruth {
   int tag = 0;  // index into Figure::tags
@@ -36,4 +36,4 @@ std::vector<TagTruth> ComputeTagTruth(const Figure& figure, const std::vector<ha
                                       const calib::RigCamera& camera, const RayMap& map, const CameraScene& scene,
                                       const TruthOptions& options = {});
 
-}  // namespace synth
+}  // namespace hanimcap::synth

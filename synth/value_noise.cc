@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-namespace synth {
+namespace hanimcap::synth {
 namespace {
 
 // A lattice point's value in [0, 1): a hash of its coordinates and the seed.
@@ -49,4 +49,4 @@ double FractalNoise(uint64_t seed, double x, double y, const FractalNoiseOptions
   return weight > 0 ? sum / weight : 0.5;
 }
 
-}  // namespace synth
+}  // namespace hanimcap::synth

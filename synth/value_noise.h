@@ -5,7 +5,7 @@
 
 #include <cstdint>
 
-namespace synth {
+namespace hanimcap::synth {
 
 // In [0, 1]; continuous, with a continuous gradient (quintic blending).
 double ValueNoise(uint64_t seed, double x, double y);
@@ -19,4 +19,4 @@ struct FractalNoiseOptions {
 // In [0, 1], mean about 0.5: the octaves' weighted average.
 double FractalNoise(uint64_t seed, double x, double y, const FractalNoiseOptions& options);
 
-}  // namespace synth
+}  // namespace hanimcap::synth

@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-namespace test_util {
+namespace hanimcap::test_util {
 
 // A fresh folder per test (dir_), removed afterwards.
 class TempDirTest : public ::testing::Test {
@@ -45,4 +45,4 @@ inline CommandResult Hanimcap(const std::string& args, bool with_stderr = true) 
   return r;
 }
 
-}  // namespace test_util
+}  // namespace hanimcap::test_util

@@ -2,7 +2,7 @@
 
 #include <time.h>
 
-namespace util {
+namespace hanimcap::util {
 
 double ThreadCpuSeconds() {
   timespec t{};
@@ -10,4 +10,4 @@ double ThreadCpuSeconds() {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-}  // namespace util
+}  // namespace hanimcap::util

@@ -2,8 +2,8 @@
 // detection, other solves) and waiting do not enter them.
 #pragma once
 
-namespace util {
+namespace hanimcap::util {
 
 double ThreadCpuSeconds();  // CLOCK_THREAD_CPUTIME_ID, in seconds
 
-}  // namespace util
+}  // namespace hanimcap::util

@@ -1,6 +1,6 @@
 #include "util/format_error.h"
 
-namespace util {
+namespace hanimcap::util {
 
 FormatError::FormatError(const std::string& source, int line, const std::string& field, const std::string& message)
     : std::runtime_error(source + ":" + std::to_string(line) + ": " + (field.empty() ? "" : field + ": ") + message),
@@ -8,4 +8,4 @@ FormatError::FormatError(const std::string& source, int line, const std::string&
       line_(line),
       field_(field) {}
 
-}  // namespace util
+}  // namespace hanimcap::util

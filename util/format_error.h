@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace util {
+namespace hanimcap::util {
 
 class FormatError : public std::runtime_error {
  public:
@@ -23,4 +23,4 @@ class FormatError : public std::runtime_error {
   std::string field_;
 };
 
-}  // namespace util
+}  // namespace hanimcap::util

@@ -11,7 +11,7 @@
 
 #include "util/format_error.h"
 
-namespace util {
+namespace hanimcap::util {
 
 std::string ReadTextFile(const std::string& path) {
   std::error_code ec;
@@ -66,4 +66,4 @@ std::string Extension(const std::string& path) {
   return ext;
 }
 
-}  // namespace util
+}  // namespace hanimcap::util

@@ -5,7 +5,7 @@
 #include <ostream>
 #include <string>
 
-namespace util {
+namespace hanimcap::util {
 
 // Throws FormatError(path, 0, ...) when the file is missing, a folder, or unreadable.
 std::string ReadTextFile(const std::string& path);
@@ -18,4 +18,4 @@ void WriteTextFileAtomically(const std::string& path, const std::string& text);
 // Lower-case extension without the dot ("x3d" for "a/b.X3D"), empty if none.
 std::string Extension(const std::string& path);
 
-}  // namespace util
+}  // namespace hanimcap::util

@@ -1,6 +1,6 @@
 #include "util/xml.h"
 
-namespace util {
+namespace hanimcap::util {
 
 std::string EscapeXml(std::string_view s) {
   std::string out;
@@ -18,4 +18,4 @@ std::string EscapeXml(std::string_view s) {
   return out;
 }
 
-}  // namespace util
+}  // namespace hanimcap::util

@@ -4,10 +4,10 @@
 #include <string>
 #include <string_view>
 
-namespace util {
+namespace hanimcap::util {
 
 // `s` with & < > ' " replaced by their entities: safe as element text and in either kind of quoted
 // attribute value.
 std::string EscapeXml(std::string_view s);
 
-}  // namespace util
+}  // namespace hanimcap::util

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <map>
 
-namespace util {
+namespace hanimcap::util {
 
 YAML::Node LoadYaml(const std::string& text, const std::string& source) {
   try {
@@ -175,4 +175,4 @@ std::string QuoteYaml(const std::string& text) {
   return out + "\"";
 }
 
-}  // namespace util
+}  // namespace hanimcap::util

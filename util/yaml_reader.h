@@ -11,7 +11,7 @@
 
 #include "util/format_error.h"
 
-namespace util {
+namespace hanimcap::util {
 
 // Parses YAML text; malformed YAML throws FormatError with yaml-cpp's line.
 YAML::Node LoadYaml(const std::string& text, const std::string& source);
@@ -66,4 +66,4 @@ std::string FormatVector(const Eigen::Vector3d& v);
 // A YAML double-quoted scalar, safe for any text.
 std::string QuoteYaml(const std::string& text);
 
-}  // namespace util
+}  // namespace hanimcap::util

@@ -5,7 +5,7 @@
 
 #include "calib/board.h"
 
-namespace board_test {
+namespace hanimcap::board_test {
 
 // T_world_board with the board's centre at `centre` and its face (+z) towards `facing`, turned by
 // `spin` about its normal.
@@ -22,4 +22,4 @@ inline Eigen::Isometry3d FacingPose(const calib::Board& board, const Eigen::Vect
   return T;
 }
 
-}  // namespace board_test
+}  // namespace hanimcap::board_test

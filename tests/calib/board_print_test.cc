@@ -21,7 +21,7 @@
 #include "calib/board_print.h"
 #include "tests/test_util.h"
 
-namespace calib {
+namespace hanimcap::calib {
 namespace {
 
 namespace fs = std::filesystem;
@@ -212,4 +212,4 @@ TEST_F(BoardPrint, Command) {
 }
 
 }  // namespace
-}  // namespace calib
+}  // namespace hanimcap::calib

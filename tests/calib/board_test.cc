@@ -10,7 +10,7 @@
 #include "calib/board.h"
 #include "calib/board_print.h"
 
-namespace calib {
+namespace hanimcap::calib {
 namespace {
 
 const std::string kBoards = std::string(HANIMCAP_SOURCE_DIR) + "/calib/boards/";
@@ -180,4 +180,4 @@ TEST(Board, BadFilesSayWhereAndWhat) {
 }
 
 }  // namespace
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -12,7 +12,7 @@
 
 #include "calib/camera.h"
 
-namespace calib {
+namespace hanimcap::calib {
 namespace {
 
 Camera MakeCamera(CameraModel model, double fx, double fy, double cx, double cy, std::array<double, 5> distortion,
@@ -268,4 +268,4 @@ TEST(Camera, FisheyeJetIsFiniteOnTheAxis) {
 }
 
 }  // namespace
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -7,7 +7,7 @@
 
 #include "calib/example_rigs.h"
 
-namespace calib {
+namespace hanimcap::calib {
 namespace {
 
 std::string ShippedPath(const std::string& name) {
@@ -113,4 +113,4 @@ TEST(ExampleRigs, EveryCameraSeesTheWholeStandingHumanoid) {
 }
 
 }  // namespace
-}  // namespace calib
+}  // namespace hanimcap::calib

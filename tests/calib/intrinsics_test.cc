@@ -25,7 +25,7 @@
 #include "calib/rig_eval.h"
 #include "tests/test_util.h"
 
-namespace calib {
+namespace hanimcap::calib {
 namespace {
 
 constexpr double kSigmaPx = 0.1;
@@ -418,4 +418,4 @@ TEST(Intrinsics, FisheyeMeetsTheFocalLengthAndPrincipalPointTargets) {
 }
 
 }  // namespace
-}  // namespace calib
+}  // namespace hanimcap::calib

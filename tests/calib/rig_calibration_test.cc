@@ -15,7 +15,7 @@
 
 #include "calib/rig_eval.h"
 
-namespace calib {
+namespace hanimcap::calib {
 namespace {
 
 constexpr double kSigmaPx = 0.1;
@@ -289,4 +289,4 @@ TEST(RigCalibration, DegenerateInputFailsClearly) {
 }
 
 }  // namespace
-}  // namespace calib
+}  // namespace hanimcap::calib

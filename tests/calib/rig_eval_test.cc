@@ -15,7 +15,7 @@
 
 #include "tests/test_util.h"
 
-namespace calib {
+namespace hanimcap::calib {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180;
@@ -308,4 +308,4 @@ TEST_F(EvalRigCli, FailsOnAMissingFileOrUnmatchedCameras) {
 }
 
 }  // namespace
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -14,7 +14,7 @@
 #include "calib/rig_formats.h"
 #include "tests/test_util.h"
 
-namespace calib {
+namespace hanimcap::calib {
 namespace {
 
 namespace fs = std::filesystem;
@@ -330,4 +330,4 @@ TEST_F(RigConvert, ThroughKalibrAndOpenCvBackToTheSameRig) {
 }
 
 }  // namespace
-}  // namespace calib
+}  // namespace hanimcap::calib

@@ -14,7 +14,7 @@
 
 #include "calib/rig.h"
 
-namespace calib {
+namespace hanimcap::calib {
 namespace {
 
 // Random values, not round ones: a round trip of 0.5 proves little.
@@ -358,4 +358,4 @@ TEST(RigErrors, WritingARigThatWouldNotReadBackFails) {
 }
 
 }  // namespace
-}  // namespace calib
+}  // namespace hanimcap::calib

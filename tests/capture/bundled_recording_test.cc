@@ -7,7 +7,7 @@
 
 #include "capture/session_reader.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 const std::string kWalk3 = std::string(HANIMCAP_SOURCE_DIR) + "/tests/recordings/walk3";
@@ -37,4 +37,4 @@ TEST(BundledRecording, Walk3OpensWithoutDamage) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -10,7 +10,7 @@
 #include "capture/session_writer.h"
 #include "tests/capture/session_test_util.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using namespace capture::testing;
@@ -168,4 +168,4 @@ TEST_F(CaptureCli, Help) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 Frame At(int64_t device, int64_t host) {
@@ -37,4 +37,4 @@ TEST(ClockAlignment, TheShiftIsTheRunningMedianOfHostMinusDevice) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -13,6 +13,8 @@
 #include "capture/tag_detector.h"
 #include "tests/capture/tag_test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 using capture::CornerRefinement;
@@ -166,3 +168,5 @@ TEST(CornerRefineLens, DetectorPassesTheLensOn) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

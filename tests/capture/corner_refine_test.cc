@@ -16,6 +16,8 @@
 
 #include "tests/capture/tag_test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 using capture::CornerRefineOptions;
@@ -312,3 +314,5 @@ TEST(CornerRefine, CostPerTag) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 TEST(Crc32c, CheckValue) {
@@ -48,4 +48,4 @@ TEST(Crc32c, EveryBitFlipChangesIt) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

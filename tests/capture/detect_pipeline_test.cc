@@ -19,7 +19,7 @@
 #include "synth/subject_variation.h"
 #include "tests/capture/session_test_util.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using namespace capture::testing;
@@ -233,4 +233,4 @@ TEST_F(DetectPipeline, SinkAndWorkerFailuresReachTheCaller) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

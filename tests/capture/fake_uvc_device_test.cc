@@ -19,7 +19,7 @@
 #include "capture/gray_decoder.h"
 #include "capture/session_reader.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 constexpr uint32_t kCapture = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -799,4 +799,4 @@ TEST(FakeUvcSession, PlaysBackACameraOfARecording) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

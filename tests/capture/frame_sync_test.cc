@@ -3,7 +3,7 @@
 
 #include <gtest/gtest.h>
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using Times = std::vector<std::vector<std::pair<int64_t, int64_t>>>;
@@ -52,4 +52,4 @@ TEST(FrameSync, TwoFramesOfOneCameraNeverShareASet) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

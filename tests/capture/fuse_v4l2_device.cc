@@ -43,7 +43,7 @@
 #include <thread>
 #include <vector>
 
-namespace fuse_v4l2 {
+namespace hanimcap::fuse_v4l2 {
 namespace {
 
 constexpr fuse_ino_t kFileIno = 2;  // FUSE_ROOT_ID (1) is the folder
@@ -330,4 +330,4 @@ capture::FakeUvcDevice& FuseV4L2Device::device() {
   return server_->device;
 }
 
-}  // namespace fuse_v4l2
+}  // namespace hanimcap::fuse_v4l2

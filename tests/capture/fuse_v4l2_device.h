@@ -16,7 +16,7 @@
 
 #include "capture/fake_uvc_device.h"
 
-namespace fuse_v4l2 {
+namespace hanimcap::fuse_v4l2 {
 
 // FUSE cannot be mounted here (no /dev/fuse, not permitted): a test skips, giving what().
 struct FuseUnavailable : std::runtime_error {
@@ -48,4 +48,4 @@ class FuseV4L2Device {
   std::unique_ptr<Server> server_;
 };
 
-}  // namespace fuse_v4l2
+}  // namespace hanimcap::fuse_v4l2

@@ -9,7 +9,7 @@
 #include "capture/session_reader.h"
 #include "tests/capture/session_test_util.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using namespace capture::testing;
@@ -109,4 +109,4 @@ TEST_F(CorruptJpegSession, ReportedAndSkipped) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

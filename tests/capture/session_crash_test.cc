@@ -13,7 +13,7 @@
 #include "capture/session_writer.h"
 #include "tests/capture/session_test_util.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using namespace capture::testing;
@@ -189,4 +189,4 @@ TEST_F(SessionCrash, FileSizeLimitStopsTheWriterAndKeepsWhatWasWritten) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -5,7 +5,7 @@
 #include "capture/session_reader.h"
 #include "tests/capture/session_test_util.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using namespace capture::testing;
@@ -196,4 +196,4 @@ TEST_F(SessionDamage, PayloadCheckedOnReadWhenOpeningSkipsIt) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

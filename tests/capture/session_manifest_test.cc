@@ -7,7 +7,7 @@
 #include "capture/session_reader.h"
 #include "tests/capture/session_test_util.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using namespace capture::testing;
@@ -106,4 +106,4 @@ TEST_F(SessionManifestTest, FrameFileOfAnotherCamera) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -10,7 +10,7 @@
 #include "capture/session_writer.h"
 #include "tests/capture/session_test_util.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using namespace capture::testing;
@@ -220,4 +220,4 @@ TEST_F(SessionRoundTrip, HeaderOnlyOpeningGivesTheSameFrames) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -7,7 +7,7 @@
 
 #include "capture/frame.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 std::vector<RecordInfo> Records(const std::vector<std::pair<uint64_t, int64_t>>& seq_t) {
@@ -68,4 +68,4 @@ TEST(SessionStats, FewFrames) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -20,7 +20,7 @@
 #include "capture/session_format.h"
 #include "capture/session_writer.h"
 
-namespace capture::testing {
+namespace hanimcap::capture::testing {
 
 namespace fs = std::filesystem;
 
@@ -107,4 +107,4 @@ inline double MaxAbsDiff(const cv::Mat& a, const cv::Mat& b) {
   return max;
 }
 
-}  // namespace capture::testing
+}  // namespace hanimcap::capture::testing

@@ -11,6 +11,8 @@
 #include "capture/corner_refine.h"
 #include "tests/capture/tag_test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 using capture::CheckTagCode;
@@ -135,3 +137,5 @@ TEST(TagCode, CostPerCheck) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -9,7 +9,7 @@
 
 #include "tests/capture/tag_test_util.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using tag_test::Score;
@@ -336,4 +336,4 @@ TEST(TagDetectorTest, WeakDecodesAreRefused) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -14,7 +14,7 @@
 #include "tests/test_util.h"
 #include "util/format_error.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 const std::vector<std::string> kCameras = {"cam0", "cam1"};
@@ -267,4 +267,4 @@ TEST_F(TagObservationFile, MutatedLinesParseOrThrowFormatError) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

@@ -23,7 +23,7 @@
 #include "synth/subject_variation.h"
 #include "tests/synth/synth_test_util.h"
 
-namespace tag_test {
+namespace hanimcap::tag_test {
 
 struct TrueTag {
   int id = 0;
@@ -163,4 +163,4 @@ inline hanim::Pose MotionPose(const std::string& motion, int index) {
   return m.frames.at(index);
 }
 
-}  // namespace tag_test
+}  // namespace hanimcap::tag_test

@@ -12,7 +12,7 @@
 
 #include "tests/capture/tag_test_util.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 using tag_test::Score;
@@ -211,4 +211,4 @@ TEST(TagTrackerTest, TagsEnteringAndLeavingThePanningView) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

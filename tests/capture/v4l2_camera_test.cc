@@ -13,7 +13,7 @@
 
 #include "capture/fake_uvc_device.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 constexpr int64_t kPeriod30 = 33'333'333;  // ns, 1/30 s as the fake's frame interval
@@ -242,4 +242,4 @@ TEST(V4L2Camera, DescribeDeviceListsFormatsSizesRatesAndControls) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

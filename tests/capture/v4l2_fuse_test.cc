@@ -22,6 +22,8 @@
 #include "tests/capture/fuse_v4l2_device.h"
 #include "tests/test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 using capture::RealV4L2Syscalls;
@@ -298,3 +300,5 @@ TEST_F(V4L2FuseTest, V4L2CameraStreamsThroughTheKernel) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

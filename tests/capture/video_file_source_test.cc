@@ -19,7 +19,7 @@
 #include "tests/capture/tag_test_util.h"
 #include "tests/test_util.h"
 
-namespace capture {
+namespace hanimcap::capture {
 namespace {
 
 constexpr double kFps = 10;
@@ -253,4 +253,4 @@ TEST_F(VideoFileSourceTest, WhatIsNotAVideoIsRefusedWithAMessage) {
 }
 
 }  // namespace
-}  // namespace capture
+}  // namespace hanimcap::capture

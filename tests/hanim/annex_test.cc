@@ -12,7 +12,7 @@
 #include "hanim/body.h"
 #include "hanim/skeleton.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 // The cells of a markdown table row "| a | b | c |" ({"a", "b", "c"}), or nothing for other lines.
@@ -185,4 +185,4 @@ TEST(Errata, CorrectedTableDiffersExactlyAtTheErrata) {
 }
 
 }  // namespace
-}  // namespace hanim
+}  // namespace hanimcap::hanim

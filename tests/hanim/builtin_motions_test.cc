@@ -6,7 +6,7 @@
 #include "hanim/builtin_motions.h"
 #include "hanim/rotation.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 TEST(BuiltinMotions, ValidAtEveryLoa) {
@@ -74,4 +74,4 @@ TEST(BuiltinMotions, RangeOfMotionMovesOneJointAtATime) {
 }
 
 }  // namespace
-}  // namespace hanim
+}  // namespace hanimcap::hanim

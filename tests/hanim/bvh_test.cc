@@ -9,7 +9,7 @@
 
 #include "hanim/format_error.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 Eigen::Quaterniond RandomRotation(std::mt19937& rng) {
@@ -468,4 +468,4 @@ TEST(Bvh, MutatedFilesParseOrThrowFormatError) {
 }
 
 }  // namespace
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -8,7 +8,7 @@
 #include "hanim/body.h"
 #include "hanim/rotation.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
@@ -178,4 +178,4 @@ TEST(Rotation, LocalGlobalRoundTrip) {
 }
 
 }  // namespace
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -9,7 +9,7 @@
 #include "hanim/markers.h"
 #include "hanim/subject.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 std::map<std::string, int> TagsPerSegment(const Body& body, const MarkerSet& m) {
@@ -236,12 +236,6 @@ TEST(MountForPlacement, PlaceTagsReproducesThePlacement) {
   EXPECT_THROW(MountForPlacement(body, unknown, placed[0].T_rest_tag), std::invalid_argument);
 }
 
-}  // namespace
-}  // namespace hanim
-
-namespace hanim {
-namespace {
-
 // The shipped hanim/markers/default-loa1.yaml is DefaultMarkerSet(); regenerate it with
 // HANIMCAP_WRITE_MARKERS=1 after changing the set.
 TEST(DefaultMarkerSet, ShippedFileMatches) {
@@ -251,4 +245,4 @@ TEST(DefaultMarkerSet, ShippedFileMatches) {
 }
 
 }  // namespace
-}  // namespace hanim
+}  // namespace hanimcap::hanim

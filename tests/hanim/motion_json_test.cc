@@ -11,7 +11,7 @@
 
 #include "hanim/format_error.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 Motion RandomMotion(int loa, Table table, int frames, std::mt19937& rng) {
@@ -268,4 +268,4 @@ TEST(MotionJson, MutatedFilesParseOrThrowFormatError) {
 }
 
 }  // namespace
-}  // namespace hanim
+}  // namespace hanimcap::hanim

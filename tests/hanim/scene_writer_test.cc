@@ -19,7 +19,7 @@
 #include "hanim/rotation.h"
 #include "hanim/scene_geometry.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 const std::string kSchema = std::string(HANIMCAP_SHARED_DIR) + "/spec/x3d-4.0-schema/x3d-4.0.xsd";
@@ -530,4 +530,4 @@ TEST(SceneGeometryTest, FrontViewSeesTheWholeBodyFromPlusZ) {
 }
 
 }  // namespace
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -6,7 +6,7 @@
 
 #include "hanim/validate.h"
 
-namespace hanim {
+namespace hanimcap::hanim {
 namespace {
 
 using Kind = ValidationIssue::Kind;
@@ -57,4 +57,4 @@ TEST(Validate, RawAnnexHasExactlyTheKnownErrata) {
 }
 
 }  // namespace
-}  // namespace hanim
+}  // namespace hanimcap::hanim

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+namespace hanimcap {
+
 namespace {
 
 constexpr int64_t kPeriod = 33'333'333;          // 30 fps
@@ -212,3 +214,5 @@ TEST(GroupObservations, RejectsInconsistentInput) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

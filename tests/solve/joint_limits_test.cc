@@ -8,7 +8,7 @@
 #include "hanim/rotation.h"
 #include "solve/joint_limits.h"
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -79,4 +79,4 @@ TEST(JointLimits, ResidualGrowsAtSigmaOutside) {
 }
 
 }  // namespace
-}  // namespace solve
+}  // namespace hanimcap::solve

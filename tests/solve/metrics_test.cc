@@ -9,6 +9,8 @@
 
 #include "hanim/builtin_motions.h"
 
+namespace hanimcap {
+
 namespace {
 
 const hanim::Body kBody1{hanim::Skeleton::Build(1)};
@@ -136,3 +138,5 @@ TEST(EvaluateMotion, RejectsABodyThatDoesNotFitItsMotion) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -7,6 +7,8 @@
 
 #include "tests/solve/projected_frame.h"
 
+namespace hanimcap {
+
 namespace {
 
 using solve_test::Scene;
@@ -188,3 +190,5 @@ TEST(SolveMotion, FramesOutOfTimeOrderAreRefused) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

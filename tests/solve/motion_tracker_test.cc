@@ -6,6 +6,8 @@
 
 #include "tests/solve/projected_frame.h"
 
+namespace hanimcap {
+
 namespace {
 
 using solve_test::Scene;
@@ -120,3 +122,5 @@ TEST(MotionTracker, BeforeAnySolvedFrameTheDefaultPoseWithZeroConfidence) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -9,6 +9,8 @@
 #include "hanim/rotation.h"
 #include "tests/solve/projected_frame.h"
 
+namespace hanimcap {
+
 namespace {
 
 using solve_test::Scene;
@@ -140,3 +142,5 @@ TEST(EstimateInitialPose, NothingSeenIsNotOkAndBadIndicesThrow) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

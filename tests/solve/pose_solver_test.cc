@@ -23,7 +23,7 @@
 #include "synth/subject_variation.h"
 #include "util/cpu_time.h"
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -340,4 +340,4 @@ TEST(PoseSolver, TimePerFrameWarmStarted) {
 }
 
 }  // namespace
-}  // namespace solve
+}  // namespace hanimcap::solve

@@ -17,7 +17,7 @@
 #include "solve/frame_observations.h"
 #include "synth/random.h"
 
-namespace solve_test {
+namespace hanimcap::solve_test {
 
 struct Scene {
   hanim::Body body{hanim::Skeleton::Build(1)};
@@ -83,4 +83,4 @@ inline solve::FrameObservations Project(const Scene& scene, const hanim::Pose& p
   return Project(scene.body, scene.tags, scene.rig, pose, sigma_px, seed, options);
 }
 
-}  // namespace solve_test
+}  // namespace hanimcap::solve_test

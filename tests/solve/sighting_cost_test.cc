@@ -17,7 +17,7 @@
 #include "solve/sighting_cost.h"
 #include "synth/subject_variation.h"
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 TEST(SightingCost, JacobianMatchesNumericDifferentiation) {
@@ -95,4 +95,4 @@ TEST(SightingCost, JacobianMatchesNumericDifferentiation) {
 }
 
 }  // namespace
-}  // namespace solve
+}  // namespace hanimcap::solve

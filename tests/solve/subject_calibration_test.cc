@@ -20,7 +20,7 @@
 #include "synth/subject_variation.h"
 #include "tests/solve/projected_frame.h"
 
-namespace solve {
+namespace hanimcap::solve {
 namespace {
 
 constexpr double kSigmaPx = 0.3;
@@ -313,4 +313,4 @@ TEST(SubjectCalibration, HeldScalesAndMountsStayNominal) {
 }
 
 }  // namespace
-}  // namespace solve
+}  // namespace hanimcap::solve

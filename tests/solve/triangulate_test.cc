@@ -10,6 +10,8 @@
 #include "solve/pose_init.h"
 #include "tests/solve/projected_frame.h"
 
+namespace hanimcap {
+
 namespace {
 
 using solve_test::Scene;
@@ -156,3 +158,5 @@ TEST(FitSkeletonToPoints, OneWrongPointDoesNotPullTheSkeleton) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -18,6 +18,8 @@ extern "C" {
 #include "synth/subject_variation.h"
 #include "tests/synth/synth_test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 TEST(AprilTag, DetectsTheRenderedTags) {
@@ -90,3 +92,5 @@ TEST(AprilTag, DetectsTheRenderedTags) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -20,6 +20,8 @@
 #include "synth/studio.h"
 #include "tests/synth/synth_test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -295,3 +297,5 @@ TEST_F(BoardSession, CliWritesASessionThatInfoReads) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -21,6 +21,8 @@
 #include "synth/studio.h"
 #include "tests/synth/synth_test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -201,3 +203,5 @@ TEST_F(ChessboardSession, SamePosesAsTheAprilGridSessionAndTruthAtTheirProjectio
 }
 
 }  // namespace
+
+}  // namespace hanimcap

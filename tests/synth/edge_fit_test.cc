@@ -12,6 +12,8 @@
 #include "synth/studio.h"
 #include "tests/synth/synth_test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 struct Image {
@@ -113,3 +115,5 @@ TEST(EdgeFit, FindsEveryTagEdgeWithinFiveHundredthsOfAPixel) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -17,6 +17,8 @@ extern "C" {
 #include "synth/ray_map.h"
 #include "synth/tag_pattern.h"
 
+namespace hanimcap {
+
 namespace {
 
 // The first point along the ray where the signed distance changes sign, by dense stepping and
@@ -156,3 +158,5 @@ TEST(PixelSamples, AreALatinSquare) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -14,6 +14,8 @@
 #include "hanim/builtin_motions.h"
 #include "tests/synth/synth_test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -110,3 +112,5 @@ TEST_F(RenderCli, BadInputGetsOneClearLine) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -18,6 +18,8 @@
 #include "synth/subject_variation.h"
 #include "tests/synth/synth_test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 using synth_test::ScratchTest;
@@ -172,3 +174,5 @@ TEST_F(SessionTruth, RefusesAnExistingSessionAndMismatchedInputs) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

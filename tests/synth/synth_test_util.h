@@ -17,7 +17,7 @@
 #include "hanim/subject.h"
 #include "synth/subject_variation.h"
 
-namespace synth_test {
+namespace hanimcap::synth_test {
 
 namespace fs = std::filesystem;
 
@@ -47,4 +47,4 @@ inline hanim::Subject DefaultSubject() {
   return synth::NominalSubject(hanim::DefaultMarkerSet(), 1, hanim::Table::kCorrected);
 }
 
-}  // namespace synth_test
+}  // namespace hanimcap::synth_test

@@ -16,6 +16,8 @@
 #include "synth/subject_variation.h"
 #include "tests/synth/synth_test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 const hanim::MarkerSet& Markers() {
@@ -172,3 +174,5 @@ TEST(MotionBlur, AveragesSubFrames) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

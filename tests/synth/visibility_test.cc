@@ -9,6 +9,8 @@
 #include "synth/studio.h"
 #include "tests/synth/synth_test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180;
@@ -123,3 +125,5 @@ TEST(Visibility, ForearmAcrossTheChestHalfCoversATag) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

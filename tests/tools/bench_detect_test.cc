@@ -11,7 +11,7 @@
 #include "tools/bench_detect.h"
 #include "util/format_error.h"
 
-namespace hanimcap {
+namespace hanimcap::hanimcap {
 namespace {
 
 TruthTag Square(int id, double x, double y, double side, double visibility) {
@@ -137,4 +137,4 @@ TEST_F(BenchDetectTruth, ReadsLinesAndNamesTheBadOne) {
 }
 
 }  // namespace
-}  // namespace hanimcap
+}  // namespace hanimcap::hanimcap

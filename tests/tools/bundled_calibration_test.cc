@@ -12,6 +12,8 @@
 #include "calib/rig.h"
 #include "tests/test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -66,3 +68,5 @@ TEST_F(BundledCalibration, CalibratesWithinTheTargets) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -14,6 +14,8 @@
 #include "calib/rig.h"
 #include "tests/test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -205,3 +207,5 @@ TEST_F(CalibrateCliErrors, TooFewViewsOrAWrongWorldFail) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

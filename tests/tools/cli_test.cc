@@ -11,6 +11,8 @@
 
 #include "tests/test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -101,3 +103,5 @@ TEST_F(Cli, ValidateReportsTheErrata) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -18,6 +18,8 @@
 #include "tests/test_util.h"
 #include "tools/bench_detect.h"
 
+namespace hanimcap {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -202,3 +204,5 @@ TEST_F(DetectCli, BenchErrors) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -14,6 +14,8 @@
 #include "hanim/subject.h"
 #include "tests/test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -113,3 +115,5 @@ TEST_F(EvalCli, ASessionWithoutTruthIsRefused) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -14,6 +14,8 @@
 #include "capture/session_reader.h"
 #include "tests/test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -149,3 +151,5 @@ TEST_F(ImportCliErrors, BadCommandLinesAndFilesGetAMessage) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

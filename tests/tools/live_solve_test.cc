@@ -18,7 +18,7 @@
 #include "solve/metrics.h"
 #include "tools/session_solve.h"
 
-namespace hanimcap {
+namespace hanimcap::hanimcap {
 namespace {
 
 const std::string kWalk3 = std::string(HANIMCAP_SOURCE_DIR) + "/tests/recordings/walk3";
@@ -211,4 +211,4 @@ TEST(LiveSolver, PreviewDrawsTagsAndSkeletonOnEachCamerasImage) {
 }
 
 }  // namespace
-}  // namespace hanimcap
+}  // namespace hanimcap::hanimcap

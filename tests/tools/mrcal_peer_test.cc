@@ -15,7 +15,7 @@
 #include "calib/rig.h"
 #include "tests/test_util.h"
 
-namespace hanimcap {
+namespace hanimcap::hanimcap {
 namespace {
 
 constexpr double kSigmaPx = 0.1;
@@ -222,4 +222,4 @@ TEST_F(MrcalPeerTest, CamerasThatShareNoViewFailWithMrcalsMessage) {
 }
 
 }  // namespace
-}  // namespace hanimcap
+}  // namespace hanimcap::hanimcap

@@ -17,6 +17,8 @@
 #include "tests/synth/synth_test_util.h"
 #include "tools/opencv_chessboard.h"
 
+namespace hanimcap {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -196,3 +198,4 @@ TEST(OpenCvChessboardArgs, RefusesAnAmbiguousBoardAndAMissingSession) {
 
 }  // namespace
 
+}  // namespace hanimcap

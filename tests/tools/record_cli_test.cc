@@ -17,6 +17,8 @@
 #include "solve/motion_solver.h"
 #include "tests/test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 using test_util::Hanimcap;
@@ -207,3 +209,5 @@ TEST_F(RecordCli, DevicesListsFormatsSizesRatesAndControls) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

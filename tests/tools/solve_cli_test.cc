@@ -15,6 +15,8 @@
 #include "hanim/subject.h"
 #include "tests/test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -124,3 +126,5 @@ TEST_F(SolveCli, SubjectCalibrationNeedsEnoughFramesAndSaysSo) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

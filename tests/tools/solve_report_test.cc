@@ -23,6 +23,8 @@
 #include "synth/subject_variation.h"
 #include "tests/test_util.h"
 
+namespace hanimcap {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -283,3 +285,5 @@ TEST_F(SolveReport, NamesAFolderThatCannotBeCreated) {
 }
 
 }  // namespace
+
+}  // namespace hanimcap

@@ -8,6 +8,7 @@
 #include "hanim/body.h"
 #include "hanim/markers.h"
 
+namespace hanimcap {
 namespace {
 
 template <typename T>
@@ -40,5 +41,6 @@ BENCHMARK(BM_TagCorners<double>)->Name("TagCorners/loa1/double");
 BENCHMARK(BM_TagCorners<ceres::Jet<double, 6>>)->Name("TagCorners/loa1/jet6");
 
 }  // namespace
+}  // namespace hanimcap
 
 BENCHMARK_MAIN();
