@@ -19,8 +19,9 @@ bool HasTag(const Board& board, int id) { return id >= board.first_id && id - bo
 
 void TagPosition(const Board& board, int id, int* row, int* col) {
   if (!HasTag(board, id)) {
-    throw std::out_of_range("tag " + std::to_string(id) + " is not on the board (ids " + std::to_string(board.first_id) +
-                            "-" + std::to_string(board.first_id + NumTags(board) - 1) + ")");
+    throw std::out_of_range("tag " + std::to_string(id) + " is not on the board (ids " +
+                            std::to_string(board.first_id) + "-" + std::to_string(board.first_id + NumTags(board) - 1) +
+                            ")");
   }
   *row = (id - board.first_id) / board.cols;
   *col = (id - board.first_id) % board.cols;
@@ -56,7 +57,7 @@ bool PaperSize(std::string_view name, double* width_mm, double* height_mm) {
     const char* name;
     double width, height;
   };
-  static constexpr Paper kPapers[] = {{"a4", 210, 297}, {"a3", 297, 420}, {"a2", 420, 594},
+  static constexpr Paper kPapers[] = {{"a4", 210, 297}, {"a3", 297, 420},  {"a2", 420, 594},
                                       {"a1", 594, 841}, {"a0", 841, 1189}, {"letter", 215.9, 279.4}};
   for (const Paper& p : kPapers) {
     if (name == p.name) {
@@ -88,8 +89,9 @@ class BoardParser : public util::YamlReader {
   Board Parse(const YAML::Node& root) const {
     if (root.IsMap() && root["target_type"]) return ParseKalibr(root);
     ExpectFormat(root, kFormatName, kFormatVersion);
-    CheckKeys(root, "",
-              {"format", "version", "family", "rows", "cols", "tag_size_m", "spacing", "first_id", "border_bits", "paper"});
+    CheckKeys(
+        root, "",
+        {"format", "version", "family", "rows", "cols", "tag_size_m", "spacing", "first_id", "border_bits", "paper"});
     Board board;
     const auto optional = [&](const char* key) { return Source{root[key] ? root[key] : root, key}; };
     const auto required = [&](const char* key, const char* expected) {
@@ -129,7 +131,8 @@ class BoardParser : public util::YamlReader {
     const auto required = [&](const char* key, const char* expected) {
       return Source{Required(root, "", key, expected), key};
     };
-    const Source rows = required("tagRows", "the number of tag rows"), cols = required("tagCols", "the number of tag columns"),
+    const Source rows = required("tagRows", "the number of tag rows"),
+                 cols = required("tagCols", "the number of tag columns"),
                  size = required("tagSize", "the edge of a tag's black square in metres"),
                  spacing = required("tagSpacing", "the gap between tags / tagSize"),
                  first_id{root["codeOffset"] ? root["codeOffset"] : root, "codeOffset"};
@@ -148,19 +151,23 @@ class BoardParser : public util::YamlReader {
   void Check(const Board& board, const Source& family, const Source& rows, const Source& cols, const Source& size,
              const Source& spacing, const Source& first_id, const Source& border) const {
     if (!capture::IsDetectableFamily(board.family)) {
-      Fail(family.node, family.field, "unknown family '" + board.family + "'; boards use " + capture::DetectableFamilyNames());
+      Fail(family.node, family.field,
+           "unknown family '" + board.family + "'; boards use " + capture::DetectableFamilyNames());
     }
     const apriltag_family_t& fam = capture::SharedApriltagFamily(board.family);
     const int ncodes = static_cast<int>(fam.ncodes);
-    if (board.rows < 1 || board.rows > ncodes) Fail(rows.node, rows.field, "expected 1 to " + std::to_string(ncodes) + " rows");
-    if (board.cols < 1 || board.cols > ncodes) Fail(cols.node, cols.field, "expected 1 to " + std::to_string(ncodes) + " columns");
-    if (!(board.tag_size > 0)) Fail(size.node, size.field, "expected a positive size in metres, got " + Describe(size.node));
+    if (board.rows < 1 || board.rows > ncodes)
+      Fail(rows.node, rows.field, "expected 1 to " + std::to_string(ncodes) + " rows");
+    if (board.cols < 1 || board.cols > ncodes)
+      Fail(cols.node, cols.field, "expected 1 to " + std::to_string(ncodes) + " columns");
+    if (!(board.tag_size > 0))
+      Fail(size.node, size.field, "expected a positive size in metres, got " + Describe(size.node));
     if (board.tag_size > 1) {
       Fail(size.node, size.field, "expected metres (0.038 for 38 mm), got " + Describe(size.node) + " (over 1 m)");
     }
     if (board.border_bits != 1 && board.border_bits != 2) {
-      Fail(border.node, border.field, "expected 1 (apriltag's standard tags) or 2 (Kalibr's printout), got " +
-                                          std::to_string(board.border_bits));
+      Fail(border.node, border.field,
+           "expected 1 (apriltag's standard tags) or 2 (Kalibr's printout), got " + std::to_string(board.border_bits));
     }
     if (board.border_bits == 2 && fam.reversed_border) {
       Fail(border.node, border.field, board.family + " has no 2-bit border variant; expected 1");
@@ -171,15 +178,15 @@ class BoardParser : public util::YamlReader {
     const double min_spacing = static_cast<double>(white_cells) / black_cells;
     if (!(board.spacing >= min_spacing)) {
       Fail(spacing.node, spacing.field,
-           "the gap must hold the white borders of both neighbouring tags (" + std::to_string(white_cells) + " cells of " +
-               std::to_string(black_cells) + " per tag): expected at least " + util::FormatNumber(min_spacing) +
-               ", got " + Describe(spacing.node));
+           "the gap must hold the white borders of both neighbouring tags (" + std::to_string(white_cells) +
+               " cells of " + std::to_string(black_cells) + " per tag): expected at least " +
+               util::FormatNumber(min_spacing) + ", got " + Describe(spacing.node));
     }
     if (board.first_id < 0 || board.first_id > ncodes - board.rows * board.cols) {
       Fail(first_id.node, first_id.field,
-           "the board's " + std::to_string(board.rows * board.cols) + " tags need ids " + std::to_string(board.first_id) +
-               "-" + std::to_string(board.first_id + board.rows * board.cols - 1) + ", but " + board.family +
-               " has ids 0-" + std::to_string(ncodes - 1));
+           "the board's " + std::to_string(board.rows * board.cols) + " tags need ids " +
+               std::to_string(board.first_id) + "-" + std::to_string(board.first_id + board.rows * board.cols - 1) +
+               ", but " + board.family + " has ids 0-" + std::to_string(ncodes - 1));
     }
   }
 };
@@ -216,6 +223,8 @@ std::string BoardToYaml(const Board& board) {
   return text;
 }
 
-void WriteBoard(const Board& board, const std::string& path) { util::WriteTextFileAtomically(path, BoardToYaml(board)); }
+void WriteBoard(const Board& board, const std::string& path) {
+  util::WriteTextFileAtomically(path, BoardToYaml(board));
+}
 
 }  // namespace hanimcap::calib

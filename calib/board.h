@@ -22,7 +22,7 @@ struct Board {
   std::string family = "tag36h11";  // tag36h11 or tagStandard41h12 (the families hanimcap detects)
   int rows = 0;
   int cols = 0;
-  double tag_size = 0;  // metres: the edge of a tag's black square (apriltag's "tag size")
+  double tag_size = 0;   // metres: the edge of a tag's black square (apriltag's "tag size")
   double spacing = 0.3;  // the gap between two tags / tag_size (Kalibr's tagSpacing)
   int first_id = 0;
   // 1: apriltag's standard image (a 1-cell black border), which apriltag 3.3 decodes. 2: Kalibr's

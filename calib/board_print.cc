@@ -20,7 +20,7 @@
 namespace hanimcap::calib {
 namespace {
 
-constexpr double kMarginMm = 10;      // white paper around everything: printers do not print the edge
+constexpr double kMarginMm = 10;  // white paper around everything: printers do not print the edge
 constexpr double kRulerMm = 100;
 constexpr double kFontMm = 3.5;       // the parameter lines
 constexpr double kLabelFontMm = 2.5;  // the ruler's numbers
@@ -33,7 +33,8 @@ constexpr double kMmPerInch = 25.4;
 
 const apriltag_family_t& Family(const Board& board) {
   if (!capture::IsDetectableFamily(board.family)) {
-    throw std::invalid_argument("unknown tag family '" + board.family + "'; boards use " + capture::DetectableFamilyNames());
+    throw std::invalid_argument("unknown tag family '" + board.family + "'; boards use " +
+                                capture::DetectableFamilyNames());
   }
   return capture::SharedApriltagFamily(board.family);
 }
@@ -46,11 +47,12 @@ double WhiteBorderMm(const Board& board) {
 
 bool TryLayOut(const Board& board, const std::string& paper, bool landscape, BoardPage* page) {
   double w = 0, h = 0;
-  if (!PaperSize(paper, &w, &h)) throw std::invalid_argument("unknown paper '" + paper + "'; expected a4, a3, a2, a1, a0 or letter");
+  if (!PaperSize(paper, &w, &h))
+    throw std::invalid_argument("unknown paper '" + paper + "'; expected a4, a3, a2, a1, a0 or letter");
   if (landscape) std::swap(w, h);
   const Eigen::Vector2d grid = 1000 * BoardExtent(board);
   const double white = WhiteBorderMm(board);
-  const double side = std::max(kMarginMm, white);  // the tags' white border must be on the paper
+  const double side = std::max(kMarginMm, white);     // the tags' white border must be on the paper
   const double block_h = grid.y() + white + kBandMm;  // grid, its white border, text and ruler
   if (grid.x() + 2 * side > w || std::max(grid.x(), kRulerMm) + 2 * kMarginMm > w || block_h + side + kMarginMm > h) {
     return false;
@@ -90,7 +92,8 @@ void DrawTags(cairo_t* cr, const Board& board, const BoardPage& page) {
   std::vector<double> xs(cells + 1), ys(cells + 1);
   cairo_set_source_rgb(cr, 0, 0, 0);
   for (int id = board.first_id; id < board.first_id + NumTags(board); ++id) {
-    std::unique_ptr<image_u8_t, void (*)(image_u8_t*)> image(apriltag_to_image(const_cast<apriltag_family_t*>(&family), id), image_u8_destroy);
+    std::unique_ptr<image_u8_t, void (*)(image_u8_t*)> image(
+        apriltag_to_image(const_cast<apriltag_family_t*>(&family), id), image_u8_destroy);
     // The image's row 0 is the tag's top as printed; the black square's top-left is corner p3.
     const Eigen::Vector2d top_left = BoardToPage(page, TagCorners(board, id)[3]);
     for (int k = 0; k <= cells; ++k) {
@@ -118,9 +121,9 @@ void DrawTextAndRuler(cairo_t* cr, const Board& board, const BoardPage& page) {
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   const int last_id = board.first_id + NumTags(board) - 1;
   const std::string line1 = "hanimcap AprilGrid " + board.family + ", " + std::to_string(board.rows) + " rows x " +
-                            std::to_string(board.cols) + " cols, tag (black square) " + Mm(board.tag_size) + " mm, spacing " +
-                            G(board.spacing) + " (gap " + Mm(board.spacing * board.tag_size) + " mm), ids " +
-                            std::to_string(board.first_id) + "-" + std::to_string(last_id) + ", " +
+                            std::to_string(board.cols) + " cols, tag (black square) " + Mm(board.tag_size) +
+                            " mm, spacing " + G(board.spacing) + " (gap " + Mm(board.spacing * board.tag_size) +
+                            " mm), ids " + std::to_string(board.first_id) + "-" + std::to_string(last_id) + ", " +
                             PaperLabel(page.paper) + (page.landscape ? " landscape" : "");
   const std::string line2 = "Print at 100 % (actual size, no fit-to-page): the ruler must measure 10 cm. Tag " +
                             std::to_string(board.first_id) + " is bottom-left; ids run right, then up.";
@@ -191,7 +194,8 @@ std::string Render(const Board& board, const BoardPage& page, const std::string&
     cairo_svg_surface_set_document_unit(surface, CAIRO_SVG_UNIT_MM);
   } else if (format == "pdf") {
     scale = 72 / kMmPerInch;
-    surface = cairo_pdf_surface_create_for_stream(AppendToString, &bytes, page.width_mm * scale, page.height_mm * scale);
+    surface =
+        cairo_pdf_surface_create_for_stream(AppendToString, &bytes, page.width_mm * scale, page.height_mm * scale);
   } else {
     scale = dpi / kMmPerInch;
     surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, static_cast<int>(std::lround(page.width_mm * scale)),
@@ -227,9 +231,12 @@ BoardPage LayOutBoard(const Board& board, const std::string& paper) {
     if (TryLayOut(board, chosen, landscape, &page) || TryLayOut(board, chosen, !landscape, &page)) return page;
     const Eigen::Vector2d mm = 1000 * grid;
     char text[160];
-    std::snprintf(text, sizeof text, "the grid is %.1f x %.1f mm: with its white border, %g mm margins and the ruler "
-                  "and text below it, it does not fit on %s", mm.x(), mm.y(), kMarginMm, PaperLabel(chosen).c_str());
-    throw std::invalid_argument(std::string(text) + "; use a larger paper with a board file made for it (printing at "
+    std::snprintf(text, sizeof text,
+                  "the grid is %.1f x %.1f mm: with its white border, %g mm margins and the ruler "
+                  "and text below it, it does not fit on %s",
+                  mm.x(), mm.y(), kMarginMm, PaperLabel(chosen).c_str());
+    throw std::invalid_argument(std::string(text) +
+                                "; use a larger paper with a board file made for it (printing at "
                                 "another scale would change the tag size)");
   }
   for (const char* a : {"a4", "a3", "a2", "a1", "a0"}) {

@@ -15,14 +15,14 @@ namespace hanimcap::calib {
 
 struct BoardCorner {
   int tag_id = 0;
-  int corner = 0;                    // 0-3, apriltag's order (calib/board.h TagCorners)
-  Eigen::Vector2d pixel;             // OpenCV's convention
-  Eigen::Vector3d board_point;       // board frame, metres (z = 0)
+  int corner = 0;                                     // 0-3, apriltag's order (calib/board.h TagCorners)
+  Eigen::Vector2d pixel;                              // OpenCV's convention
+  Eigen::Vector3d board_point;                        // board frame, metres (z = 0)
   Eigen::Matrix2d cov = Eigen::Matrix2d::Identity();  // px^2, from the detector
 };
 
 struct BoardView {
-  int camera = 0;   // index into the session's cameras
+  int camera = 0;  // index into the session's cameras
   uint64_t seq = 0;
   int64_t t_ns = 0;
   std::vector<BoardCorner> corners;  // 4 per tag seen, sorted by (tag_id, corner)

@@ -82,11 +82,11 @@ Eigen::Matrix2d SqrtInformation(const BoardCorner& c, uint64_t seq) {
 struct Candidate {
   int index = 0;
   Pose pose{};
-  Eigen::Vector3d normal;   // board normal in the camera frame
-  double distance = 0;      // board centre, metres
-  Eigen::Vector2d centroid; // of its corners, px
+  Eigen::Vector3d normal;    // board normal in the camera frame
+  double distance = 0;       // board centre, metres
+  Eigen::Vector2d centroid;  // of its corners, px
   double tilt_deg = 0;
-  std::vector<int> cells;   // coverage cells its corners fall into, unique
+  std::vector<int> cells;  // coverage cells its corners fall into, unique
 };
 
 int CellOf(const Eigen::Vector2d& uv, int width, int height, int cols, int rows) {
@@ -127,8 +127,8 @@ std::vector<int> SelectViews(const std::vector<Candidate>& candidates, int max_v
       if (taken[i]) continue;
       double gain = 0;
       for (int cell : candidates[i].cells) gain += 1.0 / (1 + views_in_cell[cell]);
-      const double score = gain / num_cells + std::min(1.0, nearest[i]) +
-                           0.25 * std::min(candidates[i].tilt_deg, 45.0) / 45.0;
+      const double score =
+          gain / num_cells + std::min(1.0, nearest[i]) + 0.25 * std::min(candidates[i].tilt_deg, 45.0) / 45.0;
       if (score > best_score) {
         best_score = score;
         best = i;
@@ -137,7 +137,8 @@ std::vector<int> SelectViews(const std::vector<Candidate>& candidates, int max_v
     taken[best] = true;
     order.push_back(best);
     for (int cell : candidates[best].cells) ++views_in_cell[cell];
-    for (int i = 0; i < n; ++i) nearest[i] = std::min(nearest[i], PoseDistance(candidates[i], candidates[best], diagonal));
+    for (int i = 0; i < n; ++i)
+      nearest[i] = std::min(nearest[i], PoseDistance(candidates[i], candidates[best], diagonal));
   }
   return order;
 }
@@ -166,8 +167,8 @@ std::optional<Pose> ViewPose(const Camera& camera, const BoardView& view) {
     normalized.emplace_back(xy.x(), xy.y());
   }
   cv::Vec3d rvec, tvec;
-  if (object.size() < 4 || !cv::solvePnP(object, normalized, cv::Matx33d::eye(), cv::noArray(), rvec, tvec, false,
-                                         cv::SOLVEPNP_IPPE)) {
+  if (object.size() < 4 ||
+      !cv::solvePnP(object, normalized, cv::Matx33d::eye(), cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_IPPE)) {
     return std::nullopt;
   }
   if (!(tvec[2] > 0)) return std::nullopt;
@@ -235,13 +236,13 @@ struct Fit {
   CameraModel model;
   std::array<double, 4> intrinsics{};
   std::array<double, 5> distortion{};
-  std::vector<Pose> poses;                  // per used view
-  std::vector<std::vector<bool>> outlier;   // per used view, per corner
+  std::vector<Pose> poses;                 // per used view
+  std::vector<std::vector<bool>> outlier;  // per used view, per corner
 };
 
 struct ResidualStats {
-  double chi2 = 0;           // sum of squared whitened residuals over inliers
-  double robust_sigma = 1;   // of the whitened residual norms, over inliers
+  double chi2 = 0;          // sum of squared whitened residuals over inliers
+  double robust_sigma = 1;  // of the whitened residual norms, over inliers
   int num_inliers = 0;
 };
 
@@ -434,10 +435,10 @@ void AddAdvice(const IntrinsicsOptions& options, int width, int height, Intrinsi
   }
   const int empty = static_cast<int>(std::count(result->coverage.begin(), result->coverage.end(), 0));
   if (empty > 0 && !quarter_missing) {
-    advice.push_back(fmt::format(
-        "{} of {} image cells have no corners (shaded in the coverage map): move the board into them; the "
-        "distortion is least known where no corner was seen",
-        empty, result->coverage.size()));
+    advice.push_back(
+        fmt::format("{} of {} image cells have no corners (shaded in the coverage map): move the board into them; the "
+                    "distortion is least known where no corner was seen",
+                    empty, result->coverage.size()));
   }
   double largest_tilt = 0;
   for (const IntrinsicsViewStats& v : result->views) largest_tilt = std::max(largest_tilt, v.tilt_deg);
@@ -603,7 +604,8 @@ IntrinsicsResult CalibrateIntrinsics(const Board& board, const std::vector<Board
   result.residual_sigma = std::sqrt(variance);
   if (have_covariance) covariance *= variance;
   for (int i = 0; i < 9; ++i) {
-    const double s = have_covariance ? std::sqrt(std::max(0.0, covariance(i, i))) : std::numeric_limits<double>::infinity();
+    const double s =
+        have_covariance ? std::sqrt(std::max(0.0, covariance(i, i))) : std::numeric_limits<double>::infinity();
     if (i < 4) {
       result.intrinsics_std[i] = s;
     } else {
@@ -658,7 +660,8 @@ IntrinsicsResult CalibrateIntrinsics(const Board& board, const std::vector<Board
       if (!UnprojectPixel(result.camera, pixel, &ray)) continue;
       const auto J = ProjectionJacobian(fit, options.uncertainty_distance_m * ray.normalized());
       const Eigen::Matrix2d cov_q = J * covariance * J.transpose();
-      const double std_px = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov_q).eigenvalues()(1)));
+      const double std_px =
+          std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov_q).eigenvalues()(1)));
       result.projection_uncertainty.push_back({pixel, std_px});
       result.max_projection_std_px = std::max(result.max_projection_std_px, std_px);
     }
@@ -703,14 +706,16 @@ void WriteCoverageMap(const IntrinsicsResult& result, int width, int height, con
       }
       const double e = v.residuals[k].norm();
       const cv::Scalar colour = e < 2 * result.rms_px ? green : e < 4 * result.rms_px ? orange : red;
-      cv::line(image, p, p + cv::Point2d(v.residuals[k].x(), v.residuals[k].y()) * magnify * scale, colour, 1, cv::LINE_AA);
+      cv::line(image, p, p + cv::Point2d(v.residuals[k].x(), v.residuals[k].y()) * magnify * scale, colour, 1,
+               cv::LINE_AA);
       cv::circle(image, p, 1, white, cv::FILLED);
     }
   }
-  const std::string caption = fmt::format(
-      "{} fx {:.2f}+-{:.2f} fy {:.2f}+-{:.2f} cx {:.2f}+-{:.2f} cy {:.2f}+-{:.2f}", CameraModelName(result.camera.model),
-      result.camera.fx(), result.intrinsics_std[0], result.camera.fy(), result.intrinsics_std[1], result.camera.cx(),
-      result.intrinsics_std[2], result.camera.cy(), result.intrinsics_std[3]);
+  const std::string caption =
+      fmt::format("{} fx {:.2f}+-{:.2f} fy {:.2f}+-{:.2f} cx {:.2f}+-{:.2f} cy {:.2f}+-{:.2f}",
+                  CameraModelName(result.camera.model), result.camera.fx(), result.intrinsics_std[0],
+                  result.camera.fy(), result.intrinsics_std[1], result.camera.cx(), result.intrinsics_std[2],
+                  result.camera.cy(), result.intrinsics_std[3]);
   const std::string figures = fmt::format(
       "RMS {:.3f} px, {} views, {} corners, {} outliers (x); residuals x{:g}; projection std <= {:.3f} px; "
       "shaded: no corners",

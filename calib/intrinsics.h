@@ -60,8 +60,8 @@ struct IntrinsicsOptions {
   double uncertainty_distance_m = 2.0;
 
   // Advice thresholds.
-  double min_largest_tilt_deg = 30;      // the most tilted used view should be tilted at least this
-  double max_good_rms_px = 0.5;          // typical good RMS is 0.1-0.3 px
+  double min_largest_tilt_deg = 30;  // the most tilted used view should be tilted at least this
+  double max_good_rms_px = 0.5;      // typical good RMS is 0.1-0.3 px
   double max_good_projection_std_px = 0.2;
   double max_good_outlier_fraction = 0.02;
 };
@@ -102,10 +102,10 @@ struct IntrinsicsResult {
   double rms_px = 0;  // RMS reprojection error over the inlier corners, px (2-D, as OpenCV's)
   // The whitened residuals' sigma: about 1 when the detector's covariances are right.
   double residual_sigma = 0;
-  int num_corners = 0;   // over the used views
+  int num_corners = 0;  // over the used views
   int num_outliers = 0;
-  int num_usable_views = 0;  // input views with enough corners and a pose
-  std::vector<int> used_views;  // indices into the input, in the order chosen
+  int num_usable_views = 0;                // input views with enough corners and a pose
+  std::vector<int> used_views;             // indices into the input, in the order chosen
   std::vector<IntrinsicsViewStats> views;  // parallel to used_views
   // Inlier corners per cell, row-major, coverage_rows x coverage_cols.
   int coverage_cols = 0;
@@ -120,8 +120,8 @@ struct IntrinsicsResult {
 // field is not looked at). Throws std::invalid_argument, saying what to do, when the board is not
 // decodable, the image size is not positive, or fewer than options.min_views views have
 // options.min_corners_per_view corners and a pose; std::runtime_error when the fit fails.
-IntrinsicsResult CalibrateIntrinsics(const Board& board, const std::vector<BoardView>& views, int width,
-                                     int height, const IntrinsicsOptions& options = {});
+IntrinsicsResult CalibrateIntrinsics(const Board& board, const std::vector<BoardView>& views, int width, int height,
+                                     const IntrinsicsOptions& options = {});
 
 // A picture of the calibration for a person: the image area with every used corner (a dot), its
 // residual magnified (a line, green below 2 x the RMS, orange below 4 x, red beyond; outliers as

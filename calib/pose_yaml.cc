@@ -8,12 +8,14 @@ Eigen::Isometry3d ParsePose(const util::YamlReader& reader, const YAML::Node& no
   using util::Describe;
   using util::Index;
   const char* expected = "expected a 4x4 matrix as 4 rows of 4 numbers, [[r00, r01, r02, tx], ..., [0, 0, 0, 1]]";
-  if (!node.IsSequence() || node.size() != 4) reader.Fail(node, field, std::string(expected) + ", got " + Describe(node));
+  if (!node.IsSequence() || node.size() != 4)
+    reader.Fail(node, field, std::string(expected) + ", got " + Describe(node));
   Eigen::Matrix4d m;
   for (int r = 0; r < 4; ++r) {
     const YAML::Node row = node[r];
     const std::string row_field = Index(field, r);
-    if (!row.IsSequence() || row.size() != 4) reader.Fail(row, row_field, "expected a row of 4 numbers, got " + Describe(row));
+    if (!row.IsSequence() || row.size() != 4)
+      reader.Fail(row, row_field, "expected a row of 4 numbers, got " + Describe(row));
     for (int c = 0; c < 4; ++c) m(r, c) = reader.Number(row[c], Index(row_field, c));
   }
   if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-12) {

@@ -4,8 +4,8 @@
 
 #include <string>
 
-#include <Eigen/Geometry>
 #include <yaml-cpp/yaml.h>
+#include <Eigen/Geometry>
 
 #include "util/yaml_reader.h"
 

@@ -169,7 +169,8 @@ class RigParser : public util::YamlReader {
                                           Field(field, "distortion"), num_distortion, DistortionNames(camera.model));
     std::copy(d.begin(), d.end(), camera.distortion.begin());
 
-    rc.T_world_cam = ParsePose(*this, Required(node, field, "T_world_cam", "a 4x4 matrix"), Field(field, "T_world_cam"));
+    rc.T_world_cam =
+        ParsePose(*this, Required(node, field, "T_world_cam", "a 4x4 matrix"), Field(field, "T_world_cam"));
 
     if (const YAML::Node n = node["intrinsics_std"]) {
       const std::vector<double> s = Numbers(n, Field(field, "intrinsics_std"), 4, "[fx, fy, cx, cy]", true);
@@ -186,7 +187,6 @@ class RigParser : public util::YamlReader {
     if (const YAML::Node n = node["rms_px"]) rc.rms_px = NonNegative(n, Field(field, "rms_px"));
     return rc;
   }
-
 };
 
 std::string SerializeRig(const Rig& rig) {
@@ -212,7 +212,8 @@ std::string SerializeRig(const Rig& rig) {
     out << "    T_world_cam:\n";
     out << PoseToYaml(rc.T_world_cam, "      ");
     if (rc.intrinsics_std) out << "    intrinsics_std: " << util::FormatNumbers(rc.intrinsics_std->data(), 4) << "\n";
-    if (rc.distortion_std) out << "    distortion_std: " << util::FormatNumbers(rc.distortion_std->data(), num_distortion) << "\n";
+    if (rc.distortion_std)
+      out << "    distortion_std: " << util::FormatNumbers(rc.distortion_std->data(), num_distortion) << "\n";
     if (rc.rms_px) out << "    rms_px: " << util::FormatNumber(*rc.rms_px) << "\n";
   }
   return out.str();

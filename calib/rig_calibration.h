@@ -93,8 +93,8 @@ struct RigCalibrationResult {
   int num_floor_instants = 0;  // of them on the floor
   int num_views = 0;
   int num_corners = 0;
-  int num_pnp_failures = 0;    // views dropped because PnP failed
-  double rms_px = 0;           // all corners
+  int num_pnp_failures = 0;  // views dropped because PnP failed
+  double rms_px = 0;         // all corners
   // Sum of squared whitened residuals / (residuals - free parameters): about 1 when the corners'
   // covariances are right; the reported standard deviations scale with its square root.
   double variance_factor = 0;

@@ -28,7 +28,7 @@ struct ProjectionDiff {
   double max_px = 0;
   double rms_px = 0;
   Eigen::Matrix3d R_estimate_truth = Eigen::Matrix3d::Identity();  // the fitted rotation
-  int num_pixels = 0;  // grid pixels compared
+  int num_pixels = 0;                                              // grid pixels compared
 };
 
 // The difference between two cameras' projections of points at infinity (rays only: no camera
@@ -39,15 +39,15 @@ struct ProjectionDiff {
 // grid (Kabsch), because a small rotation of the camera and its intrinsics trade off (a principal
 // point shift is mostly a rotation) and the rotation is an error of the pose, scored by
 // rotation_err_deg. Only mostly: a 1 px shift on a 1280x720 pinhole of f = 800 px still differs by
-// 0.48 px at the corners (0.20 px RMS) after the best rotation (tests/calib/rig_eval_test.cc). The difference at a pixel is |ProjectPoint(estimate, R r_t) - pixel|.
-// Pixels that `truth` cannot unproject (outside its lens model's valid range) are left out;
-// pixels that `estimate` cannot unproject are left out of the fit only. A ray that the estimate
-// cannot project (behind it) makes the difference infinite. Throws std::invalid_argument when the
-// image sizes differ or no grid pixel unprojects through both.
+// 0.48 px at the corners (0.20 px RMS) after the best rotation (tests/calib/rig_eval_test.cc). The difference at a
+// pixel is |ProjectPoint(estimate, R r_t) - pixel|. Pixels that `truth` cannot unproject (outside its lens model's
+// valid range) are left out; pixels that `estimate` cannot unproject are left out of the fit only. A ray that the
+// estimate cannot project (behind it) makes the difference infinite. Throws std::invalid_argument when the image sizes
+// differ or no grid pixel unprojects through both.
 ProjectionDiff ProjectionDifference(const Camera& truth, const Camera& estimate);
 
 enum class RigAlignment {
-  kNone,   // the two rigs share a world frame (e.g. both from the floor)
+  kNone,  // the two rigs share a world frame (e.g. both from the floor)
   // The estimate is first moved by the rigid transform that best maps its camera centres onto the
   // true ones (least squares, Kabsch/Umeyama without scale). Rigid, not a similarity: calibration
   // takes the metric scale from the board's tag size, and a scale error (a board printed at the
@@ -66,7 +66,7 @@ struct RigEvaluation {
   // alignment would absorb the very tilt measured here. So the figures mean something only when
   // both rigs place their world on the floor (+Y up), e.g. a rig calibrated with `--world floor`;
   // against a rig whose world is a camera's they measure that camera's orientation.
-  double floor_tilt_deg = 0;   // the angle between the true +Y and R's image of the estimate's +Y
+  double floor_tilt_deg = 0;  // the angle between the true +Y and R's image of the estimate's +Y
   // |angle| of R's twist about +Y, R = swing * twist with the swing about an axis in the floor (the
   // twist is the same in either order).
   double heading_err_deg = 0;

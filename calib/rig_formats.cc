@@ -6,8 +6,8 @@
 #include <map>
 #include <sstream>
 
-#include <opencv2/core.hpp>
 #include <yaml-cpp/yaml.h>
+#include <opencv2/core.hpp>
 
 #include "calib/pose_yaml.h"
 #include "util/text_file.h"
@@ -83,8 +83,9 @@ class KalibrParser : public util::YamlReader {
       const YAML::Node& node = cams[i];
       RigCamera rc = ParseCamera(node, field);
       if (static_cast<bool>(node["hanimcap"]) != extras) {
-        Fail(node, field, std::string("expected a hanimcap map on every camera or on none; cam0 ") +
-                              (extras ? "has one" : "has none") + ", " + field + (extras ? " has none" : " has one"));
+        Fail(node, field,
+             std::string("expected a hanimcap map on every camera or on none; cam0 ") +
+                 (extras ? "has one" : "has none") + ", " + field + (extras ? " has none" : " has one"));
       }
       if (extras) {
         ParseExtras(node["hanimcap"], Field(field, "hanimcap"), i == 0, &rc, &rig);
@@ -92,7 +93,8 @@ class KalibrParser : public util::YamlReader {
         rc.camera.name = field;
       }
       if (i > 0) {
-        const YAML::Node chain_node = Required(node, field, "T_cn_cnm1", "the 4x4 transform from cam" + std::to_string(i - 1));
+        const YAML::Node chain_node =
+            Required(node, field, "T_cn_cnm1", "the 4x4 transform from cam" + std::to_string(i - 1));
         const Eigen::Isometry3d T_cn_cnm1 = ParsePose(*this, chain_node, Field(field, "T_cn_cnm1"));
         if (extras) {
           const Eigen::Isometry3d expected = rc.T_world_cam.inverse() * rig.cameras[i - 1].T_world_cam;
@@ -102,7 +104,8 @@ class KalibrParser : public util::YamlReader {
             std::snprintf(text, sizeof text, "%.3g", difference);
             Fail(chain_node, Field(field, "T_cn_cnm1"),
                  "disagrees with the hanimcap maps' T_world_cam of cam" + std::to_string(i - 1) + " and " + field +
-                     " by up to " + text + " (edited outside hanimcap?); remove every hanimcap map to use Kalibr's "
+                     " by up to " + text +
+                     " (edited outside hanimcap?); remove every hanimcap map to use Kalibr's "
                      "chain with cam0 as the world");
           }
         } else {
@@ -128,18 +131,20 @@ class KalibrParser : public util::YamlReader {
 
  private:
   RigCamera ParseCamera(const YAML::Node& node, const std::string& field) const {
-    if (!node.IsMap()) Fail(node, field, "expected a camera (a map with camera_model, intrinsics, ...), got " + Describe(node));
+    if (!node.IsMap())
+      Fail(node, field, "expected a camera (a map with camera_model, intrinsics, ...), got " + Describe(node));
     CheckKeys(node, field,
-              {"camera_model", "intrinsics", "distortion_model", "distortion_coeffs", "resolution", "T_cn_cnm1", "rostopic",
-               "cam_overlaps", "T_cam_imu", "timeshift_cam_imu", "hanimcap"});
+              {"camera_model", "intrinsics", "distortion_model", "distortion_coeffs", "resolution", "T_cn_cnm1",
+               "rostopic", "cam_overlaps", "T_cam_imu", "timeshift_cam_imu", "hanimcap"});
     RigCamera rc;
     Camera& camera = rc.camera;
     const YAML::Node model = Required(node, field, "camera_model", "pinhole");
     const std::string model_name = String(model, Field(field, "camera_model"));
     if (model_name != "pinhole") {
       Fail(model, Field(field, "camera_model"),
-           "'" + model_name + "' cannot be converted: hanimcap's cameras are pinhole (with radtan or equidistant "
-           "distortion); expected pinhole");
+           "'" + model_name +
+               "' cannot be converted: hanimcap's cameras are pinhole (with radtan or equidistant "
+               "distortion); expected pinhole");
     }
     const std::string intrinsics_field = Field(field, "intrinsics");
     const YAML::Node intrinsics = Required(node, field, "intrinsics", "[fu, fv, pu, pv]");
@@ -173,7 +178,8 @@ class KalibrParser : public util::YamlReader {
     }
     camera.width = Integer(size[0], Index(size_field, 0));
     camera.height = Integer(size[1], Index(size_field, 1));
-    if (camera.width <= 0 || camera.height <= 0) Fail(size, size_field, "expected a positive width and height in pixels");
+    if (camera.width <= 0 || camera.height <= 0)
+      Fail(size, size_field, "expected a positive width and height in pixels");
     return rc;
   }
 
@@ -192,7 +198,8 @@ class KalibrParser : public util::YamlReader {
     const YAML::Node name = Required(node, field, "name", "the camera's name");
     rc->camera.name = String(name, Field(field, "name"));
     if (rc->camera.name.empty()) Fail(name, Field(field, "name"), "expected a non-empty camera name");
-    rc->T_world_cam = ParsePose(*this, Required(node, field, "T_world_cam", "a 4x4 matrix"), Field(field, "T_world_cam"));
+    rc->T_world_cam =
+        ParsePose(*this, Required(node, field, "T_world_cam", "a 4x4 matrix"), Field(field, "T_world_cam"));
     const int num_distortion = rc->camera.num_distortion();
     if (const YAML::Node n = node["intrinsics_std"]) {
       const std::vector<double> s = Numbers(n, Field(field, "intrinsics_std"), 4, "[fx, fy, cx, cy]", true);
@@ -200,7 +207,8 @@ class KalibrParser : public util::YamlReader {
       std::copy(s.begin(), s.end(), rc->intrinsics_std->begin());
     }
     if (const YAML::Node n = node["distortion_std"]) {
-      const std::vector<double> s = Numbers(n, Field(field, "distortion_std"), num_distortion, "(one per coefficient)", true);
+      const std::vector<double> s =
+          Numbers(n, Field(field, "distortion_std"), num_distortion, "(one per coefficient)", true);
       rc->distortion_std.emplace();
       rc->distortion_std->fill(0);
       std::copy(s.begin(), s.end(), rc->distortion_std->begin());
@@ -230,8 +238,9 @@ class OpenCvParser {
     if (!root.isMap()) Fail("", "expected a map with cameras (or camera_matrix), got " + DescribeNode(root));
     if (!root["cameras"].isNone()) return ParseRig(root);
     if (!root["camera_matrix"].isNone()) return ParseSingleCamera(root);
-    Fail("", "expected hanimcap's `cameras` list or OpenCV's single-camera camera_matrix, distortion_coefficients, "
-             "image_width and image_height");
+    Fail("",
+         "expected hanimcap's `cameras` list or OpenCV's single-camera camera_matrix, distortion_coefficients, "
+         "image_width and image_height");
   }
 
  private:
@@ -239,7 +248,8 @@ class OpenCvParser {
     throw util::FormatError(source_, 0, field, message);
   }
 
-  cv::FileNode Required(const cv::FileNode& map, const std::string& parent, const char* key, const std::string& expected) const {
+  cv::FileNode Required(const cv::FileNode& map, const std::string& parent, const char* key,
+                        const std::string& expected) const {
     const cv::FileNode node = map[key];
     if (node.isNone()) Fail(Field(parent, key), "missing; expected " + expected);
     return node;
@@ -329,12 +339,15 @@ class OpenCvParser {
       if (n != 4) Fail(field, "expected the fisheye model's 4 coefficients [k1, k2, k3, k4], got " + std::to_string(n));
     } else {
       if (n != 4 && n != 5 && n != 8 && n != 12 && n != 14) {
-        Fail(field, "expected 4, 5, 8, 12 or 14 coefficients (OpenCV's [k1, k2, p1, p2, k3, ...]), got " + std::to_string(n));
+        Fail(field,
+             "expected 4, 5, 8, 12 or 14 coefficients (OpenCV's [k1, k2, p1, p2, k3, ...]), got " + std::to_string(n));
       }
       for (int i = 5; i < n; ++i) {
         if (d.at<double>(i) != 0) {
-          Fail(Index(field, i), "hanimcap's pinhole-radtan has k1 k2 p1 p2 k3 only; the rational, thin-prism and tilt "
-                                "terms beyond must be 0, got " + FormatNumber(d.at<double>(i)));
+          Fail(Index(field, i),
+               "hanimcap's pinhole-radtan has k1 k2 p1 p2 k3 only; the rational, thin-prism and tilt "
+               "terms beyond must be 0, got " +
+                   FormatNumber(d.at<double>(i)));
         }
       }
     }
@@ -345,7 +358,8 @@ class OpenCvParser {
   void ImageSize(const cv::FileNode& map, const std::string& field, Camera* camera) const {
     camera->width = Int(Required(map, field, "image_width", "the width in pixels"), Field(field, "image_width"));
     camera->height = Int(Required(map, field, "image_height", "the height in pixels"), Field(field, "image_height"));
-    if (camera->width <= 0 || camera->height <= 0) Fail(Field(field, "image_width"), "expected a positive width and height");
+    if (camera->width <= 0 || camera->height <= 0)
+      Fail(Field(field, "image_width"), "expected a positive width and height");
   }
 
   Rig ParseRig(const cv::FileNode& root) const {
@@ -358,7 +372,8 @@ class OpenCvParser {
     if (!cameras.isSeq() || cameras.size() == 0) {
       Fail("cameras", "expected a list of at least one camera, got " + DescribeNode(cameras));
     }
-    for (size_t i = 0; i < cameras.size(); ++i) rig.cameras.push_back(ParseCamera(cameras[static_cast<int>(i)], Index("cameras", i)));
+    for (size_t i = 0; i < cameras.size(); ++i)
+      rig.cameras.push_back(ParseCamera(cameras[static_cast<int>(i)], Index("cameras", i)));
     size_t duplicate = 0;
     const std::string problem = DuplicateName(rig, &duplicate);
     if (!problem.empty()) Fail(Field(Index("cameras", duplicate), "name"), problem);
@@ -366,7 +381,8 @@ class OpenCvParser {
   }
 
   RigCamera ParseCamera(const cv::FileNode& node, const std::string& field) const {
-    if (!node.isMap()) Fail(field, "expected a camera (a map with name, camera_matrix, ...), got " + DescribeNode(node));
+    if (!node.isMap())
+      Fail(field, "expected a camera (a map with name, camera_matrix, ...), got " + DescribeNode(node));
     CheckKeys(node, field,
               {"name", "model", "image_width", "image_height", "camera_matrix", "distortion_coefficients", "R", "T",
                "hanimcap_T_world_cam", "intrinsics_std", "distortion_std", "rms_px"});
@@ -381,12 +397,15 @@ class OpenCvParser {
       }
     }
     ImageSize(node, field, &camera);
-    CameraMatrix(Required(node, field, "camera_matrix", "an opencv-matrix 3x3"), Field(field, "camera_matrix"), &camera);
+    CameraMatrix(Required(node, field, "camera_matrix", "an opencv-matrix 3x3"), Field(field, "camera_matrix"),
+                 &camera);
     Distortion(Required(node, field, "distortion_coefficients", "an opencv-matrix 1xN"),
                Field(field, "distortion_coefficients"), &camera);
 
-    const cv::Mat R = Matrix(Required(node, field, "R", "the 3x3 rotation world -> camera"), Field(field, "R"), 3, 3, "3x3");
-    const cv::Mat T = Matrix(Required(node, field, "T", "the translation world -> camera"), Field(field, "T"), 3, 1, "3x1");
+    const cv::Mat R =
+        Matrix(Required(node, field, "R", "the 3x3 rotation world -> camera"), Field(field, "R"), 3, 3, "3x3");
+    const cv::Mat T =
+        Matrix(Required(node, field, "T", "the translation world -> camera"), Field(field, "T"), 3, 1, "3x1");
     Eigen::Matrix3d R_cam_world;
     Eigen::Vector3d t_cam_world;
     for (int r = 0; r < 3; ++r) {
@@ -426,7 +445,8 @@ class OpenCvParser {
       std::copy(s.begin(), s.end(), rc.intrinsics_std->begin());
     }
     if (!node["distortion_std"].isNone()) {
-      const std::vector<double> s = Reals(node["distortion_std"], Field(field, "distortion_std"), camera.num_distortion());
+      const std::vector<double> s =
+          Reals(node["distortion_std"], Field(field, "distortion_std"), camera.num_distortion());
       rc.distortion_std.emplace();
       rc.distortion_std->fill(0);
       std::copy(s.begin(), s.end(), rc.distortion_std->begin());
@@ -449,7 +469,8 @@ class OpenCvParser {
     }
     ImageSize(root, "", &camera);
     CameraMatrix(root["camera_matrix"], "camera_matrix", &camera);
-    Distortion(Required(root, "", "distortion_coefficients", "an opencv-matrix 1xN"), "distortion_coefficients", &camera);
+    Distortion(Required(root, "", "distortion_coefficients", "an opencv-matrix 1xN"), "distortion_coefficients",
+               &camera);
     if (!root["avg_reprojection_error"].isNone()) {
       rc.rms_px = NonNegative(root["avg_reprojection_error"], "avg_reprojection_error");
     }
@@ -504,9 +525,10 @@ std::string RigToKalibr(const Rig& rig) {
   for (const RigCamera& rc : rig.cameras) {
     const Camera& c = rc.camera;
     if (c.model == CameraModel::kPinholeRadtan && c.distortion[4] != 0) {
-      throw std::invalid_argument("camera '" + c.name + "' has k3 = " + FormatNumber(c.distortion[4]) +
-                                  ", but Kalibr's radtan model is k1 k2 p1 p2 only and dropping k3 would move its pixels; "
-                                  "export it as opencv or hanimcap instead, or calibrate with k3 fixed at 0");
+      throw std::invalid_argument(
+          "camera '" + c.name + "' has k3 = " + FormatNumber(c.distortion[4]) +
+          ", but Kalibr's radtan model is k1 k2 p1 p2 only and dropping k3 would move its pixels; "
+          "export it as opencv or hanimcap instead, or calibrate with k3 fixed at 0");
     }
   }
   std::ostringstream out;
@@ -527,7 +549,8 @@ std::string RigToKalibr(const Rig& rig) {
     out << "    name: " << util::QuoteYaml(c.name) << "\n";
     out << "    T_world_cam:\n" << PoseToYaml(rc.T_world_cam, "    ");
     if (rc.intrinsics_std) out << "    intrinsics_std: " << FormatNumbers(rc.intrinsics_std->data(), 4) << "\n";
-    if (rc.distortion_std) out << "    distortion_std: " << FormatNumbers(rc.distortion_std->data(), c.num_distortion()) << "\n";
+    if (rc.distortion_std)
+      out << "    distortion_std: " << FormatNumbers(rc.distortion_std->data(), c.num_distortion()) << "\n";
     if (rc.rms_px) out << "    rms_px: " << FormatNumber(*rc.rms_px) << "\n";
     if (i == 0) {
       if (!rig.created_by.empty()) out << "    created_by: " << util::QuoteYaml(rig.created_by) << "\n";
@@ -552,13 +575,15 @@ Rig ParseKalibrCamchain(const std::string& yaml, const std::string& source_name)
 std::string RigToOpenCv(const Rig& rig) {
   RigToYaml(rig);  // the same checks as rig.yaml
   cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-  fs.writeComment("hanimcap rig (docs/CALIBRATION.md). R and T map world into camera coordinates,\n"
-                  "x_cam = R x_world + T (solvePnP's convention), in metres; hanimcap_T_world_cam is the\n"
-                  "exact inverse, camera -> world, which hanimcap reads back.");
+  fs.writeComment(
+      "hanimcap rig (docs/CALIBRATION.md). R and T map world into camera coordinates,\n"
+      "x_cam = R x_world + T (solvePnP's convention), in metres; hanimcap_T_world_cam is the\n"
+      "exact inverse, camera -> world, which hanimcap reads back.");
   if (!rig.created_by.empty()) fs << "created_by" << rig.created_by;
   if (!rig.description.empty()) fs << "description" << rig.description;
   if (rig.rms_px) fs << "rms_px" << *rig.rms_px;
-  fs << "cameras" << "[";
+  fs << "cameras"
+     << "[";
   for (const RigCamera& rc : rig.cameras) {
     const Camera& c = rc.camera;
     fs << "{";
@@ -567,7 +592,8 @@ std::string RigToOpenCv(const Rig& rig) {
     Eigen::Matrix3d K;
     K << c.fx(), 0, c.cx(), 0, c.fy(), c.cy(), 0, 0, 1;
     fs << "camera_matrix" << ToMat(K);
-    fs << "distortion_coefficients" << ToMat(Eigen::Map<const Eigen::RowVectorXd>(c.distortion.data(), c.num_distortion()));
+    fs << "distortion_coefficients"
+       << ToMat(Eigen::Map<const Eigen::RowVectorXd>(c.distortion.data(), c.num_distortion()));
     const Eigen::Isometry3d T_cam_world = rc.T_world_cam.inverse();
     fs << "R" << ToMat(T_cam_world.linear()) << "T" << ToMat(T_cam_world.translation());
     fs << "hanimcap_T_world_cam" << ToMat(rc.T_world_cam.matrix());
@@ -618,7 +644,9 @@ Rig ParseRigText(const std::string& text, const std::string& source_name, RigFor
   return ParseOpenCvRig(text, source_name);
 }
 
-Rig ImportRig(const std::string& path, RigFormat* format) { return ParseRigText(util::ReadTextFile(path), path, format); }
+Rig ImportRig(const std::string& path, RigFormat* format) {
+  return ParseRigText(util::ReadTextFile(path), path, format);
+}
 
 std::string ExportRig(const Rig& rig, RigFormat format) {
   switch (format) {

@@ -12,8 +12,10 @@ void ClockAlignment::Add(int camera, const Frame& frame) {
   if (frame.host_t_ns == 0) return;
   RunningMedian& m = medians_[camera];
   const int64_t v = frame.host_t_ns - frame.t_ns;
-  if (!m.upper.empty() && v < m.upper.top()) m.lower.push(v);
-  else m.upper.push(v);
+  if (!m.upper.empty() && v < m.upper.top())
+    m.lower.push(v);
+  else
+    m.upper.push(v);
   // Rebalance to |lower| = floor(n / 2): upper.top() is then element n / 2 of the sorted values.
   if (m.lower.size() > m.upper.size()) {
     m.upper.push(m.lower.top());

@@ -14,7 +14,7 @@ namespace {
 using Vec2 = Eigen::Vector2d;
 using Mat2 = Eigen::Matrix2d;
 
-constexpr double kProfileStep = 0.5;  // px between the coarse profile's samples
+constexpr double kProfileStep = 0.5;        // px between the coarse profile's samples
 constexpr double kMinCrossingSigma = 0.01;  // px, see FitEdge
 
 // Bilinear interpolation; the caller keeps (x, y) within [0, cols - 1) x [0, rows - 1).
@@ -167,7 +167,8 @@ bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double en
   }
 
   // The polarity most crossings agree on; crossings of the other sign are some other edge.
-  const int lighter_outside = static_cast<int>(std::count_if(steps.begin(), steps.end(), [](double s) { return s > 0; }));
+  const int lighter_outside =
+      static_cast<int>(std::count_if(steps.begin(), steps.end(), [](double s) { return s > 0; }));
   const bool light_outside = 2 * lighter_outside >= static_cast<int>(steps.size());
 
   // Total least squares, twice: the second time without crossings further than 3 sigma (at least
@@ -346,7 +347,8 @@ std::array<Side, 4> MakeSides(const std::array<Vec2, 4>& corners) {
 CornerRefinement RefineTagCorners(const cv::Mat& gray, const std::array<Eigen::Vector2d, 4>& corners,
                                   const CornerRefineOptions& options) {
   if (options.cells_across < 1 || !(options.search_px >= 0) || !(options.end_margin >= 0 && options.end_margin < 0.5)) {
-    throw std::invalid_argument("RefineTagCorners: options need cells_across >= 1, search_px >= 0 and end_margin in [0, 0.5)");
+    throw std::invalid_argument(
+        "RefineTagCorners: options need cells_across >= 1, search_px >= 0 and end_margin in [0, 0.5)");
   }
   CornerRefinement result;
   result.corners = corners;

@@ -64,8 +64,8 @@ struct CornerRefinement {
   bool ok = false;
   std::array<Eigen::Vector2d, 4> corners;     // same order as the input
   std::array<Eigen::Matrix2d, 4> corner_cov;  // px^2, from the line fits' residuals
-  double contrast = 0;  // mean white minus black level across the edges, DN
-  double edge_rms = 0;  // RMS distance of the edge crossings from their fitted lines, px
+  double contrast = 0;                        // mean white minus black level across the edges, DN
+  double edge_rms = 0;                        // RMS distance of the edge crossings from their fitted lines, px
 };
 
 // Refines the corners of one tag's black square in `gray` (CV_8UC1). `corners` are in OpenCV's

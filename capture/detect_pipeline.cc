@@ -11,7 +11,6 @@
 #include <thread>
 #include <utility>
 
-
 namespace hanimcap::capture {
 namespace {
 
@@ -135,9 +134,8 @@ void DetectFrames(int camera, const CameraInfo& info, const DetectPipelineOption
 
 FrameDetections DetectFrame(const CameraInfo& camera, GrayDecoder& decoder, TagTracker& tracker, Frame* frame) {
   std::string error;
-  if (frame->gray.empty() &&
-      !decoder.Decode(frame->data.data(), frame->data.size(), camera.format, camera.width, camera.height, &frame->gray,
-                      &error)) {
+  if (frame->gray.empty() && !decoder.Decode(frame->data.data(), frame->data.size(), camera.format, camera.width,
+                                             camera.height, &frame->gray, &error)) {
     frame->flags |= kFlagDecodeError;
     FrameDetections d;
     d.camera = frame->camera;

@@ -84,7 +84,7 @@ struct FakeFaults {
   // Another program streams from it: S_FMT, S_PARM and REQBUFS fail EBUSY, and so do the ioctls
   // that need the stream (QUERYBUF, QBUF, DQBUF, STREAMON, STREAMOFF).
   bool busy = false;
-  bool no_bandwidth = false;    // STREAMON fails with ENOSPC (too many cameras on one USB controller)
+  bool no_bandwidth = false;  // STREAMON fails with ENOSPC (too many cameras on one USB controller)
   // The consumer is this slow: every DQBUF costs this much time on the clock (simulated clocks:
   // it advances; real clocks: the call sleeps). With all buffers in the consumer's hands the driver
   // drops the frames that arrive (counted in FakeUvcStats::dropped_no_buffer).

@@ -6,8 +6,10 @@ FrameSource::~FrameSource() = default;
 
 const char* PixelFormatName(PixelFormat format) {
   switch (format) {
-    case PixelFormat::kMjpeg: return "MJPG";
-    case PixelFormat::kGray8: return "GREY";
+    case PixelFormat::kMjpeg:
+      return "MJPG";
+    case PixelFormat::kGray8:
+      return "GREY";
   }
   return "?";
 }

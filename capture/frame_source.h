@@ -21,12 +21,12 @@ const char* PixelFormatName(PixelFormat format);
 std::optional<PixelFormat> ParsePixelFormat(const std::string& name);
 
 struct CameraInfo {
-  std::string name;        // unique within a source, e.g. "cam0"
-  int width = 0;           // pixels
+  std::string name;  // unique within a source, e.g. "cam0"
+  int width = 0;     // pixels
   int height = 0;
-  double fps = 0;          // nominal frame rate the camera was set to
+  double fps = 0;  // nominal frame rate the camera was set to
   PixelFormat format = PixelFormat::kMjpeg;
-  std::string device;      // e.g. "/dev/video0", a file path, or "synthetic"; may be empty
+  std::string device;  // e.g. "/dev/video0", a file path, or "synthetic"; may be empty
 };
 
 class FrameSource {

@@ -13,14 +13,14 @@ void GrayDecoder::Reset() {
   handle_ = nullptr;
 }
 
-bool GrayDecoder::Decode(const uint8_t* data, size_t size, PixelFormat format, int width, int height,
-                         cv::Mat* gray, std::string* error) {
+bool GrayDecoder::Decode(const uint8_t* data, size_t size, PixelFormat format, int width, int height, cv::Mat* gray,
+                         std::string* error) {
   *gray = cv::Mat();
   if (format == PixelFormat::kGray8) {
     const size_t expected = size_t(width) * size_t(height);
     if (size != expected) {
-      *error = "raw gray frame has " + std::to_string(size) + " bytes, expected " + std::to_string(expected) +
-               " for " + std::to_string(width) + "x" + std::to_string(height);
+      *error = "raw gray frame has " + std::to_string(size) + " bytes, expected " + std::to_string(expected) + " for " +
+               std::to_string(width) + "x" + std::to_string(height);
       return false;
     }
     gray->create(height, width, CV_8UC1);
@@ -53,8 +53,8 @@ bool GrayDecoder::Decode(const uint8_t* data, size_t size, PixelFormat format, i
   }
   cv::Mat out(h, w, CV_8UC1);
   // LIMITSCANS: a corrupt progressive JPEG could otherwise take minutes (libjpeg-turbo's guard).
-  if (tjDecompress2(tj, buf, static_cast<unsigned long>(size), out.data, w, static_cast<int>(out.step), h,
-                    TJPF_GRAY, TJFLAG_LIMITSCANS) != 0) {
+  if (tjDecompress2(tj, buf, static_cast<unsigned long>(size), out.data, w, static_cast<int>(out.step), h, TJPF_GRAY,
+                    TJFLAG_LIMITSCANS) != 0) {
     const bool warning = tjGetErrorCode(tj) == TJERR_WARNING;
     *error = std::string("JPEG data") + (warning ? " (warning)" : "") + ": " + tjGetErrorStr2(tj);
     Reset();

@@ -112,8 +112,8 @@ SessionManifest ParseManifest(const std::string& text, const std::string& source
   if (!version.is_number_integer()) Fail(source, "version", "expected an integer, got " + version.dump());
   m.version = version.get<int>();
   if (m.version < 1 || m.version > kSessionVersion)
-    Fail(source, "version", "unsupported version " + version.dump() + " (this build reads 1 to " +
-                                std::to_string(kSessionVersion) + ")");
+    Fail(source, "version",
+         "unsupported version " + version.dump() + " (this build reads 1 to " + std::to_string(kSessionVersion) + ")");
   m.created_by = String(j, "created_by", "", source, false);
   m.created = String(j, "created", "", source, false);
   m.rig = String(j, "rig", "", source, false);
@@ -131,7 +131,8 @@ SessionManifest ParseManifest(const std::string& text, const std::string& source
     cam.info.name = String(c, "name", path, source, true);
     if (cam.info.name.empty()) Fail(source, path + "name", "empty");
     for (const SessionCamera& other : m.cameras)
-      if (other.info.name == cam.info.name) Fail(source, path + "name", "duplicate camera name \"" + cam.info.name + "\"");
+      if (other.info.name == cam.info.name)
+        Fail(source, path + "name", "duplicate camera name \"" + cam.info.name + "\"");
     cam.file = String(c, "file", path, source, true);
     if (!IsPlainFileName(cam.file))
       Fail(source, path + "file", "\"" + cam.file + "\" is not a plain file name inside the session folder");
@@ -173,8 +174,7 @@ std::vector<uint8_t> EncodeFileHeader(const FrameFileHeader& h) {
   return out;
 }
 
-bool DecodeFileHeader(const uint8_t* data, size_t size, FrameFileHeader* h, size_t* header_size,
-                      std::string* error) {
+bool DecodeFileHeader(const uint8_t* data, size_t size, FrameFileHeader* h, size_t* header_size, std::string* error) {
   if (size < kFileHeaderFixedSize + 4) {
     *error = "file header incomplete (" + std::to_string(size) + " bytes)";
     return false;
@@ -222,11 +222,16 @@ bool DecodeFileHeader(const uint8_t* data, size_t size, FrameFileHeader* h, size
 
 const char* RecordHeaderStatusText(RecordHeaderStatus status) {
   switch (status) {
-    case RecordHeaderStatus::kOk: return "ok";
-    case RecordHeaderStatus::kBadMagic: return "no record magic";
-    case RecordHeaderStatus::kBadSize: return "unsupported record header size";
-    case RecordHeaderStatus::kBadChecksum: return "record header checksum mismatch";
-    case RecordHeaderStatus::kPayloadTooLarge: return "implausible payload size";
+    case RecordHeaderStatus::kOk:
+      return "ok";
+    case RecordHeaderStatus::kBadMagic:
+      return "no record magic";
+    case RecordHeaderStatus::kBadSize:
+      return "unsupported record header size";
+    case RecordHeaderStatus::kBadChecksum:
+      return "record header checksum mismatch";
+    case RecordHeaderStatus::kPayloadTooLarge:
+      return "implausible payload size";
   }
   return "?";
 }

@@ -32,12 +32,12 @@ struct SessionCamera {
 
 struct SessionManifest {
   int version = kSessionVersion;
-  std::string created_by;   // what produced it, e.g. "hanimcap 0.1.0 render"
-  std::string created;      // UTC, ISO 8601 ("2024-12-14T21:20:00Z")
+  std::string created_by;  // what produced it, e.g. "hanimcap 0.1.0 render"
+  std::string created;     // UTC, ISO 8601 ("2024-12-14T21:20:00Z")
   std::vector<SessionCamera> cameras;
-  std::string rig;          // optional, relative paths; empty when absent
+  std::string rig;  // optional, relative paths; empty when absent
   std::string markers;
-  std::string truth;        // synthetic sessions: the ground-truth folder, e.g. "truth/"
+  std::string truth;  // synthetic sessions: the ground-truth folder, e.g. "truth/"
 };
 
 std::string ManifestToJson(const SessionManifest& manifest);
@@ -56,7 +56,7 @@ bool IsPlainFileName(const std::string& name);
 
 inline constexpr char kFrameFileMagic[8] = {'H', 'C', 'F', 'R', 'A', 'M', 'E', 'S'};
 inline constexpr uint32_t kFrameFileVersion = 1;
-inline constexpr size_t kFileHeaderFixedSize = 32;   // the fields before the name
+inline constexpr size_t kFileHeaderFixedSize = 32;  // the fields before the name
 inline constexpr size_t kMaxCameraNameSize = 1024;
 
 struct FrameFileHeader {

@@ -90,7 +90,7 @@ SessionReader::SessionReader(const std::string& folder, SessionReaderOptions opt
         throw SessionError("frame file " + path + " of camera \"" + cameras_[c].name +
                            "\": " + (err == ENOENT ? std::string("missing") : std::strerror(err)));
       }
-      struct stat st{};
+      struct stat st {};
       if (::fstat(s.fd, &st) != 0) throw SessionError("cannot stat " + path + ": " + std::strerror(errno));
       s.size = uint64_t(st.st_size);
       Scan(int(c));
@@ -107,9 +107,7 @@ SessionReader::~SessionReader() {
     if (s.fd >= 0) ::close(s.fd);
 }
 
-std::string SessionReader::file_path(int camera) const {
-  return folder_ + "/" + manifest_.cameras.at(camera).file;
-}
+std::string SessionReader::file_path(int camera) const { return folder_ + "/" + manifest_.cameras.at(camera).file; }
 
 int SessionReader::FindCamera(const std::string& name) const {
   for (size_t c = 0; c < cameras_.size(); ++c)
@@ -184,8 +182,9 @@ void SessionReader::Scan(int camera) {
         continue;
       }
       AddDamage(camera, pos,
-                std::string("corrupt data (") + RecordHeaderStatusText(status) + ") from here to the end of the file (" +
-                    std::to_string(left) + " bytes); no valid record after it");
+                std::string("corrupt data (") + RecordHeaderStatusText(status) +
+                    ") from here to the end of the file (" + std::to_string(left) +
+                    " bytes); no valid record after it");
       break;
     }
     const uint64_t end = pos + kRecordHeaderSize + h.payload_size;
@@ -200,8 +199,7 @@ void SessionReader::Scan(int camera) {
       payload.resize(h.payload_size);
       ReadAt(s.fd, payload.data(), payload.size(), pos + kRecordHeaderSize, path);
       if (Crc32c(payload.data(), payload.size()) != h.payload_crc) {
-        AddDamage(camera, pos,
-                  "record seq " + std::to_string(h.seq) + ": payload checksum mismatch; frame skipped");
+        AddDamage(camera, pos, "record seq " + std::to_string(h.seq) + ": payload checksum mismatch; frame skipped");
         pos = end;
         continue;
       }
@@ -221,10 +219,8 @@ Frame SessionReader::ReadFrame(int camera, size_t index, bool decode) {
                             std::to_string(streams_.size()) + ")");
   Stream& s = streams_[camera];
   if (index >= s.records.size())
-    throw std::out_of_range("camera " + cameras_[camera].name + " has " + std::to_string(s.records.size()) +
-                            " frames" +
-                            (s.records.empty() ? std::string()
-                                               : " (0-" + std::to_string(s.records.size() - 1) + ")") +
+    throw std::out_of_range("camera " + cameras_[camera].name + " has " + std::to_string(s.records.size()) + " frames" +
+                            (s.records.empty() ? std::string() : " (0-" + std::to_string(s.records.size() - 1) + ")") +
                             "; there is no frame " + std::to_string(index));
   const RecordInfo& r = s.records[index];
   Frame f;
@@ -243,7 +239,8 @@ Frame SessionReader::ReadFrame(int camera, size_t index, bool decode) {
       f.flags |= kFlagCrcError;
       if (first_report) {
         failed_frames_.insert({camera, index});
-        AddDamage(camera, r.offset, "record seq " + std::to_string(r.seq) + ": payload checksum mismatch; frame skipped");
+        AddDamage(camera, r.offset,
+                  "record seq " + std::to_string(r.seq) + ": payload checksum mismatch; frame skipped");
       }
       return f;
     }

@@ -196,8 +196,8 @@ bool SessionWriter::Append(int camera, const Frame& frame) {
     throw std::invalid_argument("SessionWriter::Append: no camera " + std::to_string(camera));
   const CameraInfo& info = manifest_.cameras[camera].info;
   if (info.format == PixelFormat::kGray8 && frame.data.size() != size_t(info.width) * size_t(info.height))
-    throw std::invalid_argument("SessionWriter::Append: " + info.name + " is GREY " + std::to_string(info.width) +
-                                "x" + std::to_string(info.height) + " but the frame has " +
+    throw std::invalid_argument("SessionWriter::Append: " + info.name + " is GREY " + std::to_string(info.width) + "x" +
+                                std::to_string(info.height) + " but the frame has " +
                                 std::to_string(frame.data.size()) + " bytes");
   if (frame.data.size() > kMaxPayloadSize)
     throw std::invalid_argument("SessionWriter::Append: frame of " + std::to_string(frame.data.size()) +
@@ -221,9 +221,10 @@ bool SessionWriter::Append(int camera, const Frame& frame) {
   if (const int err = WriteAll(s.fd, iov, frame.data.empty() ? 1 : 2); err != 0) {
     // Cut off whatever part of this record got in; if that fails too, readers report it as a
     // torn last record, and the records before it are still fine.
-    if (::ftruncate(s.fd, off_t(s.size)) != 0) { /* nothing more to do */ }
-    Stop("cannot write " + s.path + ": " + SystemError(err) + "; recording stopped after " +
-         std::to_string(s.frames) + " frame(s) of " + info.name + ", everything before is kept");
+    if (::ftruncate(s.fd, off_t(s.size)) != 0) { /* nothing more to do */
+    }
+    Stop("cannot write " + s.path + ": " + SystemError(err) + "; recording stopped after " + std::to_string(s.frames) +
+         " frame(s) of " + info.name + ", everything before is kept");
     return false;
   }
   s.size += kRecordHeaderSize + frame.data.size();

@@ -55,7 +55,7 @@ class SessionWriter {
     std::mutex mutex;
     int fd = -1;
     std::string path;
-    uint64_t size = 0;        // bytes in the file, to cut off a partly written record
+    uint64_t size = 0;  // bytes in the file, to cut off a partly written record
     uint64_t frames = 0;
     int64_t last_sync_ns = 0;
   };

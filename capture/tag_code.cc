@@ -5,8 +5,8 @@
 #include <cstdint>
 #include <map>
 #include <mutex>
-#include <string>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <Eigen/Cholesky>

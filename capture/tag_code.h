@@ -18,7 +18,7 @@ struct CodeCheck {
 // Samples the data bits of the tag with corners `corners` (OpenCV convention, apriltag order) in
 // `gray` and compares them with the code of `id` in `family`, in the orientation that order
 // implies.
-CodeCheck CheckTagCode(const cv::Mat& gray, const std::array<Eigen::Vector2d, 4>& corners,
-                       const std::string& family, int id);
+CodeCheck CheckTagCode(const cv::Mat& gray, const std::array<Eigen::Vector2d, 4>& corners, const std::string& family,
+                       int id);
 
 }  // namespace hanimcap::capture

@@ -27,12 +27,15 @@ struct TagDetector::Apriltag {
   }
 };
 
-TagDetector::TagDetector(const TagDetectorOptions& options) : options_(options), apriltag_(std::make_unique<Apriltag>()) {
+TagDetector::TagDetector(const TagDetectorOptions& options)
+    : options_(options), apriltag_(std::make_unique<Apriltag>()) {
   if (!IsDetectableFamily(options.family))
-    throw std::invalid_argument("unknown tag family \"" + options.family + "\": hanimcap detects " + DetectableFamilyNames());
+    throw std::invalid_argument("unknown tag family \"" + options.family + "\": hanimcap detects " +
+                                DetectableFamilyNames());
   if (options.max_hamming < 0 || options.max_hamming > 2)
-    throw std::invalid_argument("tag detector: max_hamming must be 0, 1 or 2 (apriltag 3.3 corrects at most 2 bits), not " +
-                                std::to_string(options.max_hamming));
+    throw std::invalid_argument(
+        "tag detector: max_hamming must be 0, 1 or 2 (apriltag 3.3 corrects at most 2 bits), not " +
+        std::to_string(options.max_hamming));
   apriltag_->family = CreateApriltagFamily(options.family);
   // The refinement's band must stay within the family's border cell.
   options_.refine.cells_across = apriltag_->family->width_at_border;
@@ -70,7 +73,8 @@ void TagDetector::DetectInRegion(const cv::Mat& gray, const cv::Rect& roi, doubl
   const cv::Rect r = roi & cv::Rect(0, 0, gray.cols, gray.rows);
   if (r.empty()) return;
   // A view of the region, no copy: apriltag walks rows by stride.
-  image_u8_t view{r.width, r.height, static_cast<int32_t>(gray.step[0]), const_cast<uint8_t*>(gray.ptr<uint8_t>(r.y) + r.x)};
+  image_u8_t view{r.width, r.height, static_cast<int32_t>(gray.step[0]),
+                  const_cast<uint8_t*>(gray.ptr<uint8_t>(r.y) + r.x)};
   apriltag_detector_t* td = apriltag_->detector;
   td->quad_decimate = static_cast<float>(quad_decimate);
   zarray_t* detections = apriltag_detector_detect(td, &view);
@@ -118,7 +122,8 @@ void TagDetector::DetectInRegion(const cv::Mat& gray, const cv::Rect& roi, doubl
 }
 
 int RemoveDuplicateIds(std::vector<TagObservation>* tags, std::vector<int>* duplicate_ids) {
-  std::stable_sort(tags->begin(), tags->end(), [](const TagObservation& a, const TagObservation& b) { return a.id < b.id; });
+  std::stable_sort(tags->begin(), tags->end(),
+                   [](const TagObservation& a, const TagObservation& b) { return a.id < b.id; });
   std::vector<TagObservation> unique;
   unique.reserve(tags->size());
   int removed = 0;
@@ -139,8 +144,8 @@ int RemoveDuplicateIds(std::vector<TagObservation>* tags, std::vector<int>* dupl
   return removed;
 }
 
-bool CheckQuadShape(const std::array<Eigen::Vector2d, 4>& corners, int width, int height, const TagDetectorOptions& options,
-                    Rejection* why) {
+bool CheckQuadShape(const std::array<Eigen::Vector2d, 4>& corners, int width, int height,
+                    const TagDetectorOptions& options, Rejection* why) {
   for (const Eigen::Vector2d& c : corners) {
     if (!(c.x() >= options.border_px && c.y() >= options.border_px && c.x() <= width - 1 - options.border_px &&
           c.y() <= height - 1 - options.border_px)) {

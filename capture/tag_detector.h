@@ -26,7 +26,7 @@ struct TagDetectorOptions {
   // 25.9 to 6.5 ms without losing a tag. A tag whose black and white differ by less than 20 DN
   // would be refused by the corner refinement anyway (CornerRefineOptions::min_contrast).
   int min_white_black_diff = 20;
-  double quad_sigma = 0;           // Gaussian blur before the quad search, px (0: none)
+  double quad_sigma = 0;            // Gaussian blur before the quad search, px (0: none)
   double decode_sharpening = 0.25;  // apriltag's default
   // Weak decodes are refused: apriltag's decision_margin below this, or more bits corrected.
   // Measured on renders (walk, rom, wave; read noise 2-8 DN, JPEG q75-90, blur, 10-40 px tags):
@@ -70,8 +70,8 @@ class TagDetector {
 
   // Like Detect for one region, appending accepted candidates to *found without the duplicate
   // check (the tracker merges regions first). Rejections are added to *rejected.
-  void DetectInRegion(const cv::Mat& gray, const cv::Rect& roi, double quad_decimate, std::vector<TagObservation>* found,
-                      std::array<int, kNumRejections>* rejected);
+  void DetectInRegion(const cv::Mat& gray, const cv::Rect& roi, double quad_decimate,
+                      std::vector<TagObservation>* found, std::array<int, kNumRejections>* rejected);
 
  private:
   struct Apriltag;  // the apriltag 3.3 detector and family

@@ -21,8 +21,8 @@ constexpr Rejection kAllRejections[kNumRejections] = {Rejection::kBorder, Reject
 // cause: refuse it where it is made.
 double Finite(double v, const FrameDetections& frame, const char* what) {
   if (!std::isfinite(v))
-    throw std::invalid_argument("tags.jsonl: camera " + std::to_string(frame.camera) + " seq " + std::to_string(frame.seq) +
-                                ": " + what + " is not finite");
+    throw std::invalid_argument("tags.jsonl: camera " + std::to_string(frame.camera) + " seq " +
+                                std::to_string(frame.seq) + ": " + what + " is not finite");
   return v;
 }
 
@@ -115,11 +115,16 @@ TagObservation ParseTag(const LineReader& r, const Json& j, const std::string& f
 
 const char* RejectionName(Rejection rejection) {
   switch (rejection) {
-    case Rejection::kBorder: return "border";
-    case Rejection::kWeakDecode: return "weak-decode";
-    case Rejection::kShape: return "shape";
-    case Rejection::kRefineFailed: return "refine-failed";
-    case Rejection::kDuplicate: return "duplicate";
+    case Rejection::kBorder:
+      return "border";
+    case Rejection::kWeakDecode:
+      return "weak-decode";
+    case Rejection::kShape:
+      return "shape";
+    case Rejection::kRefineFailed:
+      return "refine-failed";
+    case Rejection::kDuplicate:
+      return "duplicate";
   }
   return "unknown";
 }
@@ -195,7 +200,8 @@ std::vector<FrameDetections> ReadDetections(const std::string& path, const std::
     if (!f.decoded) f.error = r.String(r.Get(j, "error", "error"), "error");
     f.full_search = r.Bool(r.Get(j, "full_search", "full_search"), "full_search");
     const Json& tags = r.Array(r.Get(j, "tags", "tags"), "tags");
-    for (size_t i = 0; i < tags.size(); ++i) f.tags.push_back(ParseTag(r, tags[i], "tags[" + std::to_string(i) + "]", f));
+    for (size_t i = 0; i < tags.size(); ++i)
+      f.tags.push_back(ParseTag(r, tags[i], "tags[" + std::to_string(i) + "]", f));
     const Json& dups = r.Array(r.Get(j, "duplicate_ids", "duplicate_ids"), "duplicate_ids");
     for (size_t i = 0; i < dups.size(); ++i)
       f.duplicate_ids.push_back(

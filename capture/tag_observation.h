@@ -26,18 +26,18 @@ struct TagObservation {
   // Covariance of each corner in px^2, from the edge fits that made it. A solver weights the corner
   // by its inverse; a corner that was not refined gets a large isotropic covariance.
   std::array<Eigen::Matrix2d, 4> corner_cov;
-  double margin = 0;  // apriltag's decision_margin (for tracked tags: the margin of our code check)
-  int hamming = 0;    // bits corrected in the decode
+  double margin = 0;     // apriltag's decision_margin (for tracked tags: the margin of our code check)
+  int hamming = 0;       // bits corrected in the decode
   bool tracked = false;  // found by following the tag from the last frame, not by a full search
 };
 
 // Why a candidate was not reported as a TagObservation.
 enum class Rejection {
-  kBorder,      // the quad touches or leaves the image border
-  kWeakDecode,  // decision margin too low or too many bits corrected
-  kShape,       // not a plausible projection of a square: too small, not convex, too skewed
+  kBorder,        // the quad touches or leaves the image border
+  kWeakDecode,    // decision margin too low or too many bits corrected
+  kShape,         // not a plausible projection of a square: too small, not convex, too skewed
   kRefineFailed,  // the edges could not be fitted (blur, occlusion of an edge)
-  kDuplicate,   // the same id twice in one frame: both are reported in `duplicate_ids`, neither kept
+  kDuplicate,     // the same id twice in one frame: both are reported in `duplicate_ids`, neither kept
 };
 const char* RejectionName(Rejection rejection);  // "border", "weak-decode", "shape", "refine-failed", "duplicate"
 constexpr int kNumRejections = 5;
@@ -50,9 +50,9 @@ struct FrameDetections {
   // says what was wrong.
   bool decoded = true;
   std::string error;
-  bool full_search = true;  // the whole image was searched (not only around tracked tags)
-  std::vector<TagObservation> tags;  // sorted by id
-  std::vector<int> duplicate_ids;    // ids seen more than once (not in `tags`)
+  bool full_search = true;                     // the whole image was searched (not only around tracked tags)
+  std::vector<TagObservation> tags;            // sorted by id
+  std::vector<int> duplicate_ids;              // ids seen more than once (not in `tags`)
   std::array<int, kNumRejections> rejected{};  // candidates refused, by Rejection
 };
 

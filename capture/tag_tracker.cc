@@ -23,14 +23,15 @@ bool SamePlace(const TagObservation& a, const TagObservation& b) {
 }  // namespace
 
 TagTracker::TagTracker(const TagTrackerOptions& options) : options_(options), detector_(options.detector) {
-  if (options.full_search_every < 1 || options.lost_after < 1 || options.track_search_px <= 0 || options.region_growth < 0)
+  if (options.full_search_every < 1 || options.lost_after < 1 || options.track_search_px <= 0 ||
+      options.region_growth < 0)
     throw std::invalid_argument(
         "tag tracker: full_search_every and lost_after must be at least 1, track_search_px positive and region_growth "
         "not negative");
 }
 
-bool TagTracker::Follow(const cv::Mat& gray, int id, const Track& track, uint64_t seq, std::vector<TagObservation>* found,
-                        std::array<int, kNumRejections>* rejected) {
+bool TagTracker::Follow(const cv::Mat& gray, int id, const Track& track, uint64_t seq,
+                        std::vector<TagObservation>* found, std::array<int, kNumRejections>* rejected) {
   const TagDetectorOptions& det = detector_.options();
   const double frames = static_cast<double>(seq - track.last_seq);
   std::array<Eigen::Vector2d, 4> predicted;
@@ -72,8 +73,9 @@ bool TagTracker::Follow(const cv::Mat& gray, int id, const Track& track, uint64_
     hi = hi.cwiseMax(c);
   }
   const double grow = options_.region_growth * (hi - lo).maxCoeff() + options_.track_search_px;
-  const cv::Rect box(cv::Point(static_cast<int>(std::floor(lo.x() - grow)), static_cast<int>(std::floor(lo.y() - grow))),
-                     cv::Point(static_cast<int>(std::ceil(hi.x() + grow)) + 1, static_cast<int>(std::ceil(hi.y() + grow)) + 1));
+  const cv::Rect box(
+      cv::Point(static_cast<int>(std::floor(lo.x() - grow)), static_cast<int>(std::floor(lo.y() - grow))),
+      cv::Point(static_cast<int>(std::ceil(hi.x() + grow)) + 1, static_cast<int>(std::ceil(hi.y() + grow)) + 1));
   ++stats_.region_searches;
   std::vector<TagObservation> candidates;
   detector_.DetectInRegion(gray, box, det.quad_decimate, &candidates, rejected);
@@ -102,8 +104,8 @@ FrameDetections TagTracker::Process(const Frame& frame) {
     out.decoded = false;
     out.full_search = false;
     out.error = (frame.flags & kFlagTruncatedJpeg) ? "truncated JPEG (no SOI or EOI marker)"
-                : (frame.flags & kFlagCrcError)   ? "payload does not match its checksum"
-                                                  : "the frame did not decode to a gray image";
+                : (frame.flags & kFlagCrcError)    ? "payload does not match its checksum"
+                                                   : "the frame did not decode to a gray image";
     return out;
   }
   // The schedule and the tracks' ages count the camera's frames, dropped ones too (a gap in seq):
@@ -125,12 +127,13 @@ FrameDetections TagTracker::Process(const Frame& frame) {
   const auto follow_all = [&](const std::vector<TagObservation>& already) {
     tried = true;
     for (const auto& [id, track] : tracks_) {
-      const bool known = std::any_of(already.begin(), already.end(), [&](const TagObservation& o) { return o.id == id; });
+      const bool known =
+          std::any_of(already.begin(), already.end(), [&](const TagObservation& o) { return o.id == id; });
       if (!known) followed += Follow(gray, id, track, frame.seq, &found, &out.rejected);
     }
   };
-  const bool global =
-      !options_.tracking || tracks_.empty() || frames_since_global_ + gap >= static_cast<uint64_t>(options_.global_search_every);
+  const bool global = !options_.tracking || tracks_.empty() ||
+                      frames_since_global_ + gap >= static_cast<uint64_t>(options_.global_search_every);
   bool full = global || frames_since_full_ + gap >= static_cast<uint64_t>(options_.full_search_every);
   // The subject's box before following moves the tracks: where this frame's tags can be.
   const cv::Rect search = global ? cv::Rect(0, 0, gray.cols, gray.rows) : SubjectBox(gray.size());
@@ -146,7 +149,8 @@ FrameDetections TagTracker::Process(const Frame& frame) {
     if (options_.tracking && !tried) follow_all(all);  // keep what the full pass misses (small tags)
     // Where the full pass and a track found one tag, the detection's observation is kept.
     std::erase_if(found, [&](const TagObservation& t) {
-      return std::any_of(all.begin(), all.end(), [&](const TagObservation& a) { return a.id == t.id && SamePlace(a, t); });
+      return std::any_of(all.begin(), all.end(),
+                         [&](const TagObservation& a) { return a.id == t.id && SamePlace(a, t); });
     });
     found.insert(found.end(), std::make_move_iterator(all.begin()), std::make_move_iterator(all.end()));
   }
@@ -165,7 +169,8 @@ FrameDetections TagTracker::Process(const Frame& frame) {
     Track& track = it->second;
     const double frames = static_cast<double>(frame.seq - track.last_seq);
     for (int k = 0; k < 4; ++k) {
-      track.velocity[k] = is_new ? Eigen::Vector2d::Zero() : Eigen::Vector2d((t.corners[k] - track.corners[k]) / frames);
+      track.velocity[k] =
+          is_new ? Eigen::Vector2d::Zero() : Eigen::Vector2d((t.corners[k] - track.corners[k]) / frames);
       track.corners[k] = t.corners[k];
     }
     track.last_seq = frame.seq;

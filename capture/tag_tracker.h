@@ -43,10 +43,10 @@ struct TagTrackerStats {
   int frames = 0;
   int full_searches = 0;    // searches of the subject or the whole image
   int global_searches = 0;  // of those, of the whole image
-  int tracked = 0;         // observations found by prediction and code check
+  int tracked = 0;          // observations found by prediction and code check
   int region_searches = 0;  // regions detected in after a failed prediction
   int region_found = 0;
-  int lost = 0;            // tracks given up
+  int lost = 0;  // tracks given up
 };
 
 // One camera's tags over time. Not thread-safe: one tracker (and its detector) per camera thread.

@@ -64,8 +64,8 @@ bool CompleteJpeg(const uint8_t* p, size_t n) {
 }
 
 // VIDIOC_QUERYCAP: the node's capabilities (the device node's own where the driver says them).
-uint32_t QueryCapabilities(V4L2Syscalls& sys, int fd, const std::string& device, std::string* card,
-                           std::string* driver, std::string* bus_info) {
+uint32_t QueryCapabilities(V4L2Syscalls& sys, int fd, const std::string& device, std::string* card, std::string* driver,
+                           std::string* bus_info) {
   v4l2_capability cap{};
   if (sys.Ioctl(fd, VIDIOC_QUERYCAP, &cap) < 0)
     throw V4L2Error(device + ": not a V4L2 device (VIDIOC_QUERYCAP: " + Advice(errno) + ")");

@@ -56,7 +56,7 @@ struct ControlSetting {
 // What the driver granted, which may differ from what was asked.
 struct V4L2Granted {
   std::string device;
-  std::string card;      // VIDIOC_QUERYCAP
+  std::string card;  // VIDIOC_QUERYCAP
   std::string driver;
   std::string bus_info;
   PixelFormat format = PixelFormat::kMjpeg;  // as recorded

@@ -36,8 +36,7 @@ bool WholeJpeg(const std::vector<uint8_t>& b) {
 }
 
 std::string WhatToDo(const std::string& path) {
-  return "check that it plays (ffprobe " + path + "), or convert it: ffmpeg -i " + path +
-         " -c:v mjpeg -q:v 2 OUT.avi";
+  return "check that it plays (ffprobe " + path + "), or convert it: ffmpeg -i " + path + " -c:v mjpeg -q:v 2 OUT.avi";
 }
 
 cv::VideoCapture Open(const std::string& path, bool raw) {
@@ -77,13 +76,13 @@ struct VideoFileSource::Stream {
   // reports no timestamps (CAP_PROP_POS_MSEC stays 0; measured), so a pass-through decodes twice,
   // once here for the time only (measured under load: 4.9 ms a 640x480 frame of 30 KB).
   cv::VideoCapture decoded;
-  cv::VideoCapture raw;      // pass-through: the JPEG packets, in step with `decoded`
+  cv::VideoCapture raw;  // pass-through: the JPEG packets, in step with `decoded`
   VideoFileStats stats;
   uint64_t estimated = 0;
   int64_t offset_ns = 0;
-  int64_t frame_ns = 0;      // 1 / fps, for frames without a timestamp
-  int64_t last_t_ns = 0;     // the container's time of the frame before (offset not added)
-  std::deque<Frame> ahead;   // read, not yet handed out
+  int64_t frame_ns = 0;     // 1 / fps, for frames without a timestamp
+  int64_t last_t_ns = 0;    // the container's time of the frame before (offset not added)
+  std::deque<Frame> ahead;  // read, not yet handed out
   bool ended = false;
   GrayEncoder encoder;
   GrayDecoder decoder;
@@ -127,7 +126,8 @@ struct VideoFileSource::Stream {
     } else {
       cv::Mat image, gray;
       if (!decoded.retrieve(image) || image.empty())
-        throw std::runtime_error(path + ": frame " + std::to_string(stats.frames) + " does not decode; " + WhatToDo(path));
+        throw std::runtime_error(path + ": frame " + std::to_string(stats.frames) + " does not decode; " +
+                                 WhatToDo(path));
       if (image.channels() == 1) {
         gray = image;
       } else {
@@ -153,7 +153,8 @@ VideoFileSource::VideoFileSource(const std::vector<VideoFile>& files, VideoFileS
     : options_(options) {
   if (files.empty()) throw std::invalid_argument("VideoFileSource: no video files");
   if (options.jpeg_quality < 1 || options.jpeg_quality > 100)
-    throw std::invalid_argument("VideoFileSource: JPEG quality must be 1-100, got " + std::to_string(options.jpeg_quality));
+    throw std::invalid_argument("VideoFileSource: JPEG quality must be 1-100, got " +
+                                std::to_string(options.jpeg_quality));
   std::set<std::string> names;
   for (size_t i = 0; i < files.size(); ++i) {
     const VideoFile& file = files[i];

@@ -15,9 +15,9 @@ namespace hanimcap::capture {
 
 struct VideoFile {
   std::string path;
-  std::string name;      // the camera's name; empty: "cam<i>" for file i
-  double offset_s = 0;   // added to every timestamp of the file: where its first frame is on the
-                         // session's time axis (videos started by hand start at different times)
+  std::string name;     // the camera's name; empty: "cam<i>" for file i
+  double offset_s = 0;  // added to every timestamp of the file: where its first frame is on the
+                        // session's time axis (videos started by hand start at different times)
 };
 
 struct VideoFileSourceOptions {
@@ -32,14 +32,14 @@ struct VideoFileSourceOptions {
 
 // What became of one file.
 struct VideoFileStats {
-  std::string codec;           // the stream's fourcc as OpenCV reports it, e.g. "MJPG", "avc1"
-  bool passthrough = false;    // the file's own JPEG packets are the payloads, byte for byte
-  uint64_t frames = 0;         // read from the file so far (Next() reads ahead)
+  std::string codec;         // the stream's fourcc as OpenCV reports it, e.g. "MJPG", "avc1"
+  bool passthrough = false;  // the file's own JPEG packets are the payloads, byte for byte
+  uint64_t frames = 0;       // read from the file so far (Next() reads ahead)
   // Frames the container gave no usable timestamp (OpenCV 4.6 reports 0 ms for the frames a
   // decoder with a reordering delay, e.g. H.264 with B-frames, gives out after the last packet):
   // placed 1/fps after the frame before.
   uint64_t extrapolated = 0;
-  double fps_reported = 0;     // CAP_PROP_FPS, before the check against the timestamps
+  double fps_reported = 0;  // CAP_PROP_FPS, before the check against the timestamps
 };
 
 class VideoFileSource : public FrameSource {

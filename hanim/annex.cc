@@ -55,9 +55,12 @@ EntryKind ToKind(const std::string& s) {
 const char* TableName(Table table) { return table == Table::kAnnex ? "annex" : "corrected"; }
 
 bool ParseTable(const std::string& name, Table* table) {
-  if (name == "annex") *table = Table::kAnnex;
-  else if (name == "corrected") *table = Table::kCorrected;
-  else return false;
+  if (name == "annex")
+    *table = Table::kAnnex;
+  else if (name == "corrected")
+    *table = Table::kCorrected;
+  else
+    return false;
   return true;
 }
 

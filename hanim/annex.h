@@ -12,7 +12,7 @@ namespace hanimcap::hanim {
 // rendering and solving use the corrected variant unless told otherwise.
 enum class Table { kAnnex, kCorrected };
 
-const char* TableName(Table table);                 // "annex" | "corrected"
+const char* TableName(Table table);  // "annex" | "corrected"
 bool ParseTable(const std::string& name, Table* table);
 
 enum class EntryKind { kJoint, kSite };
@@ -45,12 +45,12 @@ const std::vector<Erratum>& Errata();
 
 // One joint of the LOA 3 tree, parents before children.
 struct JointInfo {
-  std::string name;       // H-Anim 1.1 name
-  std::string parent;     // LOA 3 parent, empty for the root
-  int first_loa = 0;      // lowest LOA whose table has this joint
-  std::string segment;    // H-Anim 1.1 name of the segment the joint moves
-  std::string name2;      // HAnim 2.0 joint name
-  std::string segment2;   // HAnim 2.0 segment name
+  std::string name;      // H-Anim 1.1 name
+  std::string parent;    // LOA 3 parent, empty for the root
+  int first_loa = 0;     // lowest LOA whose table has this joint
+  std::string segment;   // H-Anim 1.1 name of the segment the joint moves
+  std::string name2;     // HAnim 2.0 joint name
+  std::string segment2;  // HAnim 2.0 segment name
 };
 
 const std::vector<JointInfo>& JointTree();

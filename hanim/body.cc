@@ -38,13 +38,15 @@ Body::Body(Skeleton skeleton, std::vector<double> segment_scales)
   for (int j = 0; j < n; ++j) {
     const int p = joints[j].parent;
     centers_[j] = joints[j].center;
-    if (p >= 0) centers_[j] += (centers_[p] - joints[p].center) + (scales_[p] - 1) * (joints[j].center - joints[p].center);
+    if (p >= 0)
+      centers_[j] += (centers_[p] - joints[p].center) + (scales_[p] - 1) * (joints[j].center - joints[p].center);
   }
   const auto& sites = skeleton_.sites();
   sites_.resize(sites.size());
   for (size_t s = 0; s < sites.size(); ++s) {
     const int j = sites[s].joint;
-    sites_[s] = sites[s].translation + (centers_[j] - joints[j].center) + (scales_[j] - 1) * (sites[s].translation - joints[j].center);
+    sites_[s] = sites[s].translation + (centers_[j] - joints[j].center) +
+                (scales_[j] - 1) * (sites[s].translation - joints[j].center);
   }
 
   std::vector<Eigen::Vector3d> rest_centers, rest_sites;

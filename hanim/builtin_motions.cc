@@ -38,19 +38,17 @@ struct Range {
 };
 
 constexpr Range kRanges[] = {
-    {"hip", {-90, -30, -40}, {20, 30, 15}},
-    {"knee", {0, 0, 0}, {110, 0, 0}},
-    {"ankle", {-30, -15, -10}, {20, 15, 10}},
-    {"shoulder", {-120, -60, -90}, {40, 60, 20}},
-    {"elbow", {-130, -70, 0}, {0, 70, 0}},
-    {"wrist", {-60, -10, -25}, {60, 10, 25}},
+    {"hip", {-90, -30, -40}, {20, 30, 15}},       {"knee", {0, 0, 0}, {110, 0, 0}},
+    {"ankle", {-30, -15, -10}, {20, 15, 10}},     {"shoulder", {-120, -60, -90}, {40, 60, 20}},
+    {"elbow", {-130, -70, 0}, {0, 70, 0}},        {"wrist", {-60, -10, -25}, {60, 10, 25}},
     {"skullbase", {-40, -60, -30}, {30, 60, 30}},
 };
 
 const Range* RangeOf(const std::string& name) {
   for (const Range& r : kRanges) {
     const std::string suffix = r.joint_suffix;
-    if (name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) return &r;
+    if (name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
+      return &r;
   }
   return nullptr;
 }
@@ -174,7 +172,8 @@ Motion SquatMotion(const Skeleton& skeleton, double seconds, double fps) {
     Rotate(skeleton, &p, "vl5", About(0, -20 * kDeg * depth));
     Rotate(skeleton, &p, "skullbase", About(0, 10 * kDeg * depth));
     // Arms forward for balance.
-    for (const char* shoulder : {"l_shoulder", "r_shoulder"}) Rotate(skeleton, &p, shoulder, About(0, -80 * kDeg * depth));
+    for (const char* shoulder : {"l_shoulder", "r_shoulder"})
+      Rotate(skeleton, &p, shoulder, About(0, -80 * kDeg * depth));
     // Hips back: the pelvis moves behind the feet as the knees move forward.
     p.root_translation.z() = -0.12 * depth;
     PlantFeet(body, &p);
@@ -186,7 +185,7 @@ Motion ArmWavesMotion(const Skeleton& skeleton, double seconds, double fps) {
   Motion m = HoldMotion(skeleton, seconds, fps);
   for (int f = 0; f < m.num_frames(); ++f) {
     const double t = m.t_ns[f] * 1e-9;
-    const double cycle = std::fmod(t, 4.0);  // 2 s sideways, 2 s forward
+    const double cycle = std::fmod(t, 4.0);                              // 2 s sideways, 2 s forward
     const double lift = 0.5 - 0.5 * std::cos(std::numbers::pi * cycle);  // 0 down, 1 up, twice per 4 s
     Pose& p = m.frames[f];
     if (cycle < 2.0) {
@@ -196,7 +195,8 @@ Motion ArmWavesMotion(const Skeleton& skeleton, double seconds, double fps) {
       for (const char* s : {"l_shoulder", "r_shoulder"}) Rotate(skeleton, &p, s, About(0, -150 * kDeg * lift));
     }
     for (const char* e : {"l_elbow", "r_elbow"}) Rotate(skeleton, &p, e, About(0, -20 * kDeg * lift));
-    for (const char* w : {"l_wrist", "r_wrist"}) Rotate(skeleton, &p, w, About(0, 15 * kDeg * std::sin(2 * std::numbers::pi * t)));
+    for (const char* w : {"l_wrist", "r_wrist"})
+      Rotate(skeleton, &p, w, About(0, 15 * kDeg * std::sin(2 * std::numbers::pi * t)));
   }
   return m;
 }

@@ -75,7 +75,9 @@ void WriteJoint(std::ostream& out, const Body& body, int j, int depth, const Bvh
   }
   for (int c : sk.Children(j)) WriteJoint(out, body, c, depth + 1, options, file_order);
   if (sk.Children(j).empty()) {
-    out << pad << "  End Site\n" << pad << "  {\n" << pad << "    OFFSET " << Vec(EndSiteOffset(body, j)) << "\n"
+    out << pad << "  End Site\n"
+        << pad << "  {\n"
+        << pad << "    OFFSET " << Vec(EndSiteOffset(body, j)) << "\n"
         << pad << "  }\n";
   }
   out << pad << "}\n";
@@ -174,9 +176,9 @@ struct Channel {
 
 struct FileJoint {
   std::string name;
-  int line = 0;            // of its ROOT / JOINT keyword
-  int parent = -1;         // file index
-  int loa3_index = -1;     // index in the LOA 3 skeleton
+  int line = 0;         // of its ROOT / JOINT keyword
+  int parent = -1;      // file index
+  int loa3_index = -1;  // index in the LOA 3 skeleton
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
   std::vector<Channel> channels;
   EulerOrder order;
@@ -215,11 +217,13 @@ void ParseChannels(TokenStream& ts, FileJoint* joint) {
     }
   }
   if (rotation_axes.size() != 3) {
-    ts.Fail(keyword.line, "joint " + joint->name + " needs 3 rotation channels, has " +
-                              std::to_string(rotation_axes.size()));
+    ts.Fail(keyword.line,
+            "joint " + joint->name + " needs 3 rotation channels, has " + std::to_string(rotation_axes.size()));
   }
   const auto order = ParseEulerOrder(rotation_axes);
-  if (!order) ts.Fail(keyword.line, "rotation channels " + rotation_axes + " of joint " + joint->name + " are not an Euler order");
+  if (!order)
+    ts.Fail(keyword.line,
+            "rotation channels " + rotation_axes + " of joint " + joint->name + " are not an Euler order");
   joint->order = *order;
 }
 
@@ -243,12 +247,13 @@ void ParseJoint(TokenStream& ts, const Skeleton& loa3, const Token& keyword, int
   if (joint.loa3_index < 0) ts.Fail(name.line, "unknown joint name " + Quoted(name.text));
   for (const FileJoint& other : *joints) {
     if (other.loa3_index == joint.loa3_index) {
-      ts.Fail(name.line, "duplicate joint " + Quoted(name.text) + " (already at line " + std::to_string(other.line) + ")");
+      ts.Fail(name.line,
+              "duplicate joint " + Quoted(name.text) + " (already at line " + std::to_string(other.line) + ")");
     }
   }
   if ((parent < 0) != (joint.loa3_index == 0)) {
-    ts.Fail(name.line, parent < 0 ? "the ROOT must be HumanoidRoot, not " + Quoted(name.text)
-                                  : "HumanoidRoot must be the ROOT");
+    ts.Fail(name.line,
+            parent < 0 ? "the ROOT must be HumanoidRoot, not " + Quoted(name.text) : "HumanoidRoot must be the ROOT");
   }
   const Token open = ts.Expect("{", " after joint " + joint.name);
   ts.Expect("OFFSET", " in joint " + joint.name);
@@ -259,7 +264,8 @@ void ParseJoint(TokenStream& ts, const Skeleton& loa3, const Token& keyword, int
   const std::string name_str(name.text);
   for (;;) {
     if (ts.AtEnd()) {
-      ts.Fail(ts.LastLine(), "missing '}' closing joint " + name_str + " (opened at line " + std::to_string(open.line) + ")");
+      ts.Fail(ts.LastLine(),
+              "missing '}' closing joint " + name_str + " (opened at line " + std::to_string(open.line) + ")");
     }
     const Token t = ts.Next("");
     if (t.text == "}") return;
@@ -272,7 +278,8 @@ void ParseJoint(TokenStream& ts, const Skeleton& loa3, const Token& keyword, int
       ts.Expect("Site", " after End");
       ParseEndSite(ts);
     } else {
-      ts.Fail(t.line, "unknown keyword " + Quoted(t.text) + " in joint " + name_str + " (expected JOINT, End Site or '}')");
+      ts.Fail(t.line,
+              "unknown keyword " + Quoted(t.text) + " in joint " + name_str + " (expected JOINT, End Site or '}')");
     }
   }
 }
@@ -415,8 +422,8 @@ BvhFile ReadBvh(std::istream& in, const std::string& source_name) {
       values.push_back(*v);
     }
     if (values.size() != num_values) {
-      ts.Fail(line_no, "frame " + std::to_string(f) + " has " + std::to_string(values.size()) + " values, the hierarchy has " +
-                           std::to_string(num_values) + " channels");
+      ts.Fail(line_no, "frame " + std::to_string(f) + " has " + std::to_string(values.size()) +
+                           " values, the hierarchy has " + std::to_string(num_values) + " channels");
     }
     Pose pose = Pose::Identity(sk.num_joints());
     size_t next = 0;
@@ -435,7 +442,8 @@ BvhFile ReadBvh(std::istream& in, const std::string& source_name) {
       }
       // A rotation-only skeleton cannot honour a joint that moves its own offset.
       if (fj > 0 && (position - j.offset).cwiseAbs().maxCoeff() > 1e-6) {
-        ts.Fail(line_no, "position channels of joint " + j.name + " differ from its OFFSET; only the root may translate");
+        ts.Fail(line_no,
+                "position channels of joint " + j.name + " differ from its OFFSET; only the root may translate");
       }
       if (fj == 0) pose.root_translation = position - sk.joints()[0].center;
       pose.rotations[index[fj]] = FromEuler(angles, j.order).normalized();

@@ -23,9 +23,9 @@ struct BvhOptions {
 void WriteBvh(std::ostream& out, const Body& body, const Motion& motion, const BvhOptions& options = {});
 
 struct BvhFile {
-  Motion motion;                          // at the lowest LOA holding every joint of the file
-  std::vector<std::string> joint_names;   // as written in the file, in file order
-  std::vector<Eigen::Vector3d> offsets;   // OFFSET of each joint in file order, metres
+  Motion motion;                         // at the lowest LOA holding every joint of the file
+  std::vector<std::string> joint_names;  // as written in the file, in file order
+  std::vector<Eigen::Vector3d> offsets;  // OFFSET of each joint in file order, metres
 };
 
 // Reads any channel order (per joint), 1.1 or 2.0 names. Joints of the skeleton the file lacks stay

@@ -76,7 +76,8 @@ std::vector<PlacedTag> PlaceTags(const Body& body, const MarkerSet& markers) {
     const int joint = t.segment.empty() ? skeleton.sites()[site].joint : SegmentJoint(skeleton, t.segment);
     if (joint < 0) throw std::invalid_argument(what + ": no segment '" + t.segment + "'");
     if (!(t.size > 0) || !std::isfinite(t.size)) throw std::invalid_argument(what + ": size must be positive");
-    if (!(t.normal.norm() > 1e-9) || !t.normal.allFinite()) throw std::invalid_argument(what + ": normal must be a non-zero vector");
+    if (!(t.normal.norm() > 1e-9) || !t.normal.allFinite())
+      throw std::invalid_argument(what + ": normal must be a non-zero vector");
     if (!t.offset.allFinite() || !std::isfinite(t.rotation) || !std::isfinite(t.standoff)) {
       throw std::invalid_argument(what + ": offset, rotation and standoff must be finite");
     }
@@ -108,7 +109,8 @@ TagMount MountForPlacement(const Body& body, const TagMount& nominal, const Rigi
 }
 
 MarkerSet MarkerSetFromYaml(const YAML::Node& root, const util::YamlReader& r, const std::string& at) {
-  if (!at.empty() && !root.IsMap()) r.Fail(root, at, "expected a marker set (a map with format, version, tags), got " + util::Describe(root));
+  if (!at.empty() && !root.IsMap())
+    r.Fail(root, at, "expected a marker set (a map with format, version, tags), got " + util::Describe(root));
   if (at.empty()) r.ExpectFormat(root, "hanimcap-markers", 1);
   r.CheckKeys(root, at, {"format", "version", "name", "description", "tags"});
   MarkerSet m;
@@ -119,7 +121,8 @@ MarkerSet MarkerSetFromYaml(const YAML::Node& root, const util::YamlReader& r, c
   for (size_t i = 0; i < tags.size(); ++i) {
     const YAML::Node n = tags[i];
     const std::string field = util::Index(tags_field, i);
-    if (!n.IsMap()) r.Fail(n, field, "expected a tag (a map with family, id, size, site, normal, ...), got " + util::Describe(n));
+    if (!n.IsMap())
+      r.Fail(n, field, "expected a tag (a map with family, id, size, site, normal, ...), got " + util::Describe(n));
     r.CheckKeys(n, field, {"family", "id", "size", "site", "segment", "offset", "normal", "rotation_deg", "standoff"});
     TagMount t;
     if (const YAML::Node f = n["family"]) t.family = r.String(f, field + ".family");
@@ -158,7 +161,8 @@ std::string MarkerSetToYaml(const MarkerSet& m) {
   if (!m.description.empty()) out << "description: " << util::QuoteYaml(m.description) << "\n";
   out << "tags:\n";
   for (const TagMount& t : m.tags) {
-    out << "  - {family: " << t.family << ", id: " << t.id << ", size: " << FormatNumber(t.size) << ", site: " << t.site;
+    out << "  - {family: " << t.family << ", id: " << t.id << ", size: " << FormatNumber(t.size)
+        << ", site: " << t.site;
     if (!t.segment.empty()) out << ", segment: " << t.segment;
     if (t.offset != Eigen::Vector3d::Zero()) out << ", offset: " << FormatVector(t.offset);
     out << ", normal: " << FormatVector(t.normal);

@@ -23,13 +23,13 @@ namespace hanimcap::hanim {
 struct TagMount {
   std::string family = "tag36h11";
   int id = 0;
-  double size = 0.05;          // edge of the black square, metres
-  std::string site;            // the H-Anim site it is placed at (1.1 name)
-  std::string segment;         // the segment (1.1 name) it rides on; empty: the site's segment
-  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // from the site along the skin, metres
-  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ(); // outward skin normal = the tag's +z
-  double rotation = 0;         // about the normal, radians: 0 puts +y toward world up (+z if the normal is vertical)
-  double standoff = 0.003;     // from the skin along the normal (mount thickness), metres
+  double size = 0.05;                                 // edge of the black square, metres
+  std::string site;                                   // the H-Anim site it is placed at (1.1 name)
+  std::string segment;                                // the segment (1.1 name) it rides on; empty: the site's segment
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();   // from the site along the skin, metres
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // outward skin normal = the tag's +z
+  double rotation = 0;      // about the normal, radians: 0 puts +y toward world up (+z if the normal is vertical)
+  double standoff = 0.003;  // from the skin along the normal (mount thickness), metres
 
   bool operator==(const TagMount&) const = default;
 };
@@ -45,7 +45,7 @@ struct MarkerSet {
 
 // A tag resolved on a body: the segment it rides on and its pose in that segment's rest frame.
 struct PlacedTag {
-  int joint = 0;  // index of the joint whose segment carries the tag
+  int joint = 0;     // index of the joint whose segment carries the tag
   Rigid T_rest_tag;  // tag frame -> humanoid rest coordinates
   double size = 0;
 };

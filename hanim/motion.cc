@@ -31,7 +31,8 @@ void AppendMotion(Motion* motion, const Motion& next, double blend_seconds) {
     const double w = u * u * (3 - 2 * u);  // smoothstep: zero velocity at both ends
     Pose p = from;
     p.root_translation = (1 - w) * from.root_translation + w * to.root_translation;
-    for (size_t j = 0; j < p.rotations.size(); ++j) p.rotations[j] = from.rotations[j].slerp(w, to.rotations[j]).normalized();
+    for (size_t j = 0; j < p.rotations.size(); ++j)
+      p.rotations[j] = from.rotations[j].slerp(w, to.rotations[j]).normalized();
     AddFrame(motion, motion->t_ns.back() + std::llround(period_ns), std::move(p));
   }
   const int64_t start = motion->t_ns.back() + std::llround(period_ns) - next.t_ns.front();
@@ -49,12 +50,15 @@ void CheckMotion(const Motion& motion, const Skeleton& skeleton) {
     throw std::invalid_argument("motion is for LOA " + std::to_string(motion.loa) + ", skeleton is LOA " +
                                 std::to_string(skeleton.loa()));
   }
-  if (!(motion.fps > 0) || !std::isfinite(motion.fps)) throw std::invalid_argument("motion frame rate must be positive");
-  if (motion.t_ns.size() != motion.frames.size()) throw std::invalid_argument("motion has a timestamp count unequal to its frame count");
+  if (!(motion.fps > 0) || !std::isfinite(motion.fps))
+    throw std::invalid_argument("motion frame rate must be positive");
+  if (motion.t_ns.size() != motion.frames.size())
+    throw std::invalid_argument("motion has a timestamp count unequal to its frame count");
   for (int f = 0; f < motion.num_frames(); ++f) {
     const Pose& p = motion.frames[f];
     const std::string where = "motion frame " + std::to_string(f) + ": ";
-    if (f > 0 && motion.t_ns[f] <= motion.t_ns[f - 1]) throw std::invalid_argument(where + "timestamp not after the previous one");
+    if (f > 0 && motion.t_ns[f] <= motion.t_ns[f - 1])
+      throw std::invalid_argument(where + "timestamp not after the previous one");
     if (p.rotations.size() != static_cast<size_t>(skeleton.num_joints())) {
       throw std::invalid_argument(where + std::to_string(p.rotations.size()) + " rotations for " +
                                   std::to_string(skeleton.num_joints()) + " joints");

@@ -11,11 +11,11 @@
 namespace hanimcap::hanim {
 
 struct Motion {
-  int loa = 1;                       // the skeleton the rotations refer to: Skeleton::Build(loa, table)
+  int loa = 1;  // the skeleton the rotations refer to: Skeleton::Build(loa, table)
   Table table = Table::kCorrected;
-  double fps = 30.0;                 // nominal rate; t_ns gives each frame's actual time
-  std::vector<int64_t> t_ns;         // per frame, nanoseconds from the start of the motion
-  std::vector<Pose> frames;          // per frame, rotations.size() == number of joints at `loa`
+  double fps = 30.0;          // nominal rate; t_ns gives each frame's actual time
+  std::vector<int64_t> t_ns;  // per frame, nanoseconds from the start of the motion
+  std::vector<Pose> frames;   // per frame, rotations.size() == number of joints at `loa`
 
   int num_frames() const { return static_cast<int>(frames.size()); }
   double DurationSeconds() const { return t_ns.empty() ? 0.0 : static_cast<double>(t_ns.back() - t_ns.front()) * 1e-9; }

@@ -69,9 +69,9 @@ struct LineCountingIterator {
 
 // Where things are in the text, for error messages.
 struct Lines {
-  int document = 1;                  // the start of the top-level value
-  std::map<std::string, int> keys;   // top-level key -> line
-  std::vector<int> frames;           // start line of each element of "frames"
+  int document = 1;                 // the start of the top-level value
+  std::map<std::string, int> keys;  // top-level key -> line
+  std::vector<int> frames;          // start line of each element of "frames"
 
   int Key(const std::string& k) const {
     const auto it = keys.find(k);
@@ -94,14 +94,15 @@ json ParseWithLines(const std::string& text, const std::string& source, Lines* l
   std::string top_key;
   const json::parser_callback_t callback = [&](int depth, json::parse_event_t event, json& parsed) {
     const int line = newlines + 1;
-    const bool starts_value = event == json::parse_event_t::object_start ||
-                              event == json::parse_event_t::array_start || event == json::parse_event_t::value;
+    const bool starts_value = event == json::parse_event_t::object_start || event == json::parse_event_t::array_start ||
+                              event == json::parse_event_t::value;
     if (depth == 0 && starts_value) lines->document = line;
     if (depth == 1 && event == json::parse_event_t::key) {
       top_key = parsed.get<std::string>();
       if (!lines->keys.emplace(top_key, line).second) {
-        throw FormatError(source, line, "duplicate key \"" + top_key + "\" (first at line " +
-                                            std::to_string(lines->keys[top_key]) + ")");
+        throw FormatError(
+            source, line,
+            "duplicate key \"" + top_key + "\" (first at line " + std::to_string(lines->keys[top_key]) + ")");
       }
     }
     if (depth == 2 && starts_value && top_key == "frames") lines->frames.push_back(line);
@@ -115,8 +116,9 @@ json ParseWithLines(const std::string& text, const std::string& source, Lines* l
     const std::string_view before(text.data(), at);
     const int line = 1 + static_cast<int>(std::count(before.begin(), before.end(), '\n'));
     const size_t line_start = before.rfind('\n') == std::string_view::npos ? 0 : before.rfind('\n') + 1;
-    throw FormatError(source, line, "JSON syntax error at column " + std::to_string(at - line_start + 1) + ": " +
-                                        ParseErrorMessage(e.what()));
+    throw FormatError(
+        source, line,
+        "JSON syntax error at column " + std::to_string(at - line_start + 1) + ": " + ParseErrorMessage(e.what()));
   } catch (const json::exception& e) {
     // For example a number too large for a double: the lexer has just read it.
     throw FormatError(source, newlines + 1, ParseErrorMessage(e.what()));
@@ -145,7 +147,8 @@ class Reader {
 
   int64_t Integer(const json& v, int line, const std::string& what) const {
     if (v.is_number_unsigned()) {
-      if (v.get<uint64_t>() > static_cast<uint64_t>(std::numeric_limits<int64_t>::max())) Fail(line, what + " is too large");
+      if (v.get<uint64_t>() > static_cast<uint64_t>(std::numeric_limits<int64_t>::max()))
+        Fail(line, what + " is too large");
       return static_cast<int64_t>(v.get<uint64_t>());
     }
     if (!v.is_number_integer()) Fail(line, what + " must be an integer");
@@ -164,7 +167,8 @@ class Reader {
 
   const json& Array(const json& v, size_t size, int line, const std::string& what) const {
     if (!v.is_array()) Fail(line, what + " must be an array");
-    if (v.size() != size) Fail(line, what + " has " + std::to_string(v.size()) + " elements, expected " + std::to_string(size));
+    if (v.size() != size)
+      Fail(line, what + " has " + std::to_string(v.size()) + " elements, expected " + std::to_string(size));
     return v;
   }
 
@@ -179,14 +183,14 @@ void CheckJointList(const Reader& r, const json& joints, const Skeleton& sk) {
   const int line = r.lines().Key("joints");
   if (!joints.is_array()) r.Fail(line, "\"joints\" must be an array");
   if (joints.size() != static_cast<size_t>(sk.num_joints())) {
-    r.Fail(line, "\"joints\" lists " + std::to_string(joints.size()) + " joints, LOA " + std::to_string(sk.loa()) + " has " +
-                     std::to_string(sk.num_joints()));
+    r.Fail(line, "\"joints\" lists " + std::to_string(joints.size()) + " joints, LOA " + std::to_string(sk.loa()) +
+                     " has " + std::to_string(sk.num_joints()));
   }
   for (int j = 0; j < sk.num_joints(); ++j) {
     const std::string name = r.String(joints[j], line, "joints[" + std::to_string(j) + "]");
     if (name != sk.joints()[j].name) {
-      r.Fail(line, "joints[" + std::to_string(j) + "] is \"" + name + "\", LOA " + std::to_string(sk.loa()) + " has \"" +
-                       sk.joints()[j].name + "\" there");
+      r.Fail(line, "joints[" + std::to_string(j) + "] is \"" + name + "\", LOA " + std::to_string(sk.loa()) +
+                       " has \"" + sk.joints()[j].name + "\" there");
     }
   }
 }
@@ -196,7 +200,8 @@ Eigen::Quaterniond ReadQuaternion(const Reader& r, const json& v, int line, cons
   Eigen::Quaterniond q(r.Number(v[0], line, what), r.Number(v[1], line, what), r.Number(v[2], line, what),
                        r.Number(v[3], line, what));
   const double n2 = q.squaredNorm();
-  if (!(std::abs(std::sqrt(n2) - 1.0) <= 1e-6)) r.Fail(line, what + " is not a unit quaternion (norm " + std::to_string(std::sqrt(n2)) + ")");
+  if (!(std::abs(std::sqrt(n2) - 1.0) <= 1e-6))
+    r.Fail(line, what + " is not a unit quaternion (norm " + std::to_string(std::sqrt(n2)) + ")");
   // Quaternions already unit to rounding keep their bits, so that a write/read round trip is exact.
   if (std::abs(n2 - 1.0) > 8 * std::numeric_limits<double>::epsilon()) q.normalize();
   return q;
@@ -257,7 +262,8 @@ Motion ReadMotionJson(std::istream& in, const std::string& source_name) {
   if (loa < 0 || loa > 3) r.Fail(lines.Key("loa"), "\"loa\" must be 0, 1, 2 or 3, not " + std::to_string(loa));
   motion.loa = static_cast<int>(loa);
   const std::string table = r.String(r.Field(doc, "table", top), lines.Key("table"), "\"table\"");
-  if (!ParseTable(table, &motion.table)) r.Fail(lines.Key("table"), "\"table\" must be \"corrected\" or \"annex\", not \"" + table + "\"");
+  if (!ParseTable(table, &motion.table))
+    r.Fail(lines.Key("table"), "\"table\" must be \"corrected\" or \"annex\", not \"" + table + "\"");
   motion.fps = r.Number(r.Field(doc, "fps", top), lines.Key("fps"), "\"fps\"");
   if (!(motion.fps > 0)) r.Fail(lines.Key("fps"), "\"fps\" must be positive");
 
@@ -270,7 +276,8 @@ Motion ReadMotionJson(std::istream& in, const std::string& source_name) {
     const int line = lines.Frame(f);
     int64_t t_ns = 0;
     Pose pose = ReadFrame(r, frames[f], line, f, sk, &t_ns);
-    if (f > 0 && t_ns <= motion.t_ns.back()) r.Fail(line, "frame " + std::to_string(f) + " t_ns is not after the previous frame's");
+    if (f > 0 && t_ns <= motion.t_ns.back())
+      r.Fail(line, "frame " + std::to_string(f) + " t_ns is not after the previous frame's");
     AddFrame(&motion, t_ns, std::move(pose));
   }
   return motion;

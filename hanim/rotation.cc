@@ -100,7 +100,8 @@ std::vector<Eigen::Quaterniond> GlobalRotations(const Skeleton& skeleton, const 
   return g;
 }
 
-std::vector<Eigen::Quaterniond> LocalRotations(const Skeleton& skeleton, const std::vector<Eigen::Quaterniond>& global) {
+std::vector<Eigen::Quaterniond> LocalRotations(const Skeleton& skeleton,
+                                               const std::vector<Eigen::Quaterniond>& global) {
   std::vector<Eigen::Quaterniond> r(skeleton.num_joints());
   for (int j = 0; j < skeleton.num_joints(); ++j) {
     const int p = skeleton.joints()[j].parent;

@@ -26,9 +26,9 @@ std::string ToChars(double v, bool exact) {
   if (!std::isfinite(v)) throw std::invalid_argument("scene: cannot write the non-finite number " + std::to_string(v));
   if (v == 0) return "0";  // also turns -0 into 0
   char buffer[64];
-  const auto result = exact ? std::to_chars(buffer, buffer + sizeof(buffer), v)
-                            : std::to_chars(buffer, buffer + sizeof(buffer), v, std::chars_format::general,
-                                            kRoundedDigits);
+  const auto result =
+      exact ? std::to_chars(buffer, buffer + sizeof(buffer), v)
+            : std::to_chars(buffer, buffer + sizeof(buffer), v, std::chars_format::general, kRoundedDigits);
   return std::string(buffer, result.ptr);
 }
 
@@ -36,9 +36,7 @@ std::string Join3(const Eigen::Vector3d& v, bool exact) {
   return ToChars(v.x(), exact) + " " + ToChars(v.y(), exact) + " " + ToChars(v.z(), exact);
 }
 
-double BoneRadius(double length) {
-  return std::clamp(kBoneRadiusPerLength * length, kMinBoneRadius, kMaxBoneRadius);
-}
+double BoneRadius(double length) { return std::clamp(kBoneRadiusPerLength * length, kMinBoneRadius, kMaxBoneRadius); }
 
 Finish BoneFinish(const std::string& joint_name) {
   if (joint_name.rfind("l_", 0) == 0) return Finish::kBoneLeft;
@@ -119,7 +117,8 @@ std::vector<std::string> HumanoidInfo(const Body& body, const SceneOptions& opti
   std::vector<std::string> info = options.info;
   const std::vector<std::string> defaults = {"height=" + Rounded(body.Height())};
   for (const std::string& d : defaults) {
-    const bool given = std::any_of(info.begin(), info.end(), [&](const std::string& i) { return KeyOf(i) == KeyOf(d); });
+    const bool given =
+        std::any_of(info.begin(), info.end(), [&](const std::string& i) { return KeyOf(i) == KeyOf(d); });
     if (!given) info.push_back(d);
   }
   return info;
@@ -127,22 +126,32 @@ std::vector<std::string> HumanoidInfo(const Body& body, const SceneOptions& opti
 
 const char* FinishName(Finish finish) {
   switch (finish) {
-    case Finish::kBoneCentre: return "BoneCentre";
-    case Finish::kBoneLeft: return "BoneLeft";
-    case Finish::kBoneRight: return "BoneRight";
-    case Finish::kJoint: return "Joint";
-    case Finish::kSite: return "Site";
+    case Finish::kBoneCentre:
+      return "BoneCentre";
+    case Finish::kBoneLeft:
+      return "BoneLeft";
+    case Finish::kBoneRight:
+      return "BoneRight";
+    case Finish::kJoint:
+      return "Joint";
+    case Finish::kSite:
+      return "Site";
   }
   return "Unknown";
 }
 
 Eigen::Vector3d DiffuseColor(Finish finish) {
   switch (finish) {
-    case Finish::kBoneCentre: return {0.8, 0.8, 0.75};
-    case Finish::kBoneLeft: return {0.35, 0.55, 0.9};
-    case Finish::kBoneRight: return {0.9, 0.45, 0.35};
-    case Finish::kJoint: return {0.95, 0.85, 0.3};
-    case Finish::kSite: return {0.2, 0.85, 0.4};
+    case Finish::kBoneCentre:
+      return {0.8, 0.8, 0.75};
+    case Finish::kBoneLeft:
+      return {0.35, 0.55, 0.9};
+    case Finish::kBoneRight:
+      return {0.9, 0.45, 0.35};
+    case Finish::kJoint:
+      return {0.95, 0.85, 0.3};
+    case Finish::kSite:
+      return {0.2, 0.85, 0.4};
   }
   return {1, 1, 1};
 }

@@ -125,8 +125,8 @@ struct WriterState {
   const Body& body;
   const Motion* motion;
   const SceneOptions& options;
-  Pose still;                 // the pose written into the joints' fields
-  std::set<Finish> defined;   // appearances already DEF'd
+  Pose still;                // the pose written into the joints' fields
+  std::set<Finish> defined;  // appearances already DEF'd
 };
 
 // Indentation for nesting depth `depth` (two spaces a level).

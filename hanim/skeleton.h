@@ -32,7 +32,7 @@ struct Joint {
 struct Site {
   std::string name;
   std::string name2;
-  int joint = 0;  // the joint whose segment carries the site
+  int joint = 0;                                          // the joint whose segment carries the site
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();  // humanoid coordinates at rest, metres
 
   const std::string& Name(Naming n) const { return n == Naming::kHAnim11 ? name : name2; }

@@ -41,14 +41,18 @@ Subject ParseSubject(const std::string& yaml, const std::string& source_name) {
   }
   const Skeleton skeleton = Skeleton::Build(s.loa, s.table);
   if (const YAML::Node scales = root["segment_scales"]) {
-    if (!scales.IsMap()) r.Fail(scales, "segment_scales", "expected a map of segment name: scale, got " + util::Describe(scales));
+    if (!scales.IsMap())
+      r.Fail(scales, "segment_scales", "expected a map of segment name: scale, got " + util::Describe(scales));
     for (const auto& entry : scales) {
       const std::string segment = r.String(entry.first, "segment_scales");
       const std::string field = util::Field("segment_scales", segment);
       bool known = false;
       for (const Joint& j : skeleton.joints()) known = known || j.segment == segment;
-      if (!known) r.Fail(entry.first, field, "no such segment at LOA " + std::to_string(s.loa) + " (use H-Anim 1.1 segment names)");
-      if (!s.segment_scales.emplace(segment, r.Positive(entry.second, field)).second) r.Fail(entry.first, field, "repeated segment");
+      if (!known)
+        r.Fail(entry.first, field,
+               "no such segment at LOA " + std::to_string(s.loa) + " (use H-Anim 1.1 segment names)");
+      if (!s.segment_scales.emplace(segment, r.Positive(entry.second, field)).second)
+        r.Fail(entry.first, field, "repeated segment");
     }
   }
   // The tags as mounted are a marker set of their own, embedded.
@@ -66,7 +70,8 @@ std::string SubjectToYaml(const Subject& s) {
   out << "name: " << util::QuoteYaml(s.name) << "\n";
   out << "loa: " << s.loa << "\ntable: " << TableName(s.table) << "\n";
   out << "segment_scales:" << (s.segment_scales.empty() ? " {}" : "") << "\n";
-  for (const auto& [segment, scale] : s.segment_scales) out << "  " << segment << ": " << util::FormatNumber(scale) << "\n";
+  for (const auto& [segment, scale] : s.segment_scales)
+    out << "  " << segment << ": " << util::FormatNumber(scale) << "\n";
   if (!s.markers.tags.empty()) {
     out << "markers:\n";
     // The marker set's own text, indented under the key (its format/version lines are allowed there).

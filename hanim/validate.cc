@@ -44,12 +44,16 @@ void CheckMirrors(Table table, const ValidationOptions& o, std::vector<Validatio
         if (!IsLeft(e.name) || reported.count(e.name)) continue;
         const bool loa1_tip = kind == EntryKind::kSite && loa3.SiteIndex(e.name) < 0;
         const Skeleton& s = loa1_tip ? loa1 : loa3;
-        const bool present = kind == EntryKind::kJoint ? s.JointIndex(Twin(e.name)) >= 0 : s.SiteIndex(Twin(e.name)) >= 0;
+        const bool present =
+            kind == EntryKind::kJoint ? s.JointIndex(Twin(e.name)) >= 0 : s.SiteIndex(Twin(e.name)) >= 0;
         if (!present) continue;
         const double d = (LocalOffset(s, e.name, kind) - Mirror(LocalOffset(s, Twin(e.name), kind))).norm();
         if (d <= o.mirror_tolerance) continue;
         reported.insert(e.name);
-        out->push_back({ValidationIssue::Kind::kMirrorMismatch, loa, {e.name, Twin(e.name)}, d,
+        out->push_back({ValidationIssue::Kind::kMirrorMismatch,
+                        loa,
+                        {e.name, Twin(e.name)},
+                        d,
                         e.name + " and " + Twin(e.name) + " are not mirror images: their offsets differ by " + Mm(d)});
       }
     }
@@ -71,7 +75,8 @@ void CheckSides(Table table, const ValidationOptions& o, std::vector<ValidationI
         } else if (IsRight(e.name) && x > 0) {
           why = "a right-side entry lies on the left";
           past = x;
-        } else if (kind == EntryKind::kSite && !IsLeft(e.name) && !IsRight(e.name) && std::abs(x) > o.midline_tolerance) {
+        } else if (kind == EntryKind::kSite && !IsLeft(e.name) && !IsRight(e.name) &&
+                   std::abs(x) > o.midline_tolerance) {
           why = "a midline site lies " + Mm(std::abs(x)) + " to the " + (x > 0 ? "left" : "right");
           past = std::abs(x);
         }
@@ -85,7 +90,8 @@ void CheckSides(Table table, const ValidationOptions& o, std::vector<ValidationI
 
 // "l_index2", "r_thumb1", ...: a joint of a finger chain (not the wrist).
 bool IsFingerJoint(const std::string& name) {
-  if (!(IsLeft(name) || IsRight(name)) || name.size() < 4 || !std::isdigit(static_cast<unsigned char>(name.back()))) return false;
+  if (!(IsLeft(name) || IsRight(name)) || name.size() < 4 || !std::isdigit(static_cast<unsigned char>(name.back())))
+    return false;
   const std::string finger = name.substr(2, name.size() - 3);
   return finger == "thumb" || finger == "index" || finger == "middle" || finger == "ring" || finger == "pinky";
 }
@@ -99,7 +105,10 @@ void CheckFingers(Table table, std::vector<ValidationIssue>* out) {
     const bool finger = IsFingerJoint(j.name) && IsFingerJoint(p.name);
     if (!finger || j.center.y() <= p.center.y()) continue;
     const double rise = j.center.y() - p.center.y();
-    out->push_back({ValidationIssue::Kind::kFingerOrder, 2, {j.name, p.name}, rise,
+    out->push_back({ValidationIssue::Kind::kFingerOrder,
+                    2,
+                    {j.name, p.name},
+                    rise,
                     j.name + " is " + Mm(rise) + " above its proximal joint " + p.name});
   }
 }
@@ -108,9 +117,12 @@ void CheckFingers(Table table, std::vector<ValidationIssue>* out) {
 
 const char* IssueKindName(ValidationIssue::Kind kind) {
   switch (kind) {
-    case ValidationIssue::Kind::kMirrorMismatch: return "mirror";
-    case ValidationIssue::Kind::kWrongSide: return "side";
-    case ValidationIssue::Kind::kFingerOrder: return "finger";
+    case ValidationIssue::Kind::kMirrorMismatch:
+      return "mirror";
+    case ValidationIssue::Kind::kWrongSide:
+      return "side";
+    case ValidationIssue::Kind::kFingerOrder:
+      return "finger";
   }
   return "?";
 }

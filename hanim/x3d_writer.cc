@@ -71,7 +71,8 @@ void WriteSite(X3dScene& s, int site, int depth) {
 void WriteSegment(X3dScene& s, int joint, int depth) {
   const Skeleton& skeleton = s.body.skeleton();
   const std::string& name = skeleton.joints()[joint].segment2;
-  s.out << Pad(depth) << "<HAnimSegment DEF='" << DefName(s.options, name) << "' name='" << util::EscapeXml(name) << "'";
+  s.out << Pad(depth) << "<HAnimSegment DEF='" << DefName(s.options, name) << "' name='" << util::EscapeXml(name)
+        << "'";
   if (!s.options.segment_geometry && skeleton.SitesOf(joint).empty()) {
     s.out << "/>\n";
     return;
@@ -87,8 +88,8 @@ void WriteSegment(X3dScene& s, int joint, int depth) {
 void WriteJoint(X3dScene& s, int j, int depth) {
   const Skeleton& skeleton = s.body.skeleton();
   const Joint& joint = skeleton.joints()[j];
-  s.out << Pad(depth) << "<HAnimJoint DEF='" << DefName(s.options, joint.name2) << "' name='" << util::EscapeXml(joint.name2)
-        << "' center='" << Exact(s.body.center(j)) << "'";
+  s.out << Pad(depth) << "<HAnimJoint DEF='" << DefName(s.options, joint.name2) << "' name='"
+        << util::EscapeXml(joint.name2) << "' center='" << Exact(s.body.center(j)) << "'";
   if (!scene::IsIdentity(s.still.rotations[j])) s.out << " rotation='" << scene::AxisAngle(s.still.rotations[j]) << "'";
   if (joint.parent < 0) {
     if (s.still.root_translation != Eigen::Vector3d::Zero()) {
@@ -179,8 +180,8 @@ void WriteInterpolators(X3dScene& s, int depth) {
   const auto& joints = s.body.skeleton().joints();
   const std::string clock = DefName(s.options, "Clock");
   const std::string keys = scene::Keys(a);
-  s.out << Pad(depth) << "<TimeSensor DEF='" << clock << "' cycleInterval='" << Exact(a.cycle_interval)
-        << "' loop='" << (s.options.loop ? "true" : "false") << "'/>\n";
+  s.out << Pad(depth) << "<TimeSensor DEF='" << clock << "' cycleInterval='" << Exact(a.cycle_interval) << "' loop='"
+        << (s.options.loop ? "true" : "false") << "'/>\n";
   for (int j : a.joints) {
     const std::string interpolator = DefName(s.options, joints[j].name2 + "_RotationInterpolator");
     s.out << Pad(depth) << "<OrientationInterpolator DEF='" << interpolator << "' key='" << keys << "' keyValue='"

@@ -4,7 +4,7 @@
 set -euo pipefail
 
 PACKAGES=(
-  build-essential cmake ninja-build ccache pkg-config
+  build-essential cmake ninja-build ccache pkg-config clang-format
   libopencv-dev libapriltag-dev libceres-dev libeigen3-dev
   libv4l-dev linux-libc-dev libturbojpeg0-dev libcairo2-dev zlib1g-dev
   mrcal python3-mrcal

@@ -17,15 +17,15 @@
 namespace hanimcap::solve {
 
 struct TagSighting {
-  int camera = 0;  // index into the rig's cameras
-  int tag = 0;     // index into the marker set's tags (and so into hanim::PlaceTags' result)
-  std::array<Eigen::Vector2d, 4> corners;      // pixels, OpenCV's convention, apriltag's order
-  std::array<Eigen::Matrix2d, 4> corner_cov;   // px^2, from the detector
+  int camera = 0;                             // index into the rig's cameras
+  int tag = 0;                                // index into the marker set's tags (and so into hanim::PlaceTags' result)
+  std::array<Eigen::Vector2d, 4> corners;     // pixels, OpenCV's convention, apriltag's order
+  std::array<Eigen::Matrix2d, 4> corner_cov;  // px^2, from the detector
 };
 
 struct FrameObservations {
-  int frame = 0;      // index of the instant in the session, from 0
-  int64_t t_ns = 0;   // the instant, on the reference camera's clock (the rig's first camera)
+  int frame = 0;                       // index of the instant in the session, from 0
+  int64_t t_ns = 0;                    // the instant, on the reference camera's clock (the rig's first camera)
   std::vector<TagSighting> sightings;  // sorted by (camera, tag)
 };
 

@@ -19,13 +19,13 @@ struct Range {
 
 constexpr Range kRanges[] = {
     {"sacroiliac", {-40, -40, -30}, {40, 40, 30}},
-    {"vl5", {-35, -45, -35}, {80, 45, 35}},          // trunk: extension / flexion, twist, side bend
+    {"vl5", {-35, -45, -35}, {80, 45, 35}},  // trunk: extension / flexion, twist, side bend
     {"skullbase", {-60, -80, -45}, {60, 80, 45}},
-    {"hip", {-130, -45, -50}, {30, 45, 30}},         // flexion is negative x, abduction negative z
-    {"knee", {-5, -35, -10}, {150, 35, 10}},         // flexes one way: the shank swings back
-    {"ankle", {-35, -30, -30}, {55, 30, 30}},        // dorsiflexion is negative x
+    {"hip", {-130, -45, -50}, {30, 45, 30}},   // flexion is negative x, abduction negative z
+    {"knee", {-5, -35, -10}, {150, 35, 10}},   // flexes one way: the shank swings back
+    {"ankle", {-35, -30, -30}, {55, 30, 30}},  // dorsiflexion is negative x
     {"midtarsal", {-25, -15, -20}, {25, 15, 20}},
-    {"elbow", {-150, -90, -15}, {5, 90, 15}},        // flexes one way: the forearm swings forward
+    {"elbow", {-150, -90, -15}, {5, 90, 15}},  // flexes one way: the forearm swings forward
     {"wrist", {-80, -20, -35}, {80, 20, 35}},
 };
 

@@ -56,7 +56,8 @@ FramePose Evaluate(const hanim::Body& body, const hanim::Pose& pose, const Joint
   FramePose out;
   for (size_t k = 0; k < map.joint.size(); ++k) {
     out.centers.push_back(centers[map.joint[k]]);
-    out.rotations.push_back(map.parent[k] < 0 ? global[map.joint[k]] : global[map.parent[k]].conjugate() * global[map.joint[k]]);
+    out.rotations.push_back(map.parent[k] < 0 ? global[map.joint[k]]
+                                              : global[map.parent[k]].conjugate() * global[map.joint[k]]);
   }
   return out;
 }
@@ -113,8 +114,8 @@ MotionError EvaluateMotion(const hanim::Body& truth_body, const hanim::Motion& t
   }
   if (error.frames == 0)
     throw std::invalid_argument("EvaluateMotion: no estimate frame is within " + std::to_string(tolerance) +
-                                " ns of a truth frame (estimate " + TimeRange(estimate) + ", truth " + TimeRange(truth) +
-                                "); both must count time from the same start");
+                                " ns of a truth frame (estimate " + TimeRange(estimate) + ", truth " +
+                                TimeRange(truth) + "); both must count time from the same start");
 
   double distance_total = 0, angle_sq_total = 0;
   for (size_t k = 0; k < n; ++k) {

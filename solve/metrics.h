@@ -21,8 +21,8 @@ struct MotionError {
   // Over every matched frame and every LOA 1 joint.
   double mpjpe_mm = 0;
   double joint_angle_rmse_deg = 0;
-  int frames = 0;            // estimate frames matched to a truth frame
-  int unmatched_frames = 0;  // estimate frames with no truth frame within the tolerance (not scored)
+  int frames = 0;                     // estimate frames matched to a truth frame
+  int unmatched_frames = 0;           // estimate frames with no truth frame within the tolerance (not scored)
   std::vector<JointError> per_joint;  // the LOA 1 joints, in skeleton order
 };
 

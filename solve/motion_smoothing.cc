@@ -62,8 +62,9 @@ struct FrameBlocks {
 };
 
 // Refines frames [a, b) in one problem; results go to *out (indexed from a).
-void SmoothWindow(const PoseSolver& solver, const std::vector<FrameObservations>& frames, const SmoothingOptions& options,
-                  const std::vector<hanim::Pose>& poses, int a, int b, double period_ns, std::vector<hanim::Pose>* out) {
+void SmoothWindow(const PoseSolver& solver, const std::vector<FrameObservations>& frames,
+                  const SmoothingOptions& options, const std::vector<hanim::Pose>& poses, int a, int b,
+                  double period_ns, std::vector<hanim::Pose>* out) {
   const int n = solver.body().num_joints();
   const int m = b - a;
   std::vector<FrameBlocks> blocks(m);
@@ -120,8 +121,8 @@ void SmoothWindow(const PoseSolver& solver, const std::vector<FrameObservations>
 
 }  // namespace
 
-void SmoothMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames, const SmoothingOptions& options,
-                  std::vector<hanim::Pose>* poses) {
+void SmoothMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames,
+                  const SmoothingOptions& options, std::vector<hanim::Pose>* poses) {
   if (poses->size() != frames.size()) throw std::invalid_argument("SmoothMotion: one pose per frame expected");
   if (options.window < 3 || !(options.rotation_accel_sigma_rad > 0) || !(options.translation_accel_sigma_m > 0))
     throw std::invalid_argument("SmoothingOptions: window must be at least 3 and the sigmas positive");

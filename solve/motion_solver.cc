@@ -15,7 +15,8 @@ namespace {
 hanim::Pose Interpolate(const hanim::Pose& a, const hanim::Pose& b, double f) {
   hanim::Pose out = a;
   out.root_translation = (1 - f) * a.root_translation + f * b.root_translation;
-  for (size_t j = 0; j < a.rotations.size(); ++j) out.rotations[j] = a.rotations[j].slerp(f, b.rotations[j]).normalized();
+  for (size_t j = 0; j < a.rotations.size(); ++j)
+    out.rotations[j] = a.rotations[j].slerp(f, b.rotations[j]).normalized();
   return out;
 }
 
@@ -23,9 +24,12 @@ hanim::Pose Interpolate(const hanim::Pose& a, const hanim::Pose& b, double f) {
 
 const char* FrameStatusName(FrameStatus status) {
   switch (status) {
-    case FrameStatus::kSolved: return "solved";
-    case FrameStatus::kInitialised: return "initialised";
-    case FrameStatus::kBridged: return "bridged";
+    case FrameStatus::kSolved:
+      return "solved";
+    case FrameStatus::kInitialised:
+      return "initialised";
+    case FrameStatus::kBridged:
+      return "bridged";
   }
   return "?";
 }
@@ -34,13 +38,15 @@ MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<FrameObse
                            const MotionSolveOptions& options) {
   for (size_t i = 1; i < frames.size(); ++i) {
     if (frames[i].t_ns <= frames[i - 1].t_ns) {
-      throw std::invalid_argument("SolveMotion: frame " + std::to_string(frames[i].frame) + " is not later than frame " +
-                                  std::to_string(frames[i - 1].frame) + "; group the observations in time order");
+      throw std::invalid_argument("SolveMotion: frame " + std::to_string(frames[i].frame) +
+                                  " is not later than frame " + std::to_string(frames[i - 1].frame) +
+                                  "; group the observations in time order");
     }
   }
   if (options.smoothing.enabled && options.method != SolveMethod::kReprojection)
-    throw std::invalid_argument("SolveMotion: the smoothing pass refines reprojection errors; the triangulate-then-fit "
-                                "baseline has none");
+    throw std::invalid_argument(
+        "SolveMotion: the smoothing pass refines reprojection errors; the triangulate-then-fit "
+        "baseline has none");
   const hanim::Skeleton& skeleton = solver.body().skeleton();
   const int n = skeleton.num_joints();
   MotionSolution out;

@@ -36,7 +36,7 @@ struct SmoothingOptions {
 };
 
 enum class SolveMethod {
-  kReprojection,        // the pose solver: every tag corner's reprojection error (PoseSolver)
+  kReprojection,  // the pose solver: every tag corner's reprojection error (PoseSolver)
   // The baseline, for comparison only: each frame's tag centres triangulated, then the skeleton
   // fitted to the points (solve/triangulate.h); tracking, bridging and smoothing as above.
   kTriangulateThenFit,
@@ -79,15 +79,15 @@ struct MotionSolveSummary {
   int solved = 0;
   int initialised = 0;
   int bridged = 0;
-  double rms_px = 0;           // over the corners of every solved frame
-  double solve_seconds = 0;    // thread CPU time of the per-frame solves
-  double ms_per_frame = 0;     // solve_seconds over the solved frames
+  double rms_px = 0;         // over the corners of every solved frame
+  double solve_seconds = 0;  // thread CPU time of the per-frame solves
+  double ms_per_frame = 0;   // solve_seconds over the solved frames
   double smoothing_seconds = 0;
 };
 
 struct MotionSolution {
-  hanim::Motion motion;            // t_ns from 0 at the first frame
-  std::vector<SolvedFrame> frames; // one per motion frame
+  hanim::Motion motion;             // t_ns from 0 at the first frame
+  std::vector<SolvedFrame> frames;  // one per motion frame
   MotionSolveSummary summary;
 };
 

@@ -26,8 +26,8 @@ Eigen::Quaterniond Extrapolate(const Eigen::Quaterniond& q0, const Eigen::Quater
 // and for every joint that both frames saw (`seen0`, `seen1`); a joint either did not see is held
 // where the last frame left it: its velocity is unknown, and carrying a guess on frame after frame
 // would swing an unseen foot round and round.
-hanim::Pose Predict(const hanim::Pose& p0, int64_t t0, const std::vector<bool>& seen0, const hanim::Pose& p1, int64_t t1,
-                    const std::vector<bool>& seen1, int64_t t) {
+hanim::Pose Predict(const hanim::Pose& p0, int64_t t0, const std::vector<bool>& seen0, const hanim::Pose& p1,
+                    int64_t t1, const std::vector<bool>& seen1, int64_t t) {
   const double ratio = static_cast<double>(t - t1) / static_cast<double>(t1 - t0);
   hanim::Pose out = p1;
   out.root_translation = p1.root_translation + ratio * (p1.root_translation - p0.root_translation);
@@ -46,7 +46,9 @@ double SolvedConfidence(const PoseSolveStats& s) {
   return tags * cameras * inliers;
 }
 
-bool LostTrack(const PoseSolveStats& s, double lost_rms_px) { return s.rms_px > lost_rms_px || 2 * s.outliers > s.corners; }
+bool LostTrack(const PoseSolveStats& s, double lost_rms_px) {
+  return s.rms_px > lost_rms_px || 2 * s.outliers > s.corners;
+}
 
 // The better of two solves of one frame: fewer outliers, then the lower RMS.
 bool Better(const PoseSolveStats& a, const PoseSolveStats& b) {
@@ -121,7 +123,8 @@ SolvedFrame MotionTracker::Step(const FrameObservations& frame, hanim::Pose* pos
     f.status = tracking ? FrameStatus::kSolved : FrameStatus::kInitialised;
     if (tracking && fit.rms_mm > options_.lost_rms_mm) {  // lost, as the corner solver's case below
       hanim::Pose again;
-      const FitStats s = FitSkeletonToPoints(solver_.body(), solver_.tags(), points, initial_pose(), &again, options_.fit);
+      const FitStats s =
+          FitSkeletonToPoints(solver_.body(), solver_.tags(), points, initial_pose(), &again, options_.fit);
       if (s.rms_mm < fit.rms_mm) {
         fit = s;
         solved = std::move(again);

@@ -36,16 +36,15 @@ struct InitialPose {
   // An unseen segment keeps its parent's orientation (identity joint rotation, the default pose),
   // swung only as far as needed to reach the joint centres of its seen children.
   hanim::Pose pose;
-  int segments_seen = 0;   // segments whose pose came from their own tags
-  int tags_used = 0;       // sightings in the consensus of their segment
-  int tags_rejected = 0;   // sightings outside it, failed or badly reprojecting PnP, or on a rejected segment
-  bool ok = false;         // tags_used >= min_tags
+  int segments_seen = 0;  // segments whose pose came from their own tags
+  int tags_used = 0;      // sightings in the consensus of their segment
+  int tags_rejected = 0;  // sightings outside it, failed or badly reprojecting PnP, or on a rejected segment
+  bool ok = false;        // tags_used >= min_tags
 };
 
 // `tags` = hanim::PlaceTags(body, markers), indexed as TagSighting::tag. Sightings whose camera or
 // tag index is out of range throw std::invalid_argument naming them.
 InitialPose EstimateInitialPose(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
-                                const calib::Rig& rig, const FrameObservations& frame,
-                                const InitOptions& options = {});
+                                const calib::Rig& rig, const FrameObservations& frame, const InitOptions& options = {});
 
 }  // namespace hanimcap::solve

@@ -104,8 +104,8 @@ FrameResiduals PoseSolver::AddFrameResiduals(const FrameObservations& frame, con
 
   for (size_t j = 0; j < moved.size(); ++j) {
     if (!moved[j] || !beyond_loa1_[j]) continue;
-    problem->AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(
-                                  new RotationPriorCost{Eigen::Quaterniond::Identity(), options_.extra_joint_sigma_rad}),
+    problem->AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 4>(new RotationPriorCost{
+                                  Eigen::Quaterniond::Identity(), options_.extra_joint_sigma_rad}),
                               nullptr, (*q)[j].data());
   }
 
@@ -177,8 +177,8 @@ PoseSolveStats PoseSolver::Solve(const FrameObservations& frame, const hanim::Po
   ceres::Problem problem;
   const FrameResiduals residuals = AddFrameResiduals(frame, free, translation.data(), &q, &problem);
   if (prior && !frame.sightings.empty()) {
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TranslationPriorCost, 3, 3>(new TranslationPriorCost{
-                                 prior->root_translation, options_.prior_translation_sigma_m}),
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TranslationPriorCost, 3, 3>(
+                                 new TranslationPriorCost{prior->root_translation, options_.prior_translation_sigma_m}),
                              nullptr, translation.data());
     for (int j = 0; j < n; ++j) {
       if (!free[j]) continue;

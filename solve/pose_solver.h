@@ -47,20 +47,20 @@ struct PoseSolverOptions {
 };
 
 struct PoseSolveStats {
-  int sightings = 0;     // tags used
+  int sightings = 0;  // tags used
   int corners = 0;
-  int cameras = 0;       // cameras that saw at least one tag
+  int cameras = 0;  // cameras that saw at least one tag
   int iterations = 0;
   bool converged = false;
-  double rms_px = 0;     // over all corners, after the solve
-  int outliers = 0;      // corners whose whitened residual exceeds huber_sigmas after the solve
-  double seconds = 0;    // wall time of the solve
+  double rms_px = 0;   // over all corners, after the solve
+  int outliers = 0;    // corners whose whitened residual exceeds huber_sigmas after the solve
+  double seconds = 0;  // wall time of the solve
 };
 
 // The sighting residuals one frame added to a problem, to measure the fit after the solve.
 struct FrameResiduals {
-  std::vector<const SightingCost*> costs;     // owned by the problem
-  std::vector<std::vector<double*>> blocks;   // each cost's parameter blocks
+  std::vector<const SightingCost*> costs;    // owned by the problem
+  std::vector<std::vector<double*>> blocks;  // each cost's parameter blocks
 };
 
 struct ReprojectionStats {
@@ -72,7 +72,8 @@ struct ReprojectionStats {
 class PoseSolver {
  public:
   // `tags` = hanim::PlaceTags(body, markers), indexed as TagSighting::tag.
-  PoseSolver(hanim::Body body, std::vector<hanim::PlacedTag> tags, calib::Rig rig, const PoseSolverOptions& options = {});
+  PoseSolver(hanim::Body body, std::vector<hanim::PlacedTag> tags, calib::Rig rig,
+             const PoseSolverOptions& options = {});
 
   // Solves one frame from `start` (warm start; usually the previous frame's pose). `prior`, when
   // given, is the weak prior's centre. Writes the solution to *pose (which may be `start`).

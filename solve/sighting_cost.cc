@@ -56,7 +56,8 @@ SightingCost::SightingCost(const hanim::Body& body, const hanim::PlacedTag& tag,
 bool SightingCost::Project(double const* const* parameters, std::array<Eigen::Vector2d, 4>* uv) const {
   const hanim::Rigid world = ChainTransform(*body_, chain_, parameters, nullptr, nullptr);
   for (int k = 0; k < 4; ++k) {
-    if (!calib::ProjectPoint(*camera_, R_cam_world_ * (world * corners_rest_[k]) + t_cam_world_, &(*uv)[k])) return false;
+    if (!calib::ProjectPoint(*camera_, R_cam_world_ * (world * corners_rest_[k]) + t_cam_world_, &(*uv)[k]))
+      return false;
   }
   return true;
 }
@@ -86,7 +87,8 @@ bool SightingCost::Evaluate(double const* const* parameters, double* residuals, 
     duv_dpc.row(0) = uv[0].v.transpose();
     duv_dpc.row(1) = uv[1].v.transpose();
     const Eigen::Matrix<double, 2, 3> dr_dp = whitening_[k] * duv_dpc * R_cam_world_;
-    if (jacobians[0]) Eigen::Map<Eigen::Matrix<double, 8, 3, Eigen::RowMajor>>(jacobians[0]).middleRows<2>(2 * k) = dr_dp;
+    if (jacobians[0])
+      Eigen::Map<Eigen::Matrix<double, 8, 3, Eigen::RowMajor>>(jacobians[0]).middleRows<2>(2 * k) = dr_dp;
     for (size_t i = 0; i < m; ++i) {
       if (!jacobians[i + 1]) continue;
       // A world rotation vector w moves p by w x (p - centre) = [centre - p]_x w.

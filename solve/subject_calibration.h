@@ -59,13 +59,13 @@ struct SubjectCalibrationOptions {
 };
 
 struct SegmentScaleEstimate {
-  std::string segment;     // H-Anim 1.1 segment name
+  std::string segment;  // H-Anim 1.1 segment name
   double scale = 1;
-  double sigma = 0;        // standard deviation from the solve's covariance (0 if not estimated)
+  double sigma = 0;  // standard deviation from the solve's covariance (0 if not estimated)
 };
 
 struct TagMountEstimate {
-  int tag = 0;                   // index into the marker set
+  int tag = 0;  // index into the marker set
   // The mount correction: how far the calibration moved and turned the tag from where its nominal
   // mount puts it on the calibrated body (0 unless estimate_mounts).
   double moved_mm = 0;
@@ -74,9 +74,9 @@ struct TagMountEstimate {
 };
 
 struct SubjectCalibrationStats {
-  int frames = 0;           // frames in the joint solve
+  int frames = 0;  // frames in the joint solve
   int sightings = 0;
-  double rms_px_before = 0; // reprojection RMS with the nominal subject (poses solved alone)
+  double rms_px_before = 0;  // reprojection RMS with the nominal subject (poses solved alone)
   double rms_px_after = 0;
   int iterations = 0;
   bool converged = false;
@@ -87,8 +87,8 @@ struct SubjectCalibration {
   // The nominal one with every estimated segment's scale written (also those that stayed at the
   // nominal value) and, with estimate_mounts, every seen tag's mount replaced by the estimated one.
   hanim::Subject subject;
-  std::vector<SegmentScaleEstimate> scales;   // every segment whose scale was estimated
-  std::vector<TagMountEstimate> mounts;       // every tag seen in the frames used
+  std::vector<SegmentScaleEstimate> scales;  // every segment whose scale was estimated
+  std::vector<TagMountEstimate> mounts;      // every tag seen in the frames used
   // Per rig camera, to add to its timestamps (seconds); all 0 unless estimate_time_offsets.
   std::vector<double> time_offset_s;
   std::vector<double> time_offset_sigma_s;

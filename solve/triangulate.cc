@@ -9,10 +9,10 @@
 #include <string>
 #include <utility>
 
-#include <Eigen/Dense>
-#include <Eigen/Geometry>
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
 
 namespace hanimcap::solve {
 namespace {
@@ -69,8 +69,8 @@ TriangulatedPoint TriangulatePoint(const calib::Rig& rig, const std::vector<Poin
   std::vector<Eigen::Vector2d> rays;
   for (const PointObservation& o : observations) {
     if (o.camera < 0 || o.camera >= static_cast<int>(rig.cameras.size()))
-      throw std::invalid_argument("TriangulatePoint: camera index " + std::to_string(o.camera) + " is not in the rig (" +
-                                  std::to_string(rig.cameras.size()) + " cameras)");
+      throw std::invalid_argument("TriangulatePoint: camera index " + std::to_string(o.camera) +
+                                  " is not in the rig (" + std::to_string(rig.cameras.size()) + " cameras)");
     Eigen::Vector2d xy;
     if (!calib::PixelToNormalized(rig.cameras[o.camera].camera, o.uv, &xy)) continue;
     used.push_back(&o);
@@ -190,8 +190,8 @@ FitStats FitSkeletonToPoints(const hanim::Body& body, const std::vector<hanim::P
                                  nullptr, rotations[j].coeffs().data());
       }
     }
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<PointResidual, 4>(
-        new PointResidual(std::move(centers), tag.T_rest_tag.translation, tp.triangulated.point, options.point_sigma_m));
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<PointResidual, 4>(new PointResidual(
+        std::move(centers), tag.T_rest_tag.translation, tp.triangulated.point, options.point_sigma_m));
     cost->AddParameterBlock(3);
     for (size_t i = 0; i < chain.size(); ++i) cost->AddParameterBlock(4);
     cost->SetNumResiduals(3);
@@ -202,9 +202,9 @@ FitStats FitSkeletonToPoints(const hanim::Body& body, const std::vector<hanim::P
   // only triangulated tag leaves its twist free does not swing through the impossible.
   for (const JointLimit& limit : DefaultJointLimits(body.skeleton())) {
     if (!in_problem[limit.joint]) continue;
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<JointLimitCost, 3, 4>(
-                                 new JointLimitCost{limit, options.joint_limit_sigma_rad}),
-                             nullptr, rotations[limit.joint].coeffs().data());
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<JointLimitCost, 3, 4>(new JointLimitCost{limit, options.joint_limit_sigma_rad}),
+        nullptr, rotations[limit.joint].coeffs().data());
   }
 
   FitStats stats;

@@ -24,9 +24,9 @@ struct PointObservation {
 
 struct TriangulatedPoint {
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  // world
-  double rms_px = 0;  // reprojection RMS over the cameras used
+  double rms_px = 0;                                // reprojection RMS over the cameras used
   int cameras = 0;
-  bool ok = false;    // >= 2 cameras, rays not parallel, in front of every camera
+  bool ok = false;  // >= 2 cameras, rays not parallel, in front of every camera
 };
 
 struct TriangulationOptions {
@@ -70,8 +70,8 @@ struct FitOptions {
 };
 
 struct FitStats {
-  int points = 0;         // tag centres in the fit
-  double rms_mm = 0;      // distance between the fitted tag centres and the triangulated ones
+  int points = 0;     // tag centres in the fit
+  double rms_mm = 0;  // distance between the fitted tag centres and the triangulated ones
   int iterations = 0;
   bool converged = false;
 };

@@ -94,7 +94,8 @@ bool PlaceInImage(const calib::Board& board, const calib::RigCamera& camera, con
 // Facing the camera: board x along the image's x, board y up in the image, the face towards it.
 Eigen::Matrix3d FacingCamera() { return Eigen::Vector3d(1, -1, -1).asDiagonal(); }
 
-std::vector<BoardKey> CameraViews(const calib::Board& board, const calib::Rig& rig, int c, const BoardMotionOptions& o) {
+std::vector<BoardKey> CameraViews(const calib::Board& board, const calib::Rig& rig, int c,
+                                  const BoardMotionOptions& o) {
   const calib::RigCamera& camera = rig.cameras[c];
   const calib::Camera& cam = camera.camera;
   Rng rng = MakeRng(o.seed, Stream::kBoardMotion, 1, static_cast<uint64_t>(c));
@@ -139,7 +140,8 @@ std::vector<BoardKey> CameraViews(const calib::Board& board, const calib::Rig& r
   return keys;
 }
 
-std::vector<BoardKey> PairViews(const calib::Board& board, const calib::Rig& rig, int i, int j, const BoardMotionOptions& o) {
+std::vector<BoardKey> PairViews(const calib::Board& board, const calib::Rig& rig, int i, int j,
+                                const BoardMotionOptions& o) {
   const calib::RigCamera& ci = rig.cameras[i];
   const calib::RigCamera& cj = rig.cameras[j];
   Rng rng = MakeRng(o.seed, Stream::kBoardMotion, 2, static_cast<uint64_t>(i * 1000 + j));
@@ -178,7 +180,8 @@ std::vector<BoardKey> PairViews(const calib::Board& board, const calib::Rig& rig
 
 // The shortest side, px, of the board's corner tags as `camera` sees them: lying on the floor, the
 // board's far tags are the smallest and the most foreshortened.
-double SmallestCornerTagPx(const calib::Board& board, const calib::RigCamera& camera, const Eigen::Isometry3d& T_world_board) {
+double SmallestCornerTagPx(const calib::Board& board, const calib::RigCamera& camera,
+                           const Eigen::Isometry3d& T_world_board) {
   const int last = board.first_id + calib::NumTags(board) - 1;
   double side = 1e18;
   for (int id : {board.first_id, board.first_id + board.cols - 1, last - board.cols + 1, last}) {
@@ -294,7 +297,8 @@ bool BoardInView(const calib::Board& board, const calib::RigCamera& camera, cons
   for (const Eigen::Vector3d& p : Outline(board)) {
     Eigen::Vector2d uv;
     if (!calib::ProjectWorldPoint(camera, T_world_board * p, &uv)) return false;
-    if (uv.x() < margin_px || uv.y() < margin_px || uv.x() > cam.width - 1 - margin_px || uv.y() > cam.height - 1 - margin_px) {
+    if (uv.x() < margin_px || uv.y() < margin_px || uv.x() > cam.width - 1 - margin_px ||
+        uv.y() > cam.height - 1 - margin_px) {
       return false;
     }
   }
@@ -322,7 +326,8 @@ Eigen::Isometry3d BoardMotion::PoseAt(double t) const {
 
 int BoardMotion::KeyAt(double t) const {
   const auto it = std::upper_bound(keys.begin(), keys.end(), t, [](double v, const BoardKey& k) { return v < k.end; });
-  if (it == keys.end()) return t <= duration && !keys.empty() && keys.back().end >= t ? static_cast<int>(keys.size()) - 1 : -1;
+  if (it == keys.end())
+    return t <= duration && !keys.empty() && keys.back().end >= t ? static_cast<int>(keys.size()) - 1 : -1;
   return t >= it->start && it->end > it->start ? static_cast<int>(it - keys.begin()) : -1;
 }
 
@@ -344,8 +349,9 @@ BoardMotion PlanBoardMotion(const calib::Board& board, const calib::Rig& rig, co
   for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
     std::vector<BoardKey> views = CameraViews(board, rig, c, o);
     if (views.empty()) {
-      throw std::runtime_error("camera " + rig.cameras[c].camera.name +
-                               " cannot see the whole board anywhere above the floor: is the board too large for its view?");
+      throw std::runtime_error(
+          "camera " + rig.cameras[c].camera.name +
+          " cannot see the whole board anywhere above the floor: is the board too large for its view?");
     }
     OrderByNearest(&views, BoardCentre(board), o);
     keys.insert(keys.end(), views.begin(), views.end());

@@ -25,18 +25,18 @@ struct BoardMotionOptions {
   // in the closest and the farthest views of a camera.
   double near_fill = 0.75;
   double far_fill = 0.3;
-  double margin_px = 6;        // the board's printed tags stay this far inside the image
+  double margin_px = 6;  // the board's printed tags stay this far inside the image
   // Each pose is held still this long (4-5 frames at 30 fps); at a low frame rate make it at least
   // one frame period, so that every pose is in a frame.
   double hold_seconds = 0.15;
-  double speed = 0.6;          // m/s: how fast the board's centre is carried between poses...
+  double speed = 0.6;           // m/s: how fast the board's centre is carried between poses...
   double turn_speed_deg = 120;  // ...and turned, deg/s (peaks); a move takes the longer of both
   double min_move_seconds = 0.3;
   double floor_seconds = 1;  // lying still on the floor at the end
   // Lying there, a camera counts as seeing it when its tags are at least this large (their shortest
   // side, px): apriltag finds few smaller tags (docs/BENCHMARKS.md).
   double floor_min_tag_px = 10;
-  uint64_t seed = 1;         // tilts, rolls, distances
+  uint64_t seed = 1;  // tilts, rolls, distances
 };
 
 struct BoardKey {
@@ -48,8 +48,8 @@ struct BoardKey {
 };
 
 struct BoardMotion {
-  std::vector<BoardKey> keys;  // in time order
-  double duration = 0;         // s: the end of the last key
+  std::vector<BoardKey> keys;                        // in time order
+  double duration = 0;                               // s: the end of the last key
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // board frame: where it is carried by
 
   // The board's pose at time t (s, clamped to [0, duration]): a key's pose while it is held, eased

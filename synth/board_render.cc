@@ -33,10 +33,14 @@ json Rows(const Eigen::Isometry3d& T) {
 
 const char* PurposeName(BoardKey::Purpose p) {
   switch (p) {
-    case BoardKey::Purpose::kCamera: return "camera";
-    case BoardKey::Purpose::kPair: return "pair";
-    case BoardKey::Purpose::kFloor: return "floor";
-    case BoardKey::Purpose::kWaypoint: break;
+    case BoardKey::Purpose::kCamera:
+      return "camera";
+    case BoardKey::Purpose::kPair:
+      return "pair";
+    case BoardKey::Purpose::kFloor:
+      return "floor";
+    case BoardKey::Purpose::kWaypoint:
+      break;
   }
   return "waypoint";
 }
@@ -62,8 +66,8 @@ BoardPrint MakeBoardPrint(const calib::Board& board) {
   return print;
 }
 
-CameraScene MakeBoardScene(const BoardPrint& print, const Eigen::Isometry3d& T_world_board, const calib::RigCamera& camera,
-                           const Lighting& lighting, const TagMaterials& materials) {
+CameraScene MakeBoardScene(const BoardPrint& print, const Eigen::Isometry3d& T_world_board,
+                           const calib::RigCamera& camera, const Lighting& lighting, const TagMaterials& materials) {
   CameraScene scene;
   scene.lighting = lighting;
   scene.materials = materials;
@@ -94,7 +98,8 @@ std::vector<TagTruth> BoardTruth(const BoardPrint& print, const Eigen::Isometry3
     TagTruth t;
     t.tag = i;
     bool in_front = true;
-    for (int k = 0; k < 4 && in_front; ++k) in_front = calib::ProjectWorldPoint(camera, T_world_board * corners[k], &t.corners[k]);
+    for (int k = 0; k < 4 && in_front; ++k)
+      in_front = calib::ProjectWorldPoint(camera, T_world_board * corners[k], &t.corners[k]);
     if (!in_front) continue;
     t.visibility = TagVisibility(scene, camera, map, i, options.visibility_grid);
     out.push_back(t);
@@ -102,9 +107,9 @@ std::vector<TagTruth> BoardTruth(const BoardPrint& print, const Eigen::Isometry3
   return out;
 }
 
-SessionRenderSummary RenderPrintSession(const std::string& folder, const BoardPrint& print, const BoardSessionTruth& truth,
-                                        const calib::Rig& rig, const BoardMotion& motion,
-                                        const SessionRenderOptions& options) {
+SessionRenderSummary RenderPrintSession(const std::string& folder, const BoardPrint& print,
+                                        const BoardSessionTruth& truth, const calib::Rig& rig,
+                                        const BoardMotion& motion, const SessionRenderOptions& options) {
   SessionRenderOptions o = options;
   if (motion.keys.empty()) throw std::invalid_argument("the board motion has no poses");
   if (o.frames == 0 && o.fps > 0) o.frames = static_cast<int>(std::floor(motion.duration * o.fps + 1e-9)) + 1;
@@ -132,7 +137,8 @@ SessionRenderSummary RenderPrintSession(const std::string& folder, const BoardPr
   int floor_key = -1;
   for (int k = 0; k < o.frames; ++k) {
     // A frame that no camera records (TimingOptions::recorded) leaves no truth either.
-    if (std::all_of(timelines.begin(), timelines.end(), [k](const CameraTimeline& l) { return l.frames[k].dropped; })) continue;
+    if (std::all_of(timelines.begin(), timelines.end(), [k](const CameraTimeline& l) { return l.frames[k].dropped; }))
+      continue;
     const int64_t t_ns = timelines[0].frames[k].t_true_ns;
     const double t = t_ns * 1e-9;
     const Eigen::Isometry3d T_world_board = motion.PoseAt(t);
@@ -150,7 +156,8 @@ SessionRenderSummary RenderPrintSession(const std::string& folder, const BoardPr
     if (o.blur_samples == 1) {
       subframes.push_back(T_world_board);
     } else {
-      for (int s = 0; s < o.blur_samples; ++s) subframes.push_back(motion.PoseAt(t + ((s + 0.5) / o.blur_samples - 0.5) * o.exposure));
+      for (int s = 0; s < o.blur_samples; ++s)
+        subframes.push_back(motion.PoseAt(t + ((s + 0.5) / o.blur_samples - 0.5) * o.exposure));
     }
     for (int c = 0; c < num_cameras; ++c) {
       const calib::RigCamera& camera = rig.cameras[c];
@@ -166,9 +173,11 @@ SessionRenderSummary RenderPrintSession(const std::string& folder, const BoardPr
       if (o.blur_samples == 1) {
         scenes.push_back(scene);
       } else {
-        for (const Eigen::Isometry3d& T : subframes) scenes.push_back(MakeBoardScene(print, T, camera, o.studio.lighting, o.studio.materials));
+        for (const Eigen::Isometry3d& T : subframes)
+          scenes.push_back(MakeBoardScene(print, T, camera, o.studio.lighting, o.studio.materials));
       }
-      WriteImage(writer.get(), camera, c, k, ft, RenderScenes(views.rays[c], views.backgrounds[c], scenes, o.studio.raster), o, &gray);
+      WriteImage(writer.get(), camera, c, k, ft,
+                 RenderScenes(views.rays[c], views.backgrounds[c], scenes, o.studio.raster), o, &gray);
       summary.render_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       ++summary.images_written;
     }
@@ -200,8 +209,8 @@ SessionRenderSummary RenderBoardSession(const std::string& folder, const calib::
   const std::string yaml = calib::BoardToYaml(board);
   truth.files = {{"board.yaml", yaml}, {"truth/board.yaml", yaml}};
   truth.lines_path = "truth/tags.jsonl";
-  truth.line = [&](const calib::RigCamera& camera, int seq, const FrameTiming& timing, const Eigen::Isometry3d& T_world_board,
-                   const CameraScene& scene, const RayMap& rays) {
+  truth.line = [&](const calib::RigCamera& camera, int seq, const FrameTiming& timing,
+                   const Eigen::Isometry3d& T_world_board, const CameraScene& scene, const RayMap& rays) {
     std::vector<TagLineEntry> tags;
     for (const TagTruth& tt : BoardTruth(print, T_world_board, camera, rays, scene, options.studio.truth)) {
       tags.push_back({board.family, board.first_id + tt.tag, tt.corners, tt.visibility});

@@ -42,8 +42,9 @@ BoardPrint MakeBoardPrint(const calib::Board& board);
 
 // The board at T_world_board as `camera` sees it: its tags (index = id - first_id) and its card,
 // whose back is plain (TagMaterials::backing).
-CameraScene MakeBoardScene(const BoardPrint& print, const Eigen::Isometry3d& T_world_board, const calib::RigCamera& camera,
-                           const Lighting& lighting, const TagMaterials& materials = {});
+CameraScene MakeBoardScene(const BoardPrint& print, const Eigen::Isometry3d& T_world_board,
+                           const calib::RigCamera& camera, const Lighting& lighting,
+                           const TagMaterials& materials = {});
 
 // The truth of every tag whose four corners lie in front of `camera` (TagTruth::tag = id -
 // first_id, the index into print.patterns): its black square's corners in calib::TagCorners' order
@@ -68,9 +69,9 @@ struct BoardSessionTruth {
 // carried through `motion`, so that two prints under the same motion, rig and options get the same
 // frame timing, room, noise draws and board pose per frame. Options and errors as
 // RenderBoardSession.
-SessionRenderSummary RenderPrintSession(const std::string& folder, const BoardPrint& print, const BoardSessionTruth& truth,
-                                        const calib::Rig& rig, const BoardMotion& motion,
-                                        const SessionRenderOptions& options);
+SessionRenderSummary RenderPrintSession(const std::string& folder, const BoardPrint& print,
+                                        const BoardSessionTruth& truth, const calib::Rig& rig,
+                                        const BoardMotion& motion, const SessionRenderOptions& options);
 
 // Renders `motion` of `board` seen by every camera of `rig` into a new session folder. The options
 // are RenderSession's; frames 0 renders the whole motion (duration * fps + 1 frames), more frames

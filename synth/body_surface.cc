@@ -72,7 +72,8 @@ Solid Cone(int joint, const Eigen::Vector3d& a, double ra, const Eigen::Vector3d
   return s;
 }
 
-Solid Ellipsoid(int joint, const Eigen::Vector3d& c, const Eigen::Matrix3d& axes, const Eigen::Vector3d& radii, float albedo) {
+Solid Ellipsoid(int joint, const Eigen::Vector3d& c, const Eigen::Matrix3d& axes, const Eigen::Vector3d& radii,
+                float albedo) {
   Solid s;
   s.kind = Solid::Kind::kEllipsoid;
   s.joint = joint;
@@ -123,8 +124,8 @@ void AddLimbs(const hanim::Body& body, const Landmarks& L, const BodySurfaceOpti
     const Eigen::Vector3d along = *tip - *wrist;
     const Eigen::Matrix3d R = Frame(along, *pha2 - *pha5);
     const double width = std::clamp(0.5 * (*pha2 - *pha5).norm() + 0.005 * s, 0.03 * s, 0.055 * s);
-    out->push_back(Ellipsoid(j, *wrist + 0.47 * along, R, Eigen::Vector3d(0.55 * along.norm(), width, 0.018 * s),
-                             o.skin_albedo));
+    out->push_back(
+        Ellipsoid(j, *wrist + 0.47 * along, R, Eigen::Vector3d(0.55 * along.norm(), width, 0.018 * s), o.skin_albedo));
   }
   if (hip && knee) {
     const int j = carrier("thigh");
@@ -164,7 +165,8 @@ void AddLimbs(const hanim::Body& body, const Landmarks& L, const BodySurfaceOpti
   }
 }
 
-void AddTrunkAndHead(const hanim::Body& body, const Landmarks& L, const BodySurfaceOptions& o, std::vector<Solid>* out) {
+void AddTrunkAndHead(const hanim::Body& body, const Landmarks& L, const BodySurfaceOptions& o,
+                     std::vector<Solid>* out) {
   const hanim::Skeleton& sk = body.skeleton();
   const auto scale = [&](int joint) { return joint >= 0 ? body.segment_scales()[joint] : 1.0; };
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
@@ -242,7 +244,8 @@ void AddTrunkAndHead(const hanim::Body& body, const Landmarks& L, const BodySurf
 
 // Round cones along the bones of every segment that no recipe covered: to each child's centre, or
 // for a segment without children to its farthest site.
-void AddBones(const hanim::Body& body, const BodySurfaceOptions& o, std::vector<bool> covered, std::vector<Solid>* out) {
+void AddBones(const hanim::Body& body, const BodySurfaceOptions& o, std::vector<bool> covered,
+              std::vector<Solid>* out) {
   const hanim::Skeleton& sk = body.skeleton();
   for (int j = 0; j < body.num_joints(); ++j) {
     if (covered[j]) continue;
@@ -289,7 +292,10 @@ double ConeShrink(const Solid& s, const Eigen::Vector3d& p) {
   double lo = 0, hi = 1;
   for (int it = 0; it < 50; ++it) {
     const double mid = 0.5 * (lo + hi);
-    if (RoundConeDistance(p, s.a, s.b, mid * s.ra, mid * s.rb) >= 0) lo = mid; else hi = mid;
+    if (RoundConeDistance(p, s.a, s.b, mid * s.ra, mid * s.rb) >= 0)
+      lo = mid;
+    else
+      hi = mid;
   }
   return lo;
 }
@@ -378,7 +384,10 @@ std::vector<double> LiftTags(const std::vector<Solid>& solids, const std::vector
     while (!clear(hi) && hi < 1) hi *= 2;
     for (int it = 0; it < 40; ++it) {
       const double mid = 0.5 * (lo + hi);
-      if (clear(mid)) hi = mid; else lo = mid;
+      if (clear(mid))
+        hi = mid;
+      else
+        lo = mid;
     }
     lifts[t] = hi;
   }

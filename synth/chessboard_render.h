@@ -59,7 +59,8 @@ BoardPrint MakeChessboardPrint(const Chessboard& chessboard);
 //    "corners": [{"id": 0, "px": [u, v]}, ...]}
 // with every inner corner in view (the printed face towards the camera, the corner inside the
 // image), its true pixel in OpenCV's convention to 1e-7 px. Throws like RenderBoardSession.
-SessionRenderSummary RenderChessboardSession(const std::string& folder, const Chessboard& chessboard, const calib::Rig& rig,
-                                             const BoardMotion& motion, const SessionRenderOptions& options);
+SessionRenderSummary RenderChessboardSession(const std::string& folder, const Chessboard& chessboard,
+                                             const calib::Rig& rig, const BoardMotion& motion,
+                                             const SessionRenderOptions& options);
 
 }  // namespace hanimcap::synth

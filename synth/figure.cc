@@ -5,7 +5,8 @@ namespace {
 
 std::vector<TagFootprint> Footprints(const Figure& f) {
   std::vector<TagFootprint> out;
-  for (size_t i = 0; i < f.tags.size(); ++i) out.push_back({f.tags[i].joint, f.tags[i].T_rest_tag, f.patterns[i].half_extent});
+  for (size_t i = 0; i < f.tags.size(); ++i)
+    out.push_back({f.tags[i].joint, f.tags[i].T_rest_tag, f.patterns[i].half_extent});
   return out;
 }
 

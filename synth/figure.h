@@ -21,7 +21,7 @@ struct Figure {
   std::vector<hanim::PlacedTag> tags;  // in the order of subject.markers.tags
   std::vector<TagPattern> patterns;    // one per tag
   std::vector<Solid> solids;
-  std::vector<double> lifts;           // per tag, metres; 0 for a tag that was on the surface
+  std::vector<double> lifts;  // per tag, metres; 0 for a tag that was on the surface
 };
 
 // Throws std::invalid_argument for a subject whose body or tags cannot be built (naming the tag).

@@ -44,12 +44,15 @@ std::vector<float> RenderRoom(const RayMap& map, const calib::RigCamera& camera,
   const int W = map.width, H = map.height;
   const Eigen::Matrix3d R = camera.T_world_cam.rotation();
   const Eigen::Vector3d o = camera.T_world_cam.translation();
-  const auto trace = [&](const Eigen::Vector3d& ray_cam, bool shade = true) { return TraceRoom(room, o, R * ray_cam, shade); };
+  const auto trace = [&](const Eigen::Vector3d& ray_cam, bool shade = true) {
+    return TraceRoom(room, o, R * ray_cam, shade);
+  };
   std::vector<uint32_t> corner_region(static_cast<size_t>(W + 1) * (H + 1), 0);
   for (int j = 0; j <= H; ++j) {
     for (int i = 0; i <= W; ++i) {
       const Eigen::Vector3f& r = map.Corner(i, j);
-      corner_region[static_cast<size_t>(j) * (W + 1) + i] = std::isfinite(r.x()) ? trace(r.cast<double>(), false).region : 0;
+      corner_region[static_cast<size_t>(j) * (W + 1) + i] =
+          std::isfinite(r.x()) ? trace(r.cast<double>(), false).region : 0;
     }
   }
   // The room's edges (grout, skirting, pictures) carry no truth: 16 samples are plenty there.
@@ -144,8 +147,9 @@ void RenderScene(const RayMap& map, const std::vector<float>& background, const 
             if (c0[0] == 0) continue;
             const Hit hit = Trace(scene, InterpolateRay(map, x, y, 0.5, 0.5).normalized(), objects.data(), n);
             value = hit.object < 0 ? bg : Shade(scene, hit);
-          } else if ((c0[0] >> 20) == (c0[1] >> 20) && (c0[0] >> 20) == (c1[0] >> 20) && (c0[0] >> 20) == (c1[1] >> 20) &&
-                     int(c0[0] >> 20) - 1 >= num_solids && int(c0[0] >> 20) - 1 < num_solids + num_tags) {
+          } else if ((c0[0] >> 20) == (c0[1] >> 20) && (c0[0] >> 20) == (c1[0] >> 20) &&
+                     (c0[0] >> 20) == (c1[1] >> 20) && int(c0[0] >> 20) - 1 >= num_solids &&
+                     int(c0[0] >> 20) - 1 < num_solids + num_tags) {
             // Inside one tag, across its cells (most of the pixels that need samples): only that
             // tag's plane needs tracing, and its face has two shades.
             const int tag = int(c0[0] >> 20) - 1;
@@ -162,7 +166,8 @@ void RenderScene(const RayMap& map, const std::vector<float>& background, const 
             const double w = Shade(scene, shade);
             shade.white = false;
             const double b = Shade(scene, shade);
-            value = static_cast<float>((w * white + b * (hits - white) + bg * (int(samples.size()) - hits)) / samples.size());
+            value = static_cast<float>((w * white + b * (hits - white) + bg * (int(samples.size()) - hits)) /
+                                       samples.size());
           } else {
             double sum = 0;
             for (const Eigen::Vector2d& s : samples) {

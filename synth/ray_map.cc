@@ -121,7 +121,8 @@ RayMap MakeRayMap(const calib::Camera& camera) {
     }
   }
   for (const Eigen::Vector3f& r : map.corners) {
-    if (std::isfinite(r.x()) && r.z() > 0) map.max_radius = std::max(map.max_radius, double(r.head<2>().norm() / r.z()));
+    if (std::isfinite(r.x()) && r.z() > 0)
+      map.max_radius = std::max(map.max_radius, double(r.head<2>().norm() / r.z()));
   }
   return map;
 }

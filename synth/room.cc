@@ -81,7 +81,8 @@ RoomSample TraceRoom(const Room& room, const Eigen::Vector3d& o, const Eigen::Ve
     const double ix = std::floor(tx), iz = std::floor(tz);
     const double gx = (tx - ix) * opt.floor_tile, gz = (tz - iz) * opt.floor_tile;
     const bool grout = gx < opt.grout_width || gz < opt.grout_width;
-    s.region = grout ? Region(kFloor, 0xffffff) : Region(kFloor, (uint32_t(int64_t(ix) & 0xfff) << 12) | uint32_t(int64_t(iz) & 0xfff));
+    s.region = grout ? Region(kFloor, 0xffffff)
+                     : Region(kFloor, (uint32_t(int64_t(ix) & 0xfff) << 12) | uint32_t(int64_t(iz) & 0xfff));
     if (!shade) return s;
     const double tile_shade = 0.85 + 0.3 * ValueNoise(seed ^ 0x5bd1e995, ix * 7.31, iz * 3.77);
     albedo = grout ? 0.6 * opt.floor_albedo : opt.floor_albedo * tile_shade;

@@ -25,8 +25,8 @@ struct Lighting {
 };
 
 struct RoomOptions {
-  double half_size = 4.0;  // walls at x, z = +-half_size (grown to hold every camera), metres
-  double height = 2.8;     // ceiling (raised above the highest camera), metres
+  double half_size = 4.0;      // walls at x, z = +-half_size (grown to hold every camera), metres
+  double height = 2.8;         // ceiling (raised above the highest camera), metres
   double floor_tile = 0.5;     // metres
   double grout_width = 0.008;  // metres
   double floor_albedo = 0.32;
@@ -36,8 +36,8 @@ struct RoomOptions {
   int pictures_per_wall = 3;
 };
 
-struct Picture {  // a rectangle on a wall: a picture, a poster, a door
-  int wall = 0;   // 0: x = +h, 1: x = -h, 2: z = +h, 3: z = -h
+struct Picture {                          // a rectangle on a wall: a picture, a poster, a door
+  int wall = 0;                           // 0: x = +h, 1: x = -h, 2: z = +h, 3: z = -h
   double u0 = 0, u1 = 0, v0 = 0, v1 = 0;  // along the wall and up, metres
   double albedo = 0.5;
 };

@@ -7,7 +7,8 @@ namespace {
 
 NormBox BoxOf(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   NormBox box = NormBox::Empty();
-  for (int k = 0; k < 8; ++k) AddPoint(&box, Eigen::Vector3d(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z()));
+  for (int k = 0; k < 8; ++k)
+    AddPoint(&box, Eigen::Vector3d(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z()));
   return box;
 }
 
@@ -71,8 +72,8 @@ double IntersectSolid(const SolidView& s, const Eigen::Vector3d& d, Eigen::Vecto
 
 }  // namespace
 
-CameraScene MakeCameraScene(const Figure& figure, const std::vector<hanim::Rigid>& world, const calib::RigCamera& camera,
-                            const Lighting& lighting, const TagMaterials& materials) {
+CameraScene MakeCameraScene(const Figure& figure, const std::vector<hanim::Rigid>& world,
+                            const calib::RigCamera& camera, const Lighting& lighting, const TagMaterials& materials) {
   CameraScene scene;
   scene.lighting = lighting;
   scene.materials = materials;
@@ -128,7 +129,8 @@ TagView MakeTagView(int tag, const TagPattern& pattern, double half_size, const 
   return v;
 }
 
-CardView MakeCardView(const Eigen::Isometry3d& T_world_card, double half_x, double half_y, const calib::RigCamera& camera) {
+CardView MakeCardView(const Eigen::Isometry3d& T_world_card, double half_x, double half_y,
+                      const calib::RigCamera& camera) {
   const Eigen::Isometry3d T_cam_card = camera.T_world_cam.inverse() * T_world_card;
   const Eigen::Matrix3d R = T_cam_card.rotation();
   CardView v;
@@ -139,7 +141,8 @@ CardView MakeCardView(const Eigen::Isometry3d& T_world_card, double half_x, doub
   v.half_x = half_x;
   v.half_y = half_y;
   v.box = NormBox::Empty();
-  for (int k = 0; k < 4; ++k) AddPoint(&v.box, v.origin + (k & 1 ? half_x : -half_x) * v.ex + (k & 2 ? half_y : -half_y) * v.ey);
+  for (int k = 0; k < 4; ++k)
+    AddPoint(&v.box, v.origin + (k & 1 ? half_x : -half_x) * v.ex + (k & 2 ? half_y : -half_y) * v.ey);
   return v;
 }
 
@@ -200,9 +203,10 @@ bool Occluded(const CameraScene& scene, const Eigen::Vector3d& p, const int* obj
   for (int k = 0; k < count; ++k) {
     const int obj = objects[k];
     if (obj == skip) continue;
-    const double t = obj < num_solids              ? IntersectSolid(scene.solids[obj], d, nullptr)
-                     : obj < num_solids + num_tags ? IntersectTag(scene.tags[obj - num_solids], d, nullptr)
-                                                   : IntersectCard(scene.cards[obj - num_solids - num_tags], d, nullptr);
+    const double t = obj < num_solids ? IntersectSolid(scene.solids[obj], d, nullptr)
+                     : obj < num_solids + num_tags
+                         ? IntersectTag(scene.tags[obj - num_solids], d, nullptr)
+                         : IntersectCard(scene.cards[obj - num_solids - num_tags], d, nullptr);
     if (t < limit) return true;
   }
   return false;

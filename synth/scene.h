@@ -21,9 +21,9 @@ namespace hanimcap::synth {
 
 // Reflectances of the printed tags (the body's are in BodySurfaceOptions).
 struct TagMaterials {
-  float paper = 0.85f;    // white paper
-  float ink = 0.04f;      // black toner
-  float backing = 0.5f;   // the back of a tag (its card or holder)
+  float paper = 0.85f;   // white paper
+  float ink = 0.04f;     // black toner
+  float backing = 0.5f;  // the back of a tag (its card or holder)
 };
 
 struct SolidView {
@@ -67,8 +67,9 @@ struct CameraScene {
 };
 
 // `world` are the segment transforms of the pose (hanim::SegmentTransforms).
-CameraScene MakeCameraScene(const Figure& figure, const std::vector<hanim::Rigid>& world, const calib::RigCamera& camera,
-                            const Lighting& lighting, const TagMaterials& materials = {});
+CameraScene MakeCameraScene(const Figure& figure, const std::vector<hanim::Rigid>& world,
+                            const calib::RigCamera& camera, const Lighting& lighting,
+                            const TagMaterials& materials = {});
 
 // Tag `tag` printed with `pattern`, its frame at `origin` with axes `R` (columns x, y, z) in the
 // camera frame.
@@ -76,7 +77,8 @@ TagView MakeTagView(int tag, const TagPattern& pattern, double half_size, const 
                     const Eigen::Matrix3d& R);
 
 // The card of the given size (centred on the origin of the card frame) seen from `camera`.
-CardView MakeCardView(const Eigen::Isometry3d& T_world_card, double half_x, double half_y, const calib::RigCamera& camera);
+CardView MakeCardView(const Eigen::Isometry3d& T_world_card, double half_x, double half_y,
+                      const calib::RigCamera& camera);
 
 // Objects are numbered solids first, then tags, then cards. A region tells apart what may not
 // share one pixel's shading: a tag's cells, the solids.
@@ -85,8 +87,8 @@ struct Hit {
   int object = -1;
   uint32_t region = 0;
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // solids: outward
-  bool white = false;  // tags: the cell is white paper
-  bool front = false;  // tags and cards: the ray meets the printed face
+  bool white = false;                                // tags: the cell is white paper
+  bool front = false;                                // tags and cards: the ray meets the printed face
 };
 
 // The nearest hit along the unit ray `d` from the camera centre among the listed objects.

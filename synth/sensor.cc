@@ -20,7 +20,8 @@ void Expose(const std::vector<float>& radiance, const SensorOptions& o, Rng& rng
   std::vector<float> sigma(256 * kSteps + 1);
   for (size_t k = 0; k < sigma.size(); ++k) {
     const double above_black = std::max(0.0, double(k) / kSteps - o.black_level);
-    sigma[k] = static_cast<float>(std::sqrt(o.read_noise * o.read_noise + std::max(0.0, o.shot_noise_gain) * above_black));
+    sigma[k] =
+        static_cast<float>(std::sqrt(o.read_noise * o.read_noise + std::max(0.0, o.shot_noise_gain) * above_black));
   }
   const GaussianTable& gauss = StandardGaussianTable();
   float z[4];

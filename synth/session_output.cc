@@ -32,7 +32,8 @@ void CheckRenderOptions(const SessionRenderOptions& o) {
 
 void CheckNewSession(const std::string& folder) {
   if (fs::exists(fs::path(folder) / capture::kManifestFileName)) {
-    throw capture::SessionError(folder + " already holds a session (" + capture::kManifestFileName + "); not overwriting it");
+    throw capture::SessionError(folder + " already holds a session (" + capture::kManifestFileName +
+                                "); not overwriting it");
   }
 }
 
@@ -58,11 +59,12 @@ std::unique_ptr<capture::SessionWriter> OpenRenderedSession(const std::string& f
   return writer;
 }
 
-void WriteRenderJson(const std::string& path, const SessionRenderOptions& o, const std::vector<CameraTimeline>& timelines,
-                     const calib::Rig& rig) {
+void WriteRenderJson(const std::string& path, const SessionRenderOptions& o,
+                     const std::vector<CameraTimeline>& timelines, const calib::Rig& rig) {
   json cams = json::array();
   for (size_t c = 0; c < timelines.size(); ++c) {
-    cams.push_back({{"name", rig.cameras[c].camera.name}, {"clock_offset_s", timelines[c].clock_offset},
+    cams.push_back({{"name", rig.cameras[c].camera.name},
+                    {"clock_offset_s", timelines[c].clock_offset},
                     {"exposure_phase_s", timelines[c].exposure_phase}});
   }
   const json j = {{"format", "hanimcap-render"},
@@ -93,8 +95,10 @@ void WriteRenderJson(const std::string& path, const SessionRenderOptions& o, con
   WriteTextFile(path, j.dump(2) + "\n");
 }
 
-std::string TagsLine(const std::string& camera, int seq, const FrameTiming& ft, const std::vector<TagLineEntry>& entries) {
-  json line = {{"camera", camera}, {"seq", seq}, {"t_true_ns", ft.t_true_ns}, {"t_ns", ft.t_ns}, {"dropped", ft.dropped}};
+std::string TagsLine(const std::string& camera, int seq, const FrameTiming& ft,
+                     const std::vector<TagLineEntry>& entries) {
+  json line = {
+      {"camera", camera}, {"seq", seq}, {"t_true_ns", ft.t_true_ns}, {"t_ns", ft.t_ns}, {"dropped", ft.dropped}};
   json tags = json::array();
   // Rounded to 1e-7 px: exact for any use of the truth (a detector's error is 1e-2 px), and the
   // file shrinks by half.
@@ -121,7 +125,8 @@ void WriteImage(capture::SessionWriter* writer, const calib::RigCamera& rig_came
   frame.flags = capture::kFlagSynthetic;
   if (o.format == capture::PixelFormat::kMjpeg) {
     frame.flags |= capture::kFlagKeyframe;
-    frame.data = capture::EncodeGrayJpeg(gray->data(), rig_camera.camera.width, rig_camera.camera.height, o.jpeg_quality);
+    frame.data =
+        capture::EncodeGrayJpeg(gray->data(), rig_camera.camera.width, rig_camera.camera.height, o.jpeg_quality);
   } else {
     frame.data = *gray;
   }

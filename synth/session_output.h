@@ -44,7 +44,8 @@ struct TagLineEntry {
 };
 
 // One line of truth/tags.jsonl (docs/SYNTH.md), without the newline.
-std::string TagsLine(const std::string& camera, int seq, const FrameTiming& timing, const std::vector<TagLineEntry>& tags);
+std::string TagsLine(const std::string& camera, int seq, const FrameTiming& timing,
+                     const std::vector<TagLineEntry>& tags);
 
 // Exposes camera `camera`'s `radiance` of frame `seq` (noise drawn from the seed, camera and
 // frame), encodes it as the options say and appends it. `gray` is scratch space. Throws

@@ -47,7 +47,8 @@ Studio MakeStudio(const calib::Rig& rig, const hanim::Subject& subject, uint64_t
   if (rig.cameras.empty()) throw std::invalid_argument("the rig has no cameras");
   Figure figure = MakeFigure(subject, options.print, options.surface);
   RoomViews views = MakeRoomViews(rig, seed, options);
-  return Studio{rig, std::move(figure), std::move(views.room), options, std::move(views.rays), std::move(views.backgrounds)};
+  return Studio{rig,     std::move(figure),     std::move(views.room),
+                options, std::move(views.rays), std::move(views.backgrounds)};
 }
 
 std::vector<float> RenderRadiance(const Studio& studio, int camera, const std::vector<hanim::Pose>& poses) {
@@ -55,8 +56,8 @@ std::vector<float> RenderRadiance(const Studio& studio, int camera, const std::v
   const calib::RigCamera& cam = studio.rig.cameras.at(camera);
   std::vector<CameraScene> scenes;
   for (const hanim::Pose& pose : poses) {
-    scenes.push_back(
-        MakeCameraScene(studio.figure, Transforms(studio.figure, pose), cam, studio.options.lighting, studio.options.materials));
+    scenes.push_back(MakeCameraScene(studio.figure, Transforms(studio.figure, pose), cam, studio.options.lighting,
+                                     studio.options.materials));
   }
   return RenderScenes(studio.rays.at(camera), studio.backgrounds.at(camera), scenes, studio.options.raster);
 }
@@ -64,7 +65,8 @@ std::vector<float> RenderRadiance(const Studio& studio, int camera, const std::v
 std::vector<TagTruth> TruthAt(const Studio& studio, int camera, const hanim::Pose& pose) {
   const calib::RigCamera& cam = studio.rig.cameras.at(camera);
   const std::vector<hanim::Rigid> world = Transforms(studio.figure, pose);
-  const CameraScene scene = MakeCameraScene(studio.figure, world, cam, studio.options.lighting, studio.options.materials);
+  const CameraScene scene =
+      MakeCameraScene(studio.figure, world, cam, studio.options.lighting, studio.options.materials);
   return ComputeTagTruth(studio.figure, world, cam, studio.rays[camera], scene, studio.options.truth);
 }
 

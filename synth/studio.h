@@ -57,7 +57,8 @@ std::vector<float> RenderScenes(const RayMap& rays, const std::vector<float>& ba
 
 // `seed` draws the room's texture. Throws std::invalid_argument for a rig without cameras or a
 // subject that cannot be built.
-Studio MakeStudio(const calib::Rig& rig, const hanim::Subject& subject, uint64_t seed, const StudioOptions& options = {});
+Studio MakeStudio(const calib::Rig& rig, const hanim::Subject& subject, uint64_t seed,
+                  const StudioOptions& options = {});
 
 // Camera `camera`'s radiance image (width * height, row-major) averaged over `poses`: one pose is
 // an instant, several are the sub-frames of a motion-blurred exposure.

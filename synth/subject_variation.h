@@ -13,9 +13,9 @@ namespace hanimcap::synth {
 
 // All Gaussian; sizes are clipped at 2.5 sigma so that no draw gives an implausible body.
 struct SubjectVariationOptions {
-  double height_sigma = 0.05;     // relative: every segment is scaled by one body factor N(1, this)
-  double segment_sigma = 0.03;    // relative, per left/right pair of segments (and each midline one), on top
-  double asymmetry_sigma = 0.005; // relative, per segment: left and right differ by this much
+  double height_sigma = 0.05;           // relative: every segment is scaled by one body factor N(1, this)
+  double segment_sigma = 0.03;          // relative, per left/right pair of segments (and each midline one), on top
+  double asymmetry_sigma = 0.005;       // relative, per segment: left and right differ by this much
   double mount_position_sigma = 0.005;  // metres, along each axis of the skin (the tag's plane)
   double mount_tilt_sigma = 0.05;       // radians (about 3 deg), the normal tipped about each in-plane axis
   double mount_rotation_sigma = 0.05;   // radians, about the normal

@@ -44,7 +44,8 @@ TagPattern MakeTagPattern(const std::string& family, int id, double size, const 
   p.half_extent = (0.5 * image->width + options.margin_cells) * p.cell_size;
   p.white.resize(static_cast<size_t>(image->width) * image->width);
   for (int r = 0; r < image->height; ++r) {
-    for (int c = 0; c < image->width; ++c) p.white[static_cast<size_t>(r) * image->width + c] = image->buf[r * image->stride + c] > 127;
+    for (int c = 0; c < image->width; ++c)
+      p.white[static_cast<size_t>(r) * image->width + c] = image->buf[r * image->stride + c] > 127;
   }
   return p;
 }

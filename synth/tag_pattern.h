@@ -19,9 +19,9 @@ struct TagPrintOptions {
 struct TagPattern {
   std::string family;
   int id = 0;
-  int image_cells = 0;      // the family image's cells per side (tag36h11: 10)
-  double cell_size = 0;     // metres: the tag's size / the black square's cells (tag36h11: 8)
-  double half_extent = 0;   // metres from the centre to the printed edge, margin included
+  int image_cells = 0;         // the family image's cells per side (tag36h11: 10)
+  double cell_size = 0;        // metres: the tag's size / the black square's cells (tag36h11: 8)
+  double half_extent = 0;      // metres from the centre to the printed edge, margin included
   std::vector<uint8_t> white;  // image_cells^2, row 0 at the top as printed: 1 white, 0 black
 
   // The cell under tag-frame point (x, y) in metres, as column and row of the family image

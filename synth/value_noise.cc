@@ -7,7 +7,8 @@ namespace {
 
 // A lattice point's value in [0, 1): a hash of its coordinates and the seed.
 double LatticeValue(uint64_t seed, int64_t ix, int64_t iy) {
-  uint64_t h = seed ^ (static_cast<uint64_t>(ix) * 0x9e3779b97f4a7c15ull) ^ (static_cast<uint64_t>(iy) * 0xc2b2ae3d27d4eb4full);
+  uint64_t h =
+      seed ^ (static_cast<uint64_t>(ix) * 0x9e3779b97f4a7c15ull) ^ (static_cast<uint64_t>(iy) * 0xc2b2ae3d27d4eb4full);
   h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ull;
   h = (h ^ (h >> 27)) * 0x94d049bb133111ebull;
   h ^= h >> 31;
@@ -41,7 +42,8 @@ double FractalNoise(uint64_t seed, double x, double y, const FractalNoiseOptions
   double frequency = 1 / options.period;
   for (int o = 0; o < options.octaves; ++o) {
     // Each octave its own lattice (seed + o), shifted so that lattice lines do not line up.
-    sum += amplitude * ValueNoise(seed + 0x632be59bd9b4e019ull * (o + 1), x * frequency + 0.37 * o, y * frequency + 0.71 * o);
+    sum += amplitude *
+           ValueNoise(seed + 0x632be59bd9b4e019ull * (o + 1), x * frequency + 0.37 * o, y * frequency + 0.71 * o);
     weight += amplitude;
     amplitude *= options.persistence;
     frequency *= 2;

@@ -11,7 +11,7 @@ namespace hanimcap::synth {
 double ValueNoise(uint64_t seed, double x, double y);
 
 struct FractalNoiseOptions {
-  double period = 1.0;       // of the coarsest octave, in the units of x and y
+  double period = 1.0;  // of the coarsest octave, in the units of x and y
   int octaves = 5;
   double persistence = 0.5;  // amplitude ratio of successive octaves
 };

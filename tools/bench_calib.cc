@@ -39,7 +39,8 @@ calib::Rig Restricted(const calib::Rig& truth, const calib::Rig& estimate) {
   for (const calib::RigCamera& e : estimate.cameras) {
     const auto t = std::find_if(truth.cameras.begin(), truth.cameras.end(),
                                 [&](const calib::RigCamera& c) { return c.camera.name == e.camera.name; });
-    if (t == truth.cameras.end()) throw std::runtime_error("the calibrated camera " + e.camera.name + " is not in the true rig");
+    if (t == truth.cameras.end())
+      throw std::runtime_error("the calibrated camera " + e.camera.name + " is not in the true rig");
     out.cameras.push_back(*t);
   }
   return out;
@@ -57,7 +58,8 @@ calib::RigEvaluation ScoreAligned(const calib::Rig& truth, const calib::Rig& est
 }
 
 void Scored(CalibBenchResult* r, const calib::Rig& truth) {
-  if (r->calibration.error.empty() && !r->calibration.rig.cameras.empty()) r->aligned = ScoreAligned(truth, r->calibration.rig);
+  if (r->calibration.error.empty() && !r->calibration.rig.cameras.empty())
+    r->aligned = ScoreAligned(truth, r->calibration.rig);
 }
 
 }  // namespace
@@ -82,9 +84,10 @@ std::vector<CalibBenchResult> RunCalibBench(const CalibBenchOptions& options) {
 
   // Ours always runs: mrcal is given our detections.
   const fs::path aprilgrid = work / "aprilgrid";
-  RenderBenchSession("bench calib", "aprilgrid", aprilgrid.string(), options.quiet, render_options, [&](const synth::SessionRenderOptions& o) {
-    return synth::RenderBoardSession(aprilgrid.string(), board, truth, motion, o);
-  });
+  RenderBenchSession("bench calib", "aprilgrid", aprilgrid.string(), options.quiet, render_options,
+                     [&](const synth::SessionRenderOptions& o) {
+                       return synth::RenderBoardSession(aprilgrid.string(), board, truth, motion, o);
+                     });
   SessionCalibrationOptions ours_options;
   ours_options.intrinsics.model = options.model;
   ours_options.quiet = options.quiet;
@@ -99,8 +102,9 @@ std::vector<CalibBenchResult> RunCalibBench(const CalibBenchOptions& options) {
     for (const calib::RigCamera& rc : ours.rig.cameras) {
       const auto& stats = ours.report.rig.cameras;
       const auto s = std::find_if(stats.begin(), stats.end(), [&](const auto& c) { return c.name == rc.camera.name; });
-      const int c = static_cast<int>(std::find(ours.report.camera_names.begin(), ours.report.camera_names.end(), rc.camera.name) -
-                                     ours.report.camera_names.begin());
+      const int c =
+          static_cast<int>(std::find(ours.report.camera_names.begin(), ours.report.camera_names.end(), rc.camera.name) -
+                           ours.report.camera_names.begin());
       r.calibration.rms_px.push_back(s != stats.end() ? s->rms_px : 0);
       r.calibration.views_used.push_back(static_cast<int>(ours.report.intrinsics[c]->used_views.size()));
     }
@@ -111,9 +115,10 @@ std::vector<CalibBenchResult> RunCalibBench(const CalibBenchOptions& options) {
   if (Wants(options, "opencv-chessboard")) {
     const synth::Chessboard chessboard = synth::ChessboardLike(board);
     const fs::path folder = work / "chessboard";
-    RenderBenchSession("bench calib", "chessboard", folder.string(), options.quiet, render_options, [&](const synth::SessionRenderOptions& o) {
-      return synth::RenderChessboardSession(folder.string(), chessboard, truth, motion, o);
-    });
+    RenderBenchSession("bench calib", "chessboard", folder.string(), options.quiet, render_options,
+                       [&](const synth::SessionRenderOptions& o) {
+                         return synth::RenderChessboardSession(folder.string(), chessboard, truth, motion, o);
+                       });
     Stage(options.quiet, "opencv-chessboard: calibrateCamera per camera, stereoCalibrate for the poses");
     Progress progress("opencv-chessboard", options.quiet);
     CalibBenchResult r;
@@ -139,13 +144,24 @@ std::vector<CalibBenchResult> RunCalibBench(const CalibBenchOptions& options) {
 
 std::vector<std::string> CalibResultJson(const CalibBenchResult& r) {
   const PeerCalibration& p = r.calibration;
-  if (!r.aligned) return {json{{"bench", "calib"}, {"method", p.method}, {"error", p.error.empty() ? "no camera calibrated" : p.error}}.dump()};
+  if (!r.aligned)
+    return {
+        json{{"bench", "calib"}, {"method", p.method}, {"error", p.error.empty() ? "no camera calibrated" : p.error}}
+            .dump()};
   std::vector<std::string> lines;
-  json summary = {{"bench", "calib"},          {"method", p.method},           {"summary", true},
-                  {"cameras", p.rig.cameras.size()}, {"max_focal_rel_err", 0.0},  {"max_principal_point_err_px", 0.0},
-                  {"max_position_err_mm", 0.0}, {"max_rotation_err_deg", 0.0}, {"max_projection_err_px", 0.0},
+  json summary = {{"bench", "calib"},
+                  {"method", p.method},
+                  {"summary", true},
+                  {"cameras", p.rig.cameras.size()},
+                  {"max_focal_rel_err", 0.0},
+                  {"max_principal_point_err_px", 0.0},
+                  {"max_position_err_mm", 0.0},
+                  {"max_rotation_err_deg", 0.0},
+                  {"max_projection_err_px", 0.0},
                   {"max_rms_px", 0.0}};
-  auto keep_max = [&summary](const char* key, double value) { summary[key] = std::max(summary[key].get<double>(), value); };
+  auto keep_max = [&summary](const char* key, double value) {
+    summary[key] = std::max(summary[key].get<double>(), value);
+  };
   for (size_t i = 0; i < r.aligned->cameras.size(); ++i) {
     const calib::CameraError& e = r.aligned->cameras[i];
     const double rms = i < p.rms_px.size() ? p.rms_px[i] : 0;
@@ -185,8 +201,8 @@ std::vector<std::string> CalibResultJson(const CalibBenchResult& r) {
 }
 
 std::string CalibResultTable(const std::vector<CalibBenchResult>& results) {
-  std::string t = fmt::format("{:<18} {:<6} {:>10} {:>8} {:>9} {:>8} {:>9} {:>7} {:>6}\n", "method", "camera", "focal err",
-                              "pp px", "proj px", "pos mm", "rot deg", "rms px", "views");
+  std::string t = fmt::format("{:<18} {:<6} {:>10} {:>8} {:>9} {:>8} {:>9} {:>7} {:>6}\n", "method", "camera",
+                              "focal err", "pp px", "proj px", "pos mm", "rot deg", "rms px", "views");
   for (const CalibBenchResult& r : results) {
     const PeerCalibration& p = r.calibration;
     if (!r.aligned) {
@@ -195,12 +211,15 @@ std::string CalibResultTable(const std::vector<CalibBenchResult>& results) {
     }
     for (size_t i = 0; i < r.aligned->cameras.size(); ++i) {
       const calib::CameraError& e = r.aligned->cameras[i];
-      t += fmt::format("{:<18} {:<6} {:>9.4f}% {:>8.3f} {:>9.3f} {:>8.3f} {:>9.4f} {:>7.3f} {:>6}\n", p.method, e.camera,
-                       100 * e.focal_rel_err, e.principal_point_err_px, e.projection_err_px, e.position_err_mm,
-                       e.rotation_err_deg, i < p.rms_px.size() ? p.rms_px[i] : 0, i < p.views_used.size() ? p.views_used[i] : 0);
+      t += fmt::format("{:<18} {:<6} {:>9.4f}% {:>8.3f} {:>9.3f} {:>8.3f} {:>9.4f} {:>7.3f} {:>6}\n", p.method,
+                       e.camera, 100 * e.focal_rel_err, e.principal_point_err_px, e.projection_err_px,
+                       e.position_err_mm, e.rotation_err_deg, i < p.rms_px.size() ? p.rms_px[i] : 0,
+                       i < p.views_used.size() ? p.views_used[i] : 0);
     }
     std::string line = fmt::format("{:<18} {:.1f} s", "", p.seconds);
-    if (r.floor) line += fmt::format("; floor tilt {:.4f} deg, heading {:.4f} deg", r.floor->floor_tilt_deg, r.floor->heading_err_deg);
+    if (r.floor)
+      line +=
+          fmt::format("; floor tilt {:.4f} deg, heading {:.4f} deg", r.floor->floor_tilt_deg, r.floor->heading_err_deg);
     t += line + "\n";
   }
   t += "errors after a rigid alignment on the camera centres (each method's own world); proj = the largest projection "

@@ -128,7 +128,7 @@ class OneOpenCvThread {
 }  // namespace
 
 std::map<std::pair<int, uint64_t>, std::vector<TruthTag>> ReadTruthTags(const std::string& path,
-                                                                         const std::vector<std::string>& cameras) {
+                                                                        const std::vector<std::string>& cameras) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw util::FormatError(path, 0, "cannot open (a rendered session has it: hanimcap render)");
   std::map<std::pair<int, uint64_t>, std::vector<TruthTag>> truth;
@@ -141,7 +141,8 @@ std::map<std::pair<int, uint64_t>, std::vector<TruthTag>> ReadTruthTags(const st
       field = "camera";
       const std::string name = j.at("camera").get<std::string>();
       const auto cam = std::find(cameras.begin(), cameras.end(), name);
-      if (cam == cameras.end()) throw util::FormatError(path, line, field, "camera \"" + name + "\" is not in the session");
+      if (cam == cameras.end())
+        throw util::FormatError(path, line, field, "camera \"" + name + "\" is not in the session");
       field = "dropped";
       if (j.at("dropped").get<bool>()) continue;
       field = "seq";
@@ -155,7 +156,8 @@ std::map<std::pair<int, uint64_t>, std::vector<TruthTag>> ReadTruthTags(const st
         t.visibility = list[i].at("visibility").get<double>();
         const Json& corners = list[i].at("corners");
         if (corners.size() != 4) throw util::FormatError(path, line, field + ".corners", "expected 4 corners");
-        for (int k = 0; k < 4; ++k) t.corners[k] = {corners.at(k).at(0).get<double>(), corners.at(k).at(1).get<double>()};
+        for (int k = 0; k < 4; ++k)
+          t.corners[k] = {corners.at(k).at(0).get<double>(), corners.at(k).at(1).get<double>()};
         tags.push_back(t);
       }
     } catch (const Json::exception& e) {
@@ -240,7 +242,8 @@ std::vector<DetectBenchResult> RunDetectBench(const DetectBenchOptions& options)
   const std::string truth_dir = reader.manifest().truth.empty() ? "truth" : reader.manifest().truth;
   const std::string truth_path = (std::filesystem::path(options.session) / truth_dir / "tags.jsonl").string();
   if (!std::filesystem::exists(truth_path))
-    throw std::runtime_error(truth_path + " is missing: bench detect needs a rendered session with its truth (hanimcap render)");
+    throw std::runtime_error(truth_path +
+                             " is missing: bench detect needs a rendered session with its truth (hanimcap render)");
   std::vector<std::string> names;
   for (const capture::CameraInfo& c : reader.cameras()) names.push_back(c.name);
   const auto truth = ReadTruthTags(truth_path, names);
@@ -257,7 +260,9 @@ std::vector<DetectBenchResult> RunDetectBench(const DetectBenchOptions& options)
   const int total = options.frames > 0 ? std::min(options.frames, available) : available;
   const int peers = options.peer_frames > 0 ? std::min(options.peer_frames, total) : total;
   // Frame i is a peer frame when it starts a new one of `peers` equal slices of the run.
-  const auto is_peer_frame = [&](int i) { return int(int64_t(i + 1) * peers / total) > int(int64_t(i) * peers / total); };
+  const auto is_peer_frame = [&](int i) {
+    return int(int64_t(i + 1) * peers / total) > int(int64_t(i) * peers / total);
+  };
 
   const OneOpenCvThread one_thread;
   capture::GrayDecoder decoder;
@@ -309,14 +314,15 @@ std::string DetectResultJson(const DetectBenchResult& r) {
 std::string DetectResultTable(const std::vector<DetectBenchResult>& results) {
   std::string out;
   char line[256];
-  std::snprintf(line, sizeof line, "%-22s %7s %8s %8s %8s %6s %9s %9s %8s %8s %9s\n", "method", "frames", "visible", "recall",
-                "whole", "wrong", "rms px", "bias px", "bias x", "bias y", "ms/frame");
+  std::snprintf(line, sizeof line, "%-22s %7s %8s %8s %8s %6s %9s %9s %8s %8s %9s\n", "method", "frames", "visible",
+                "recall", "whole", "wrong", "rms px", "bias px", "bias x", "bias y", "ms/frame");
   out += line;
   for (const DetectBenchResult& r : results) {
     const DetectScore& s = r.score;
     const Eigen::Vector2d bias = s.bias_px();
     std::snprintf(line, sizeof line, "%-22s %7d %8d %8.4f %8.4f %6d %9.3f %9.3f %8.3f %8.3f %9.2f\n", r.method.c_str(),
-                  s.frames, s.visible, s.recall(), s.recall_whole(), s.wrong_ids, s.corner_rms_px(), bias.norm(), bias.x(), bias.y(), s.ms_per_frame());
+                  s.frames, s.visible, s.recall(), s.recall_whole(), s.wrong_ids, s.corner_rms_px(), bias.norm(),
+                  bias.x(), bias.y(), s.ms_per_frame());
     out += line;
   }
   return out;

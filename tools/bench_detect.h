@@ -30,7 +30,7 @@ struct TruthTag {
 // SESSION/truth/tags.jsonl by (camera index, seq); dropped frames are left out. Throws
 // util::FormatError naming the line and field.
 std::map<std::pair<int, uint64_t>, std::vector<TruthTag>> ReadTruthTags(const std::string& path,
-                                                                         const std::vector<std::string>& cameras);
+                                                                        const std::vector<std::string>& cameras);
 
 struct DetectedTag {
   int id = 0;
@@ -39,8 +39,8 @@ struct DetectedTag {
 
 struct DetectScore {
   int frames = 0;
-  int visible = 0;    // truth tags with visibility >= 0.9 and shortest side >= 16 px
-  int found = 0;      // of those, reported with their id and all corners within kMatchPx
+  int visible = 0;  // truth tags with visibility >= 0.9 and shortest side >= 16 px
+  int found = 0;    // of those, reported with their id and all corners within kMatchPx
   // The visible tags with nothing of their black square hidden (visibility 1: all its samples
   // seen), and of those the ones found: a tag partly covered by a limb or another tag's card often
   // has a corner hidden, which a detector cannot find and should not guess.
@@ -82,7 +82,7 @@ inline constexpr std::array<int, 4> kArucoCorner = {1, 0, 3, 2};
 
 struct DetectBenchOptions {
   std::string session;
-  int frames = 0;       // the first this many frames of the session (all cameras, session order); 0: all
+  int frames = 0;        // the first this many frames of the session (all cameras, session order); 0: all
   int peer_frames = 40;  // peers see this many of those, spread evenly; 0: all
   std::vector<std::string> methods = DetectMethodNames();
   std::function<void(int done, int total)> progress;

@@ -21,8 +21,8 @@ struct RecordBenchOptions {
   // fake:... content per camera: "pattern" or a session camera "SESSION@CAMERA" (cycled over the
   // session's cameras for more cameras than it has).
   std::string content = "pattern";
-  std::string work;       // where the session is written (default: a temporary folder, removed)
-  int peer_frames = 60;   // frames the OpenCV peer encodes
+  std::string work;      // where the session is written (default: a temporary folder, removed)
+  int peer_frames = 60;  // frames the OpenCV peer encodes
   bool quiet = false;
 };
 
@@ -33,13 +33,13 @@ struct RecordBenchResult {
   double fps = 0;
   double seconds = 0;
   long long frames = 0;
-  long long dropped_by_us = 0;     // the fake driver found no free buffer
-  long long dropped_seen = 0;      // sequence gaps we counted (equal when nothing else dropped)
-  double cpu_ms_per_frame = 0;     // the capture threads' CPU time, less the fake driver's
-  double system_ms_per_frame = 0;  // of cpu_ms_per_frame, in the kernel (write, poll)
+  long long dropped_by_us = 0;         // the fake driver found no free buffer
+  long long dropped_seen = 0;          // sequence gaps we counted (equal when nothing else dropped)
+  double cpu_ms_per_frame = 0;         // the capture threads' CPU time, less the fake driver's
+  double system_ms_per_frame = 0;      // of cpu_ms_per_frame, in the kernel (write, poll)
   double driver_cpu_ms_per_frame = 0;  // the fake driver's, which ran on those threads
-  double jpeg_kb = 0;              // mean frame size
-  double mb_per_s = 0;             // written
+  double jpeg_kb = 0;                  // mean frame size
+  double mb_per_s = 0;                 // written
 };
 
 std::vector<RecordBenchResult> RunRecordBench(const RecordBenchOptions& options);

@@ -16,7 +16,8 @@ synth::SessionRenderSummary RenderBenchSession(
   options.progress = [&progress](int done, int total) { progress.Update(done, total); };
   const synth::SessionRenderSummary s = render(options);
   progress.Finish();
-  if (!quiet) std::fprintf(stderr, "%s: %s: %d images in %s\n", bench.c_str(), label.c_str(), s.images_written, folder.c_str());
+  if (!quiet)
+    std::fprintf(stderr, "%s: %s: %d images in %s\n", bench.c_str(), label.c_str(), s.images_written, folder.c_str());
   return s;
 }
 

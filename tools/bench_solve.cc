@@ -130,7 +130,8 @@ SolveBenchReport RunSolveBench(const SolveBenchOptions& o) {
   const hanim::Body truth_body = hanim::MakeBody(truth_subject);
 
   Stage(o.quiet, "detecting the subject's tags");
-  const SessionDetections detections = DetectSessionTags(session, markers.tags.front().family, o.quad_decimate, o.quiet);
+  const SessionDetections detections =
+      DetectSessionTags(session, markers.tags.front().family, o.quad_decimate, o.quiet);
   report.pipeline.images = detections.stats.frames;
   report.pipeline.detect_s = detections.seconds;
   report.pipeline.duration_s = truth_motion.DurationSeconds() + 1 / o.fps;
@@ -163,7 +164,8 @@ SolveBenchReport RunSolveBench(const SolveBenchOptions& o) {
       SolveBenchResult r;
       r.method = method;
       r.cameras = cameras;
-      r.error = solve::EvaluateMotion(truth_body, truth_motion, hanim::MakeBody(solved.subject), solved.solution.motion);
+      r.error =
+          solve::EvaluateMotion(truth_body, truth_motion, hanim::MakeBody(solved.subject), solved.solution.motion);
       r.summary = solved.solution.summary;
       return r;
     };
@@ -214,7 +216,8 @@ std::vector<std::string> SolveBenchJson(const SolveBenchOptions& o, const SolveB
       j["subject_seconds"] = r.subject_seconds;
     }
     json per_joint = json::object();
-    for (const solve::JointError& e : r.error.per_joint) per_joint[e.joint] = {{"mpjpe_mm", e.mpjpe_mm}, {"angle_rmse_deg", e.angle_rmse_deg}};
+    for (const solve::JointError& e : r.error.per_joint)
+      per_joint[e.joint] = {{"mpjpe_mm", e.mpjpe_mm}, {"angle_rmse_deg", e.angle_rmse_deg}};
     j["per_joint"] = per_joint;
     lines.push_back(j.dump());
   }
@@ -244,8 +247,9 @@ std::string SolveBenchTable(const SolveBenchReport& report) {
                        r.summary.bridged, r.method == "hanimcap" ? fmt::format("{:.2f}", r.subject_mount_err_mm) : "");
   }
   const SolveBenchPipeline& p = report.pipeline;
-  out += fmt::format("pipeline: {} images, {:.1f} s of motion; detection {:.1f} s + solve {:.1f} s: {:.2f}x real time\n", p.images,
-                     p.duration_s, p.detect_s, p.solve_s, p.realtime_factor);
+  out +=
+      fmt::format("pipeline: {} images, {:.1f} s of motion; detection {:.1f} s + solve {:.1f} s: {:.2f}x real time\n",
+                  p.images, p.duration_s, p.detect_s, p.solve_s, p.realtime_factor);
   return out;
 }
 

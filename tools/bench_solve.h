@@ -28,7 +28,7 @@ struct SolveBenchOptions {
   double squat_seconds = 5;
   double fps = 60;
   uint64_t seed = 1;
-  double noise = 2;      // DN
+  double noise = 2;  // DN
   int jpeg_quality = 90;
   // Segment scales within about +-10 % of the default body, tags within 1 cm and 10 deg of their
   // spots (each drawn Gaussian and clipped at 2.5 sigma).
@@ -60,7 +60,7 @@ struct SolveBenchOptions {
   bool smooth = false;   // our solver's smoothing pass
   double quad_decimate = SessionSolveOptions{}.quad_decimate;  // the detector's
   std::string work_dir = "out/bench/solve";
-  bool reuse = false;    // keep the sessions rendered by an earlier run with the same options
+  bool reuse = false;  // keep the sessions rendered by an earlier run with the same options
   bool quiet = false;
 };
 
@@ -77,10 +77,10 @@ struct SolveBenchResult {
 
 struct SolveBenchPipeline {
   int images = 0;
-  double duration_s = 0;      // of the recorded motion
-  double detect_s = 0;        // wall: decoding and detection, all cameras (one thread per camera)
-  double solve_s = 0;         // thread CPU of the all-camera solve
-  double realtime_factor = 0; // duration / (detect + solve): above 1 is faster than real time
+  double duration_s = 0;           // of the recorded motion
+  double detect_s = 0;             // wall: decoding and detection, all cameras (one thread per camera)
+  double solve_s = 0;              // thread CPU of the all-camera solve
+  double realtime_factor = 0;      // duration / (detect + solve): above 1 is faster than real time
   double rig_position_err_mm = 0;  // the calibrated rig against the truth (largest, in the floor's world)
   double rig_rotation_err_deg = 0;
 };

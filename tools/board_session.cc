@@ -4,7 +4,8 @@
 
 namespace hanimcap {
 
-synth::BoardMotion PlanBoardSession(const calib::Board& board, const calib::Rig& rig, const BoardSessionSettings& settings) {
+synth::BoardMotion PlanBoardSession(const calib::Board& board, const calib::Rig& rig,
+                                    const BoardSessionSettings& settings) {
   synth::BoardMotionOptions o;
   o.views_per_camera = settings.views_per_camera;
   o.views_per_pair = settings.views_per_pair;
@@ -14,8 +15,8 @@ synth::BoardMotion PlanBoardSession(const calib::Board& board, const calib::Rig&
   return synth::PlanBoardMotion(board, rig, o);
 }
 
-synth::SessionRenderOptions BoardSessionRenderOptions(const BoardSessionSettings& settings, const synth::BoardMotion& motion,
-                                                      const std::string& created_by) {
+synth::SessionRenderOptions BoardSessionRenderOptions(const BoardSessionSettings& settings,
+                                                      const synth::BoardMotion& motion, const std::string& created_by) {
   synth::SessionRenderOptions o;
   o.seed = settings.seed;
   o.fps = settings.fps;

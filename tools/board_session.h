@@ -26,10 +26,11 @@ struct BoardSessionSettings {
 
 // The board's motion through the rig's views. At a low frame rate every held pose, the floor's too,
 // is held for a frame period at least, so that it lands in a frame. Throws as PlanBoardMotion.
-synth::BoardMotion PlanBoardSession(const calib::Board& board, const calib::Rig& rig, const BoardSessionSettings& settings);
+synth::BoardMotion PlanBoardSession(const calib::Board& board, const calib::Rig& rig,
+                                    const BoardSessionSettings& settings);
 
 // The render options for that motion (no progress callback).
-synth::SessionRenderOptions BoardSessionRenderOptions(const BoardSessionSettings& settings, const synth::BoardMotion& motion,
-                                                      const std::string& created_by);
+synth::SessionRenderOptions BoardSessionRenderOptions(const BoardSessionSettings& settings,
+                                                      const synth::BoardMotion& motion, const std::string& created_by);
 
 }  // namespace hanimcap

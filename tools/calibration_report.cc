@@ -65,11 +65,12 @@ std::string ViewRmsChart(const calib::IntrinsicsResult& r) {
   for (size_t i = 0; i < views.size(); ++i) {
     const calib::IntrinsicsViewStats& v = *views[i];
     bars.push_back({v.rms_px, ErrorColour(v.rms_px, r.rms_px),
-                    fmt::format("frame seq {}: RMS {:.3f} px, {} corners, {} outliers, tilt {:.0f} deg", v.seq, v.rms_px,
-                                v.num_corners, v.num_outliers, v.tilt_deg)});
+                    fmt::format("frame seq {}: RMS {:.3f} px, {} corners, {} outliers, tilt {:.0f} deg", v.seq,
+                                v.rms_px, v.num_corners, v.num_outliers, v.tilt_deg)});
     if (i % label_every == 0) labels.emplace_back(static_cast<int>(i), std::to_string(v.seq));
   }
-  return BarChart(bars, labels, /*labels_at_left_edges=*/false, "used view (frame seq)", "RMS (px)", r.rms_px, fmt::format("all views: {:.3f} px", r.rms_px));
+  return BarChart(bars, labels, /*labels_at_left_edges=*/false, "used view (frame seq)", "RMS (px)", r.rms_px,
+                  fmt::format("all views: {:.3f} px", r.rms_px));
 }
 
 std::string StdCell(double std, int decimals) {
@@ -82,14 +83,15 @@ std::string IntrinsicsTable(const calib::IntrinsicsResult& r) {
   s << "<table><tr><th>parameter</th><th>value</th><th>std dev (1&sigma;)</th></tr>";
   const char* names[] = {"fx (px)", "fy (px)", "cx (px)", "cy (px)"};
   for (int k = 0; k < 4; ++k)
-    s << fmt::format("<tr><td>{}</td><td>{:.3f}</td><td>{}</td></tr>", names[k], c.intrinsics[k], StdCell(r.intrinsics_std[k], 3));
+    s << fmt::format("<tr><td>{}</td><td>{:.3f}</td><td>{}</td></tr>", names[k], c.intrinsics[k],
+                     StdCell(r.intrinsics_std[k], 3));
   const bool pinhole = c.model == calib::CameraModel::kPinholeRadtan;
   const char* radtan[] = {"k1", "k2", "p1", "p2", "k3"};
   const char* fisheye[] = {"k1", "k2", "k3", "k4"};
   for (int k = 0; k < c.num_distortion(); ++k) {
     const bool fixed = r.distortion_std[k] == 0;
-    s << fmt::format("<tr><td>{}</td><td>{:.6f}</td><td>{}</td></tr>", pinhole ? radtan[k] : fisheye[k], c.distortion[k],
-                     fixed ? "fixed" : StdCell(r.distortion_std[k], 6));
+    s << fmt::format("<tr><td>{}</td><td>{:.6f}</td><td>{}</td></tr>", pinhole ? radtan[k] : fisheye[k],
+                     c.distortion[k], fixed ? "fixed" : StdCell(r.distortion_std[k], 6));
   }
   s << "</table>";
   return s.str();
@@ -103,8 +105,8 @@ std::string UncertaintyGrid(const calib::IntrinsicsResult& r) {
     const int col = std::clamp(static_cast<int>(3 * u.pixel.x() / r.camera.width), 0, 2);
     const int row = std::clamp(static_cast<int>(3 * u.pixel.y() / r.camera.height), 0, 2);
     const bool good = u.std_px <= defaults.max_good_projection_std_px;
-    cells[row][col] = fmt::format("<td class=\"{}\" title=\"pixel ({:.0f}, {:.0f})\">{:.3f} px</td>", good ? "good" : "warn",
-                                  u.pixel.x(), u.pixel.y(), u.std_px);
+    cells[row][col] = fmt::format("<td class=\"{}\" title=\"pixel ({:.0f}, {:.0f})\">{:.3f} px</td>",
+                                  good ? "good" : "warn", u.pixel.x(), u.pixel.y(), u.std_px);
   }
   std::ostringstream s;
   s << "<table class=\"grid\">";
@@ -143,18 +145,21 @@ std::string TopView(const CalibrationReport& report) {
   lo -= Eigen::Vector2d::Constant(0.35 * span);
   hi += Eigen::Vector2d::Constant(0.35 * span);
   const double size = 520, scale = size / (hi - lo).maxCoeff();
-  auto px = [&](const Eigen::Vector2d& p) { return Eigen::Vector2d((p.x() - lo.x()) * scale, (p.y() - lo.y()) * scale); };
+  auto px = [&](const Eigen::Vector2d& p) {
+    return Eigen::Vector2d((p.x() - lo.x()) * scale, (p.y() - lo.y()) * scale);
+  };
   // Room on the right for the names of the cameras there.
   const double width = (hi.x() - lo.x()) * scale + 150, height = (hi.y() - lo.y()) * scale;
 
   std::ostringstream s;
-  s << fmt::format(R"(<svg class="topview" viewBox="0 0 {:.0f} {:.0f}" width="{:.0f}" height="{:.0f}">)", width, height, width,
-                   height);
+  s << fmt::format(R"(<svg class="topview" viewBox="0 0 {:.0f} {:.0f}" width="{:.0f}" height="{:.0f}">)", width, height,
+                   width, height);
   const double step = NiceStep(hi.x() - lo.x(), 6);
   for (double x = std::ceil(lo.x() / step) * step; x <= hi.x(); x += step) {
     const double u = px({x, 0}).x();
     s << fmt::format(R"(<line x1="{:.1f}" y1="0" x2="{:.1f}" y2="{:.1f}" stroke="#e4e4e4"/>)", u, u, height);
-    s << fmt::format(R"(<text x="{:.1f}" y="{:.1f}" class="tick" text-anchor="middle">{} m</text>)", u, height - 4, Number(x));
+    s << fmt::format(R"(<text x="{:.1f}" y="{:.1f}" class="tick" text-anchor="middle">{} m</text>)", u, height - 4,
+                     Number(x));
   }
   for (double z = std::ceil(lo.y() / step) * step; z <= hi.y(); z += step) {
     const double v = px({0, z}).y();
@@ -163,11 +168,12 @@ std::string TopView(const CalibrationReport& report) {
   }
   if (floor) {
     const Eigen::Vector2d a = px({-extent.x() / 2, -extent.y() / 2}), b = px({extent.x() / 2, extent.y() / 2});
-    s << fmt::format(R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{:.1f}" fill="#bbb" stroke="#555"><title>the board on the floor (world origin at its centre)</title></rect>)",
-                     a.x(), a.y(), b.x() - a.x(), b.y() - a.y());
+    s << fmt::format(
+        R"(<rect x="{:.1f}" y="{:.1f}" width="{:.1f}" height="{:.1f}" fill="#bbb" stroke="#555"><title>the board on the floor (world origin at its centre)</title></rect>)",
+        a.x(), a.y(), b.x() - a.x(), b.y() - a.y());
     // The board's printed top edge (board +y = world -Z) is the edge at the smaller Z.
-    s << fmt::format(R"(<line x1="{:.1f}" y1="{:.1f}" x2="{:.1f}" y2="{:.1f}" stroke="#000" stroke-width="3"/>)", a.x(), a.y(),
-                     b.x(), a.y());
+    s << fmt::format(R"(<line x1="{:.1f}" y1="{:.1f}" x2="{:.1f}" y2="{:.1f}" stroke="#000" stroke-width="3"/>)", a.x(),
+                     a.y(), b.x(), a.y());
     s << fmt::format(R"(<text x="{:.1f}" y="{:.1f}" class="tick" text-anchor="middle">board top edge</text>)",
                      (a.x() + b.x()) / 2, a.y() - 4);
     const Eigen::Vector2d o = px({0, 0});
@@ -185,24 +191,29 @@ std::string TopView(const CalibrationReport& report) {
     std::vector<Eigen::Vector2d> ends;
     for (double side : {-half, half}) {
       Eigen::Vector2d d = to_plane(R * Eigen::Vector3d(side, 0, 1));
-      if (d.norm() < 1e-9) d = Eigen::Vector2d(0, 0);  // looking straight down: no wedge
-      else d.normalize();
+      if (d.norm() < 1e-9)
+        d = Eigen::Vector2d(0, 0);  // looking straight down: no wedge
+      else
+        d.normalize();
       ends.push_back(px(centre + ray * d));
     }
     const Eigen::Vector2d p = px(centre);
     Eigen::Vector2d axis = to_plane(R.col(2));
     if (axis.norm() > 1e-9) {
       axis = px(centre + ray * axis.normalized());
-      s << fmt::format(R"(<line x1="{:.1f}" y1="{:.1f}" x2="{:.1f}" y2="{:.1f}" stroke="#2a6fdb" stroke-dasharray="4,3"/>)", p.x(),
-                       p.y(), axis.x(), axis.y());
+      s << fmt::format(
+          R"(<line x1="{:.1f}" y1="{:.1f}" x2="{:.1f}" y2="{:.1f}" stroke="#2a6fdb" stroke-dasharray="4,3"/>)", p.x(),
+          p.y(), axis.x(), axis.y());
     }
-    s << fmt::format(R"(<polygon points="{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}" fill="#2a6fdb" fill-opacity="0.08" stroke="#2a6fdb" stroke-opacity="0.5"/>)",
-                     p.x(), p.y(), ends[0].x(), ends[0].y(), ends[1].x(), ends[1].y());
+    s << fmt::format(
+        R"(<polygon points="{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}" fill="#2a6fdb" fill-opacity="0.08" stroke="#2a6fdb" stroke-opacity="0.5"/>)",
+        p.x(), p.y(), ends[0].x(), ends[0].y(), ends[1].x(), ends[1].y());
     const Eigen::Vector3d t = c.T_world_cam.translation();
-    s << fmt::format(R"(<circle cx="{:.1f}" cy="{:.1f}" r="5" fill="#2a6fdb"><title>{} at ({:.3f}, {:.3f}, {:.3f}) m</title></circle>)",
-                     p.x(), p.y(), util::EscapeXml(c.camera.name), t.x(), t.y(), t.z());
-    s << fmt::format(R"(<text x="{:.1f}" y="{:.1f}" class="label">{}{}</text>)", p.x() + 8, p.y() - 6, util::EscapeXml(c.camera.name),
-                     floor ? fmt::format(" (height {:.2f} m)", t.y()) : "");
+    s << fmt::format(
+        R"(<circle cx="{:.1f}" cy="{:.1f}" r="5" fill="#2a6fdb"><title>{} at ({:.3f}, {:.3f}, {:.3f}) m</title></circle>)",
+        p.x(), p.y(), util::EscapeXml(c.camera.name), t.x(), t.y(), t.z());
+    s << fmt::format(R"(<text x="{:.1f}" y="{:.1f}" class="label">{}{}</text>)", p.x() + 8, p.y() - 6,
+                     util::EscapeXml(c.camera.name), floor ? fmt::format(" (height {:.2f} m)", t.y()) : "");
   }
   s << "</svg>";
   return s.str();
@@ -215,11 +226,12 @@ std::string Section(const CalibrationReport& report, size_t c, const std::string
   const bool in_rig = RigStats(report.rig, name) != nullptr;
   std::ostringstream s;
   s << fmt::format("<section id=\"{0}\"><h2>Camera {0}</h2>", util::EscapeXml(name));
-  s << fmt::format("<p class=\"figures\">{}x{} px, {}. <b>RMS {:.3f} px</b> over {} corners of {} views (of {} frames that show "
-                   "the board); {} corners rejected as outliers. Projection uncertainty at {:g} m: up to <b>{:.3f} px</b>.</p>",
-                   r.camera.width, r.camera.height, calib::CameraModelName(r.camera.model), r.rms_px, r.num_corners,
-                   r.used_views.size(), report.board_views[c], r.num_outliers, defaults.uncertainty_distance_m,
-                   r.max_projection_std_px);
+  s << fmt::format(
+      "<p class=\"figures\">{}x{} px, {}. <b>RMS {:.3f} px</b> over {} corners of {} views (of {} frames that show "
+      "the board); {} corners rejected as outliers. Projection uncertainty at {:g} m: up to <b>{:.3f} px</b>.</p>",
+      r.camera.width, r.camera.height, calib::CameraModelName(r.camera.model), r.rms_px, r.num_corners,
+      r.used_views.size(), report.board_views[c], r.num_outliers, defaults.uncertainty_distance_m,
+      r.max_projection_std_px);
   if (!in_rig) s << "<p class=\"badbox\">This camera is not in the rig (see the warnings at the top).</p>";
   if (r.advice.empty()) {
     s << "<p class=\"goodbox\">No advice: the views cover the image, the errors are small and the parameters are well "
@@ -229,8 +241,10 @@ std::string Section(const CalibrationReport& report, size_t c, const std::string
     for (const std::string& a : r.advice) s << "<li>" << util::EscapeXml(a) << "</li>";
     s << "</ul></div>";
   }
-  s << "<div class=\"row\"><figure><img src=\"" << util::EscapeXml(coverage_png) << "\" alt=\"coverage map of " << util::EscapeXml(name)
-    << "\"><figcaption>Coverage: every corner used (dot) and its error, magnified (line; green &lt; 2&times; RMS, orange &lt; "
+  s << "<div class=\"row\"><figure><img src=\"" << util::EscapeXml(coverage_png) << "\" alt=\"coverage map of "
+    << util::EscapeXml(name)
+    << "\"><figcaption>Coverage: every corner used (dot) and its error, magnified (line; green &lt; 2&times; RMS, "
+       "orange &lt; "
        "4&times;, red beyond; red crosses: outliers). Shaded cells: no corner seen there &mdash; move the board into "
        "them.</figcaption></figure>";
   s << "<div><h3>Intrinsics</h3>" << IntrinsicsTable(r)
@@ -241,7 +255,8 @@ std::string Section(const CalibrationReport& report, size_t c, const std::string
     << "<figcaption>Errors of the corners. Most should be below 2&times; the RMS; a long tail means bad "
        "corners.</figcaption></figure>";
   s << "<figure>" << ViewRmsChart(r)
-    << "<figcaption>RMS of each view used, in the order recorded (hover for the frame). A view far above the dashed line "
+    << "<figcaption>RMS of each view used, in the order recorded (hover for the frame). A view far above the dashed "
+       "line "
        "had motion blur or a bent board.</figcaption></figure></div>";
   s << "</section>";
   return s.str();
@@ -251,13 +266,15 @@ std::string Section(const CalibrationReport& report, size_t c, const std::string
 std::string RefinedIntrinsicsTable(const CalibrationReport& report) {
   if (!report.intrinsics_refined) return "";
   std::ostringstream s;
-  s << "<h3>Intrinsics as written (refined in the bundle adjustment)</h3><table><tr><th>camera</th><th>fx (px)</th><th>fy "
+  s << "<h3>Intrinsics as written (refined in the bundle adjustment)</h3><table><tr><th>camera</th><th>fx "
+       "(px)</th><th>fy "
        "(px)</th><th>cx (px)</th><th>cy (px)</th></tr>";
   for (const calib::RigCamera& rc : report.rig.rig.cameras) {
     s << "<tr><td>" << util::EscapeXml(rc.camera.name) << "</td>";
     for (int k = 0; k < 4; ++k) {
       const double std = rc.intrinsics_std ? (*rc.intrinsics_std)[k] : std::numeric_limits<double>::quiet_NaN();
-      s << fmt::format("<td>{:.3f}{}</td>", rc.camera.intrinsics[k], std::isnan(std) ? "" : " &plusmn; " + StdCell(std, 3));
+      s << fmt::format("<td>{:.3f}{}</td>", rc.camera.intrinsics[k],
+                       std::isnan(std) ? "" : " &plusmn; " + StdCell(std, 3));
     }
     s << "</tr>";
   }
@@ -270,28 +287,31 @@ std::string RigSection(const CalibrationReport& report) {
   std::ostringstream s;
   s << "<section id=\"rig\"><h2>Rig</h2>";
   const bool floor = report.world == "floor";
-  s << fmt::format("<p class=\"figures\">World: {}. {} instants with the board seen by several cameras{}, {} views, RMS "
-                   "<b>{:.3f} px</b>; the bundle adjustment {} after {} iterations.</p>",
-                   floor ? "the board on the floor (origin at its centre, +Y up, +X = the board's printed right, +Z "
-                           "towards its printed bottom edge)"
-                         : "camera " + util::EscapeXml(report.world) + "'s frame",
-                   rig.num_instants, floor ? fmt::format(" or on the floor ({} on the floor)", rig.num_floor_instants) : "",
-                   rig.num_views, rig.rms_px,
-                   rig.converged ? "converged" : "<b class=\"bad\">did not converge</b>", rig.iterations);
+  s << fmt::format(
+      "<p class=\"figures\">World: {}. {} instants with the board seen by several cameras{}, {} views, RMS "
+      "<b>{:.3f} px</b>; the bundle adjustment {} after {} iterations.</p>",
+      floor ? "the board on the floor (origin at its centre, +Y up, +X = the board's printed right, +Z "
+              "towards its printed bottom edge)"
+            : "camera " + util::EscapeXml(report.world) + "'s frame",
+      rig.num_instants, floor ? fmt::format(" or on the floor ({} on the floor)", rig.num_floor_instants) : "",
+      rig.num_views, rig.rms_px, rig.converged ? "converged" : "<b class=\"bad\">did not converge</b>", rig.iterations);
   s << "<div class=\"row\"><figure>" << TopView(report)
     << "<figcaption>Seen from above: each camera's position, its horizontal field of view and (dashed) where it looks. "
     << (floor ? "+X right, +Z down the page." : "The world camera's x right, its z (where it looks) up the page.")
     << "</figcaption></figure><div>";
-  s << "<table><tr><th>camera</th><th>views</th><th>RMS (px)</th><th>position std x / y / z (mm)</th><th>rotation std x / y / "
+  s << "<table><tr><th>camera</th><th>views</th><th>RMS (px)</th><th>position std x / y / z (mm)</th><th>rotation std "
+       "x / y / "
        "z (deg)</th></tr>";
   for (const calib::RigCameraStatistics& c : rig.cameras) {
     std::string pos = "&ndash;", rot = "&ndash;";
-    if (c.position_std_m) pos = fmt::format("{:.2f} / {:.2f} / {:.2f}", 1e3 * c.position_std_m->x(), 1e3 * c.position_std_m->y(),
-                                            1e3 * c.position_std_m->z());
-    if (c.rotation_std_rad) rot = fmt::format("{:.3f} / {:.3f} / {:.3f}", kRadToDeg * c.rotation_std_rad->x(),
-                                              kRadToDeg * c.rotation_std_rad->y(), kRadToDeg * c.rotation_std_rad->z());
-    s << fmt::format("<tr><td>{}</td><td>{}</td><td>{:.3f}</td><td>{}</td><td>{}</td></tr>", util::EscapeXml(c.name), c.num_views, c.rms_px,
-                     pos, rot);
+    if (c.position_std_m)
+      pos = fmt::format("{:.2f} / {:.2f} / {:.2f}", 1e3 * c.position_std_m->x(), 1e3 * c.position_std_m->y(),
+                        1e3 * c.position_std_m->z());
+    if (c.rotation_std_rad)
+      rot = fmt::format("{:.3f} / {:.3f} / {:.3f}", kRadToDeg * c.rotation_std_rad->x(),
+                        kRadToDeg * c.rotation_std_rad->y(), kRadToDeg * c.rotation_std_rad->z());
+    s << fmt::format("<tr><td>{}</td><td>{}</td><td>{:.3f}</td><td>{}</td><td>{}</td></tr>", util::EscapeXml(c.name),
+                     c.num_views, c.rms_px, pos, rot);
   }
   for (size_t i = 0; i < rig.excluded_cameras.size(); ++i)
     s << fmt::format("<tr class=\"badrow\"><td>{}</td><td colspan=\"4\">not in the rig: {}</td></tr>",
@@ -299,13 +319,12 @@ std::string RigSection(const CalibrationReport& report) {
   s << "</table><p class=\"note\">Standard deviations from the bundle adjustment's covariance (variance factor "
     << fmt::format("{:.2f}", rig.variance_factor)
     << ": about 1 when the detector's corner covariances are right). The world camera's are 0 by definition. "
-    << (report.intrinsics_refined ? "The intrinsics were refined with the poses, from every camera's views at once." :
-        "They hold the intrinsics as calibrated above (--no-refine-intrinsics), whose own uncertainty adds to them.")
-    << "</p>" << RefinedIntrinsicsTable(report)
-    << "</div></div></section>";
+    << (report.intrinsics_refined ? "The intrinsics were refined with the poses, from every camera's views at once."
+                                  : "They hold the intrinsics as calibrated above (--no-refine-intrinsics), whose own "
+                                    "uncertainty adds to them.")
+    << "</p>" << RefinedIntrinsicsTable(report) << "</div></div></section>";
   return s.str();
 }
-
 
 }  // namespace
 
@@ -319,7 +338,8 @@ void WriteCalibrationReport(const CalibrationReport& report, const std::string& 
   html << "<h1>Calibration of " << util::EscapeXml(report.session) << "</h1>";
   const calib::Board& b = report.board;
   html << fmt::format("<p>Board {}: {} x {} tags ({}), {:g} mm black squares. Rig written to <code>{}</code>.</p>",
-                      util::EscapeXml(report.board_file), b.cols, b.rows, util::EscapeXml(b.family), 1e3 * b.tag_size, util::EscapeXml(report.rig_file));
+                      util::EscapeXml(report.board_file), b.cols, b.rows, util::EscapeXml(b.family), 1e3 * b.tag_size,
+                      util::EscapeXml(report.rig_file));
   if (!report.warnings.empty()) {
     html << "<div class=\"badbox\"><b>WARNING</b><ul>";
     for (const std::string& w : report.warnings) html << "<li>" << util::EscapeXml(w) << "</li>";
@@ -331,15 +351,18 @@ void WriteCalibrationReport(const CalibrationReport& report, const std::string& 
     const std::string& name = report.camera_names[c];
     const bool in_rig = RigStats(report.rig, name) != nullptr;
     if (!report.intrinsics[c]) {
-      html << fmt::format("<tr class=\"badrow\"><td>{}</td><td colspan=\"5\">not calibrated</td></tr>", util::EscapeXml(name));
+      html << fmt::format("<tr class=\"badrow\"><td>{}</td><td colspan=\"5\">not calibrated</td></tr>",
+                          util::EscapeXml(name));
       continue;
     }
     const calib::IntrinsicsResult& r = *report.intrinsics[c];
     html << fmt::format(
-        "<tr><td><a href=\"#{0}\">{0}</a></td><td>{1:.3f}</td><td>{2}</td><td>{3:.3f}</td><td class=\"{4}\">{5}</td><td "
+        "<tr><td><a href=\"#{0}\">{0}</a></td><td>{1:.3f}</td><td>{2}</td><td>{3:.3f}</td><td "
+        "class=\"{4}\">{5}</td><td "
         "class=\"{6}\">{7}</td></tr>",
-        util::EscapeXml(name), r.rms_px, r.used_views.size(), r.max_projection_std_px, in_rig ? "good" : "warn", in_rig ? "yes" : "NO",
-        r.advice.empty() ? "good" : "warn", r.advice.empty() ? "none" : fmt::format("{} item{}", r.advice.size(), r.advice.size() == 1 ? "" : "s"));
+        util::EscapeXml(name), r.rms_px, r.used_views.size(), r.max_projection_std_px, in_rig ? "good" : "warn",
+        in_rig ? "yes" : "NO", r.advice.empty() ? "good" : "warn",
+        r.advice.empty() ? "none" : fmt::format("{} item{}", r.advice.size(), r.advice.size() == 1 ? "" : "s"));
   }
   html << "</table>\n";
   for (size_t c = 0; c < report.camera_names.size(); ++c) {

@@ -47,13 +47,16 @@ void AddBenchDetectCommand(CLI::App& bench) {
   auto args = std::make_shared<Args>();
   std::string names;
   for (const std::string& n : DetectMethodNames()) names += (names.empty() ? "" : ",") + n;
-  CLI::App* cmd = bench.add_subcommand("detect", "Tag detectors against a rendered session's truth: recall, wrong ids, corner error, speed");
+  CLI::App* cmd = bench.add_subcommand(
+      "detect", "Tag detectors against a rendered session's truth: recall, wrong ids, corner error, speed");
   cmd->add_option("SESSION", args->session, "A rendered session (hanimcap render), with truth/tags.jsonl")->required();
   cmd->add_option("--frames", args->frames, "Use the first N frames (all cameras, in session order); 0: all")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--peer-frames", args->peer_frames,
                   "Frames, spread evenly over those, that the other detectors (apriltag, opencv-aruco-*) see; 0: all")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--methods", args->methods, "Comma-separated methods (default: all): " + names);
   cmd->add_flag("--table", args->table, "Print the table on stdout, after the JSON lines, instead of on stderr");
   cmd->add_flag("--quiet", args->quiet, "No progress display");
@@ -90,7 +93,8 @@ void AddBenchCalibCommand(CLI::App& bench) {
   auto args = std::make_shared<Args>();
   CalibBenchOptions& o = args->options;
   CLI::App* cmd = bench.add_subcommand(
-      "calib", "Calibration against a rendered session's truth, with OpenCV (chessboard) and mrcal on the same board poses");
+      "calib",
+      "Calibration against a rendered session's truth, with OpenCV (chessboard) and mrcal on the same board poses");
   cmd->add_option("--rig", o.rig_file, "The true rig (3 cameras or more: the scores align on the camera centres)")
       ->capture_default_str();
   cmd->add_option("--board", o.board_file, "The AprilGrid board (board.yaml)")->capture_default_str();
@@ -101,15 +105,20 @@ void AddBenchCalibCommand(CLI::App& bench) {
       ->check(CLI::Range(0, 1000))
       ->capture_default_str();
   cmd->add_option("--seed", o.session.seed, "Seed of the board poses, room, noise and timing")->capture_default_str();
-  cmd->add_option("--noise", o.session.noise, "Gaussian read noise sigma, DN")->check(CLI::NonNegativeNumber)->capture_default_str();
-  cmd->add_option("--jpeg-quality", o.session.jpeg_quality, "MJPEG quality")->check(CLI::Range(1, 100))->capture_default_str();
+  cmd->add_option("--noise", o.session.noise, "Gaussian read noise sigma, DN")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--jpeg-quality", o.session.jpeg_quality, "MJPEG quality")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
   cmd->add_flag("--all-frames", args->all_frames,
                 "Render every frame of the carried board (30 times the frames), not only one per held pose");
   cmd->add_option("--model", args->model, "Camera model: pinhole-radtan or fisheye-equidistant")->capture_default_str();
   std::string names;
   for (const std::string& n : CalibMethodNames()) names += (names.empty() ? "" : ",") + n;
   cmd->add_option("--methods", args->methods, "Comma-separated methods (default: all): " + names);
-  cmd->add_option("--work", o.work_dir, "Folder for the rendered sessions (its aprilgrid/, chessboard/ and mrcal/ are replaced)")
+  cmd->add_option("--work", o.work_dir,
+                  "Folder for the rendered sessions (its aprilgrid/, chessboard/ and mrcal/ are replaced)")
       ->capture_default_str();
   cmd->add_flag("--table", args->table, "Print the table on stdout, after the JSON lines, instead of on stderr");
   cmd->add_flag("--quiet", o.quiet, "No progress display and no stage lines");
@@ -142,19 +151,24 @@ void AddBenchSolveCommand(CLI::App& bench) {
   auto args = std::make_shared<Args>();
   SolveBenchOptions& o = args->options;
   CLI::App* cmd = bench.add_subcommand(
-      "solve", "The whole pipeline against a rendered session's truth: our solver and triangulate-then-fit, per camera set");
+      "solve",
+      "The whole pipeline against a rendered session's truth: our solver and triangulate-then-fit, per camera set");
   cmd->add_option("--scenario", o.scenario, "Name of the scenario in the results")->capture_default_str();
   cmd->add_option("--rig", o.rig_file, "The true rig")->capture_default_str();
   cmd->add_option("--markers", o.markers_file, "The marker set as specified (markers.yaml)")->capture_default_str();
   cmd->add_option("--board", o.board_file, "The board of the rig's calibration session")->capture_default_str();
-  cmd->add_option("--rom-seconds", o.rom_seconds, "Range of motion (the subject calibration's frames)")->capture_default_str();
+  cmd->add_option("--rom-seconds", o.rom_seconds, "Range of motion (the subject calibration's frames)")
+      ->capture_default_str();
   cmd->add_option("--walk-seconds", o.walk_seconds, "Walk after it")->capture_default_str();
   cmd->add_option("--squat-seconds", o.squat_seconds, "Squats at the end")->capture_default_str();
   cmd->add_option("--fps", o.fps, "Frame rate of the cameras")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--seed", o.seed, "Seed of the subject, room, noise and timing")->capture_default_str();
-  cmd->add_option("--noise", o.noise, "Gaussian read noise sigma, DN")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--noise", o.noise, "Gaussian read noise sigma, DN")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--jpeg-quality", o.jpeg_quality, "MJPEG quality")->check(CLI::Range(1, 100))->capture_default_str();
-  cmd->add_option("--calib-views", o.calibration.views_per_camera, "Board poses per camera in the rig's calibration session")
+  cmd->add_option("--calib-views", o.calibration.views_per_camera,
+                  "Board poses per camera in the rig's calibration session")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   cmd->add_flag("--true-rig", o.true_rig, "Solve with the true rig instead of calibrating it");
@@ -166,7 +180,8 @@ void AddBenchSolveCommand(CLI::App& bench) {
   cmd->add_option("--quad-decimate", o.quad_decimate, "The detector's quad search decimation (1: full resolution)")
       ->check(CLI::Range(1.0, 4.0))
       ->capture_default_str();
-  cmd->add_option("--work", o.work_dir, "Folder for the rendered sessions (replaced, unless --reuse)")->capture_default_str();
+  cmd->add_option("--work", o.work_dir, "Folder for the rendered sessions (replaced, unless --reuse)")
+      ->capture_default_str();
   cmd->add_flag("--reuse", o.reuse, "Keep the motion session an earlier run rendered with the same options");
   cmd->add_flag("--table", args->table, "Print the table on stdout, after the JSON lines, instead of on stderr");
   cmd->add_flag("--quiet", o.quiet, "No progress display and no stage lines");

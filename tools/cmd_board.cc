@@ -21,16 +21,19 @@ void AddBoardCommand(CLI::App& app) {
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("board", "Write a calibration board (AprilGrid) to print at true scale");
-  cmd->add_option("--board", args->board, "Board file: hanimcap's board.yaml or Kalibr's aprilgrid.yaml (calib/boards/)")
+  cmd->add_option("--board", args->board,
+                  "Board file: hanimcap's board.yaml or Kalibr's aprilgrid.yaml (calib/boards/)")
       ->required();
   cmd->add_option("--out", args->out, "Output: .svg, .pdf or .png")->required();
   cmd->add_option("--dpi", args->dpi, "PNG resolution (written into the file)")
-      ->check(CLI::Range(10.0, 1200.0))->capture_default_str();
+      ->check(CLI::Range(10.0, 1200.0))
+      ->capture_default_str();
   cmd->add_option("--paper", args->paper, "Paper, instead of the board file's (or the smallest A size that fits)")
       ->check(CLI::IsMember({"a4", "a3", "a2", "a1", "a0", "letter"}));
   cmd->callback([args] {
     const std::string ext = util::Extension(args->out);
-    if (ext != "svg" && ext != "pdf" && ext != "png") throw UsageError("--out " + args->out + ": use .svg, .pdf or .png");
+    if (ext != "svg" && ext != "pdf" && ext != "png")
+      throw UsageError("--out " + args->out + ": use .svg, .pdf or .png");
     const calib::Board board = calib::ReadBoard(args->board);
     calib::BoardPage page;
     try {

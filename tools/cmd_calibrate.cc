@@ -50,14 +50,15 @@ std::string WithStd(double value, double std, int decimals) {
                             : fmt::format("{:.{}f} +- undetermined", value, decimals);
 }
 
-void PrintSummary(const CalibrationReport& r, const calib::Rig& rig, const BoardDetection& d, const std::string& report_dir) {
+void PrintSummary(const CalibrationReport& r, const calib::Rig& rig, const BoardDetection& d,
+                  const std::string& report_dir) {
   std::printf("hanimcap calibrate: %s: %d frames from %zu cameras, %zu board views, %d undecodable frames\n",
               r.session.c_str(), d.stats.frames, r.camera_names.size(), d.views.size(), d.stats.undecodable);
   for (size_t c = 0; c < r.intrinsics.size(); ++c) {
     const calib::IntrinsicsResult& in = *r.intrinsics[c];
     std::printf("%s (%dx%d, %s): RMS %.3f px, %zu of %d board views used, %d of %d corners rejected as outliers\n",
-                in.camera.name.c_str(), in.camera.width, in.camera.height, calib::CameraModelName(in.camera.model), in.rms_px,
-                in.used_views.size(), r.board_views[c], in.num_outliers, in.num_corners);
+                in.camera.name.c_str(), in.camera.width, in.camera.height, calib::CameraModelName(in.camera.model),
+                in.rms_px, in.used_views.size(), r.board_views[c], in.num_outliers, in.num_corners);
     // The values written: the rig's (refined in the bundle adjustment, unless --no-refine-intrinsics).
     const auto written = std::find_if(rig.cameras.begin(), rig.cameras.end(),
                                       [&](const calib::RigCamera& rc) { return rc.camera.name == in.camera.name; });
@@ -67,12 +68,13 @@ void PrintSummary(const CalibrationReport& r, const calib::Rig& rig, const Board
     const std::array<double, 5> dstd =
         written != rig.cameras.end() && written->distortion_std ? *written->distortion_std : in.distortion_std;
     std::printf("  fx %s  fy %s  cx %s  cy %s px (1 sigma)\n", WithStd(cam.fx(), istd[0], 2).c_str(),
-                WithStd(cam.fy(), istd[1], 2).c_str(), WithStd(cam.cx(), istd[2], 2).c_str(), WithStd(cam.cy(), istd[3], 2).c_str());
+                WithStd(cam.fy(), istd[1], 2).c_str(), WithStd(cam.cx(), istd[2], 2).c_str(),
+                WithStd(cam.cy(), istd[3], 2).c_str());
     std::string dist;
     for (int k = 0; k < cam.num_distortion(); ++k) dist += (k ? "  " : "") + WithStd(cam.distortion[k], dstd[k], 5);
     std::printf("  distortion %s\n", dist.c_str());
-    std::printf("  projection uncertainty at %.0f m: up to %.3f px\n", calib::IntrinsicsOptions{}.uncertainty_distance_m,
-                in.max_projection_std_px);
+    std::printf("  projection uncertainty at %.0f m: up to %.3f px\n",
+                calib::IntrinsicsOptions{}.uncertainty_distance_m, in.max_projection_std_px);
     for (const std::string& a : in.advice) std::printf("  advice: %s\n", a.c_str());
   }
   const calib::RigCalibrationResult& rc = r.rig;
@@ -83,8 +85,8 @@ void PrintSummary(const CalibrationReport& r, const calib::Rig& rig, const Board
     std::string line = fmt::format("  {}: {} views, RMS {:.3f} px", s.name, s.num_views, s.rms_px);
     if (s.position_std_m && s.rotation_std_rad) {
       const Eigen::Vector3d p = *s.position_std_m * 1e3, q = *s.rotation_std_rad * kRadToDeg;
-      line += fmt::format(", position std (x y z) {:.2f} {:.2f} {:.2f} mm, rotation std {:.3f} {:.3f} {:.3f} deg", p.x(),
-                          p.y(), p.z(), q.x(), q.y(), q.z());
+      line += fmt::format(", position std (x y z) {:.2f} {:.2f} {:.2f} mm, rotation std {:.3f} {:.3f} {:.3f} deg",
+                          p.x(), p.y(), p.z(), q.x(), q.y(), q.z());
     }
     std::printf("%s\n", line.c_str());
   }
@@ -126,18 +128,22 @@ void Run(const Args& args) {
 void AddCalibrateCommand(CLI::App& app) {
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
-      "calibrate", "Calibrate a rig from a session of a calibration board: every camera's intrinsics and pose (writes rig.yaml)");
+      "calibrate",
+      "Calibrate a rig from a session of a calibration board: every camera's intrinsics and pose (writes rig.yaml)");
   cmd->add_option("SESSION", args->session, "Session folder")->required();
-  cmd->add_option("--board", args->board, "Board file (board.yaml, or a Kalibr aprilgrid.yaml); e.g. calib/boards/a3.yaml")
+  cmd->add_option("--board", args->board,
+                  "Board file (board.yaml, or a Kalibr aprilgrid.yaml); e.g. calib/boards/a3.yaml")
       ->required();
   cmd->add_option("--out", args->out, "Rig file to write (rig.yaml)")->required();
   cmd->add_option("--report", args->report, "Folder for the HTML report (index.html and one coverage map per camera)");
   cmd->add_option("--model", args->model, "Camera model: pinhole-radtan or fisheye-equidistant")->capture_default_str();
   cmd->add_flag("--k3", args->k3, "Pinhole: estimate the radial coefficient k3 too (wide lenses only)");
-  cmd->add_option("--world", args->world,
-                  "World frame: floor (the board lying face up on the floor at the end of the session) or a camera's name")
+  cmd->add_option(
+         "--world", args->world,
+         "World frame: floor (the board lying face up on the floor at the end of the session) or a camera's name")
       ->capture_default_str();
-  cmd->add_option("--floor-seconds", args->floor_seconds, "How long the board lies on the floor at the end of the session")
+  cmd->add_option("--floor-seconds", args->floor_seconds,
+                  "How long the board lies on the floor at the end of the session")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_flag("--refine-intrinsics,!--no-refine-intrinsics", args->refine_intrinsics,

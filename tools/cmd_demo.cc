@@ -19,11 +19,16 @@ void AddDemoCommand(CLI::App& app) {
     double fps = 30;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand("demo", "Write the default humanoid and a built-in animation as X3D, VRML, BVH, JSON");
+  CLI::App* cmd =
+      app.add_subcommand("demo", "Write the default humanoid and a built-in animation as X3D, VRML, BVH, JSON");
   cmd->add_option("--out", args->out, "Output folder")->capture_default_str();
-  cmd->add_option("--motion", args->motion, "Built-in motion")->check(CLI::IsMember(hanim::BuiltinMotionNames()))->capture_default_str();
+  cmd->add_option("--motion", args->motion, "Built-in motion")
+      ->check(CLI::IsMember(hanim::BuiltinMotionNames()))
+      ->capture_default_str();
   cmd->add_option("--loa", args->loa, "Level of articulation")->check(CLI::Range(0, 3))->capture_default_str();
-  cmd->add_option("--seconds", args->seconds, "Length of the animation")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--seconds", args->seconds, "Length of the animation")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--fps", args->fps, "Frame rate")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->callback([args] {
     const hanim::Body body(hanim::Skeleton::Build(args->loa));

@@ -24,11 +24,11 @@ namespace {
 namespace fs = std::filesystem;
 
 // BGR
-const cv::Scalar kDetected(0, 220, 0);      // found by a full or region detection
-const cv::Scalar kTracked(255, 190, 0);     // followed from the last frame
-const cv::Scalar kCorner0(0, 0, 255);       // marks the first corner (the printed tag's bottom left)
+const cv::Scalar kDetected(0, 220, 0);   // found by a full or region detection
+const cv::Scalar kTracked(255, 190, 0);  // followed from the last frame
+const cv::Scalar kCorner0(0, 0, 255);    // marks the first corner (the printed tag's bottom left)
 const cv::Scalar kId(0, 255, 255);
-const cv::Scalar kTrouble(0, 140, 255);     // duplicate ids, rejections, undecodable frames
+const cv::Scalar kTrouble(0, 140, 255);  // duplicate ids, rejections, undecodable frames
 const cv::Scalar kInfo(230, 230, 230);
 
 constexpr int kShift = 4;  // cv drawing in 1/16 px, so that sub-pixel corners are drawn where they are
@@ -46,7 +46,8 @@ cv::Mat DrawOverlay(const capture::FrameDetections& d, const capture::Frame& fra
   const double scale = std::max(0.35, camera.height / 1600.0);
   for (const capture::TagObservation& t : d.tags) {
     const cv::Scalar& colour = t.tracked ? kTracked : kDetected;
-    for (int k = 0; k < 4; ++k) cv::line(bgr, Fixed(t.corners[k]), Fixed(t.corners[(k + 1) % 4]), colour, 1, cv::LINE_AA, kShift);
+    for (int k = 0; k < 4; ++k)
+      cv::line(bgr, Fixed(t.corners[k]), Fixed(t.corners[(k + 1) % 4]), colour, 1, cv::LINE_AA, kShift);
     cv::circle(bgr, Fixed(t.corners[0]), 3 << kShift, kCorner0, 1, cv::LINE_AA, kShift);
     // The id beside the tag's top right, so that the tag itself stays visible.
     double right = t.corners[0].x(), top = t.corners[0].y();
@@ -91,8 +92,8 @@ class Overlay {
     cv::VideoWriter& video = videos_[d.camera];
     if (!video.isOpened()) {
       const std::string path = folder_ + "/" + camera.name + ".avi";
-      if (!video.open(path, cv::CAP_OPENCV_MJPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), camera.fps > 0 ? camera.fps : 30,
-                      image.size(), true))
+      if (!video.open(path, cv::CAP_OPENCV_MJPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                      camera.fps > 0 ? camera.fps : 30, image.size(), true))
         throw std::runtime_error("cannot write the overlay video " + path);
     }
     video.write(image);
@@ -113,9 +114,10 @@ class Overlay {
 void PrintSummary(const std::string& session, const std::string& out, const capture::SessionReader& reader,
                   const capture::DetectPipelineStats& s, bool tracking) {
   const int decoded = s.frames - s.undecodable;
-  std::printf("hanimcap detect: %s: %d frames from %zu camera%s, %.1f tags per frame, %d undecodable, %d duplicate ids\n",
-              session.c_str(), s.frames, reader.cameras().size(), reader.cameras().size() == 1 ? "" : "s",
-              decoded > 0 ? double(s.observations) / decoded : 0.0, s.undecodable, s.duplicate_ids);
+  std::printf(
+      "hanimcap detect: %s: %d frames from %zu camera%s, %.1f tags per frame, %d undecodable, %d duplicate ids\n",
+      session.c_str(), s.frames, reader.cameras().size(), reader.cameras().size() == 1 ? "" : "s",
+      decoded > 0 ? double(s.observations) / decoded : 0.0, s.undecodable, s.duplicate_ids);
   std::printf("  rejected:");
   for (int k = 0; k < capture::kNumRejections; ++k)
     std::printf("%s %s %d", k ? "," : "", capture::RejectionName(capture::Rejection(k)), s.rejected[k]);
@@ -131,8 +133,8 @@ void PrintSummary(const std::string& session, const std::string& out, const capt
                 s.observations > 0 ? 100.0 * tracked / s.observations : 0.0, full, lost);
   }
   if (!reader.damage().empty())
-    std::printf("  %zu damaged place%s in the frame files skipped (hanimcap info %s lists them)\n", reader.damage().size(),
-                reader.damage().size() == 1 ? "" : "s", session.c_str());
+    std::printf("  %zu damaged place%s in the frame files skipped (hanimcap info %s lists them)\n",
+                reader.damage().size(), reader.damage().size() == 1 ? "" : "s", session.c_str());
   std::printf("  %.2f ms per frame (wall time, one thread per camera); wrote %s\n",
               s.frames > 0 ? 1e3 * s.seconds / s.frames : 0.0, out.c_str());
 }
@@ -152,7 +154,8 @@ void AddDetectCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("detect", "Detect the AprilTags in every frame of a session (writes tags.jsonl)");
   cmd->add_option("SESSION", args->session, "Session folder")->required();
   cmd->add_option("--out", args->out, "Detections file (default: SESSION/tags.jsonl)");
-  cmd->add_option("--overlay", args->overlay, "Folder for one overlay video (MJPEG AVI) and first-frame PNG per camera");
+  cmd->add_option("--overlay", args->overlay,
+                  "Folder for one overlay video (MJPEG AVI) and first-frame PNG per camera");
   cmd->add_flag("--full", args->full, "A full detection in every frame instead of following tags from frame to frame");
   cmd->add_option("--family", args->family, "Tag family: tag36h11 or tagStandard41h12")->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "No progress display and no summary");

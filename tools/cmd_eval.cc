@@ -43,13 +43,15 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_flag("--table", args->table, "Also a table for people, on stderr (the JSON stays alone on stdout)");
   cmd->callback([args] {
     if (fs::path(args->motion).extension() != ".json")
-      throw UsageError(args->motion + ": eval reads hanimcap's motion .json (write one with `hanimcap solve --out M.json`)");
+      throw UsageError(args->motion +
+                       ": eval reads hanimcap's motion .json (write one with `hanimcap solve --out M.json`)");
     if (!fs::is_directory(args->session)) throw std::runtime_error("session folder " + args->session + " not found");
     const fs::path truth_dir = fs::path(args->session) / "truth";
     for (const char* file : {"motion.json", "subject.yaml"}) {
       if (!fs::is_regular_file(truth_dir / file))
-        throw std::runtime_error((truth_dir / file).string() + " not found: the session has no ground truth to compare with. " +
-                                 "Only sessions rendered by `hanimcap render` carry truth/; evaluate against one of those");
+        throw std::runtime_error(
+            (truth_dir / file).string() + " not found: the session has no ground truth to compare with. " +
+            "Only sessions rendered by `hanimcap render` carry truth/; evaluate against one of those");
     }
     const hanim::Subject truth_subject = hanim::ReadSubject((truth_dir / "subject.yaml").string());
     const hanim::Motion truth = ReadMotion((truth_dir / "motion.json").string());

@@ -64,11 +64,11 @@ void AddExtractCommand(CLI::App& app) {
     const capture::CameraInfo& cam = reader.cameras()[camera];
     const size_t n = reader.num_frames(camera);
     if (last >= n)
-      throw UsageError("--frames " + args->frames + ": camera " + cam.name + " has " + std::to_string(n) +
-                       " frames" + (n ? " (0-" + std::to_string(n - 1) + ")" : std::string()));
+      throw UsageError("--frames " + args->frames + ": camera " + cam.name + " has " + std::to_string(n) + " frames" +
+                       (n ? " (0-" + std::to_string(n - 1) + ")" : std::string()));
     if (!reader.damage().empty())
-      std::fprintf(stderr, "note: %zu damage report(s) in this session; see hanimcap info %s\n",
-                   reader.damage().size(), args->session.c_str());
+      std::fprintf(stderr, "note: %zu damage report(s) in this session; see hanimcap info %s\n", reader.damage().size(),
+                   args->session.c_str());
 
     std::error_code ec;
     std::filesystem::create_directories(args->out, ec);

@@ -32,8 +32,9 @@ void AddImportCommand(CLI::App& app) {
   cmd->add_option("--out", args->out, "New session folder")->required();
   cmd->add_option("--name", args->names, "Camera name for each file, in file order (default: cam0, cam1, ...)")
       ->allow_extra_args(false);
-  cmd->add_option("--offset", args->offsets,
-                  "Seconds added to each file's timestamps, in file order: where its first frame is on the session's clock")
+  cmd->add_option(
+         "--offset", args->offsets,
+         "Seconds added to each file's timestamps, in file order: where its first frame is on the session's clock")
       ->allow_extra_args(false);
   cmd->add_flag("--quiet", args->quiet, "No progress display and no summary");
   cmd->callback([args] {
@@ -98,16 +99,18 @@ void AddImportCommand(CLI::App& app) {
     for (size_t i = 0; i < n; ++i) {
       const capture::CameraInfo& cam = source.cameras()[i];
       const capture::VideoFileStats& st = source.stats(static_cast<int>(i));
-      const std::string how = st.passthrough ? "JPEG packets passed through unchanged"
-                                             : "decoded and re-encoded as gray JPEG (quality " +
-                                                   std::to_string(options.jpeg_quality) + ")";
+      const std::string how =
+          st.passthrough ? "JPEG packets passed through unchanged"
+                         : "decoded and re-encoded as gray JPEG (quality " + std::to_string(options.jpeg_quality) + ")";
       std::printf("  %s: %s (%s, %dx%d, %g fps): %llu frames, %.3f to %.3f s, %s, %.1f MB\n", cam.name.c_str(),
                   cam.device.c_str(), st.codec.c_str(), cam.width, cam.height, cam.fps,
-                  static_cast<unsigned long long>(writer.frames_written(static_cast<int>(i))), 1e-9 * double(spans[i].first),
-                  1e-9 * double(spans[i].last), how.c_str(), 1e-6 * double(spans[i].bytes));
+                  static_cast<unsigned long long>(writer.frames_written(static_cast<int>(i))),
+                  1e-9 * double(spans[i].first), 1e-9 * double(spans[i].last), how.c_str(),
+                  1e-6 * double(spans[i].bytes));
       if (st.extrapolated > 0)
-        std::printf("    %llu frame(s) without a container timestamp (the decoder's last): placed 1/fps after the one before\n",
-                    static_cast<unsigned long long>(st.extrapolated));
+        std::printf(
+            "    %llu frame(s) without a container timestamp (the decoder's last): placed 1/fps after the one before\n",
+            static_cast<unsigned long long>(st.extrapolated));
     }
   });
 }

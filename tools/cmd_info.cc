@@ -18,9 +18,12 @@ std::string Optional(const std::string& s) { return s.empty() ? "-" : s; }
 
 std::string Bytes(uint64_t n) {
   char buf[32];
-  if (n >= 10u << 20) std::snprintf(buf, sizeof buf, "%.1f MiB", double(n) / (1 << 20));
-  else if (n >= 10u << 10) std::snprintf(buf, sizeof buf, "%.1f KiB", double(n) / (1 << 10));
-  else std::snprintf(buf, sizeof buf, "%llu bytes", static_cast<unsigned long long>(n));
+  if (n >= 10u << 20)
+    std::snprintf(buf, sizeof buf, "%.1f MiB", double(n) / (1 << 20));
+  else if (n >= 10u << 10)
+    std::snprintf(buf, sizeof buf, "%.1f KiB", double(n) / (1 << 10));
+  else
+    std::snprintf(buf, sizeof buf, "%llu bytes", static_cast<unsigned long long>(n));
   return buf;
 }
 
@@ -89,7 +92,8 @@ nlohmann::json ToJson(const capture::SessionReader& reader, const std::vector<ca
     const capture::StreamStats& st = stats[c];
     json gaps = json::array();
     for (const capture::SequenceGap& g : st.gaps)
-      gaps.push_back({{"index", g.index}, {"after_seq", g.after_seq}, {"next_seq", g.next_seq}, {"missing", g.missing}});
+      gaps.push_back(
+          {{"index", g.index}, {"after_seq", g.after_seq}, {"next_seq", g.next_seq}, {"missing", g.missing}});
     cameras.push_back({{"index", c},
                        {"name", cam.name},
                        {"width", cam.width},
@@ -122,14 +126,16 @@ nlohmann::json ToJson(const capture::SessionReader& reader, const std::vector<ca
                       {"file", m.cameras[d.camera].file},
                       {"offset", d.offset},
                       {"what", d.what}});
-  json j = {{"session", reader.folder()}, {"format", capture::kSessionFormatName}, {"version", m.version},
-            {"created", m.created},       {"created_by", m.created_by},            {"rig", m.rig},
-            {"markers", m.markers},       {"truth", m.truth},                      {"cameras", cameras},
-            {"damage", damage}};
+  json j = {{"session", reader.folder()}, {"format", capture::kSessionFormatName},
+            {"version", m.version},       {"created", m.created},
+            {"created_by", m.created_by}, {"rig", m.rig},
+            {"markers", m.markers},       {"truth", m.truth},
+            {"cameras", cameras},         {"damage", damage}};
   if (decoded) {
     json failures = json::array();
     for (const capture::DecodeFailure& f : reader.decode_failures())
-      failures.push_back({{"camera", reader.cameras()[f.camera].name}, {"index", f.index}, {"seq", f.seq}, {"what", f.what}});
+      failures.push_back(
+          {{"camera", reader.cameras()[f.camera].name}, {"index", f.index}, {"seq", f.seq}, {"what", f.what}});
     j["decode_failures"] = failures;
   }
   return j;
@@ -152,7 +158,8 @@ void AddInfoCommand(CLI::App& app) {
   cmd->callback([args] {
     capture::SessionReader reader(args->session);  // verifies every record's checksum
     std::vector<capture::StreamStats> stats;
-    for (size_t c = 0; c < reader.cameras().size(); ++c) stats.push_back(capture::ComputeStreamStats(reader.records(int(c))));
+    for (size_t c = 0; c < reader.cameras().size(); ++c)
+      stats.push_back(capture::ComputeStreamStats(reader.records(int(c))));
     if (args->decode)
       for (size_t c = 0; c < reader.cameras().size(); ++c)
         for (size_t i = 0; i < reader.num_frames(int(c)); ++i) reader.ReadFrame(int(c), i);

@@ -56,40 +56,57 @@ void AddRenderCommand(CLI::App& app) {
     std::string out;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand("render", "Render a synthetic session: a tagged humanoid seen by a rig, with ground truth");
+  CLI::App* cmd =
+      app.add_subcommand("render", "Render a synthetic session: a tagged humanoid seen by a rig, with ground truth");
   cmd->add_option("--motion", args->motion,
                   "Motion: a .bvh or .json file, or a built-in motion (" + Join(hanim::BuiltinMotionNames()) + ")")
       ->required();
   cmd->add_option("--rig", args->rig, "Rig file (rig.yaml); e.g. calib/rigs/studio4.yaml")->required();
-  cmd->add_option("--markers", args->markers, "Marker set (markers.yaml), or 'default' for the shipped LOA 1 set")->required();
+  cmd->add_option("--markers", args->markers, "Marker set (markers.yaml), or 'default' for the shipped LOA 1 set")
+      ->required();
   cmd->add_option("--subject", args->subject, "Subject file (subject.yaml); default: a subject drawn from the seed");
-  cmd->add_flag("--nominal-subject", args->nominal_subject, "The default body with the tags exactly as the marker set says");
-  cmd->add_option("--seed", args->seed, "Seed of everything random (subject, room, noise, timing)")->capture_default_str();
-  cmd->add_option("--noise", args->noise, "Gaussian read noise sigma, DN")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_flag("--nominal-subject", args->nominal_subject,
+                "The default body with the tags exactly as the marker set says");
+  cmd->add_option("--seed", args->seed, "Seed of everything random (subject, room, noise, timing)")
+      ->capture_default_str();
+  cmd->add_option("--noise", args->noise, "Gaussian read noise sigma, DN")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--shot-noise", args->shot_noise, "Shot noise gain, DN per electron (0: none)")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
-  CLI::Option* quality =
-      cmd->add_option("--jpeg-quality", args->jpeg_quality, "MJPEG quality")->check(CLI::Range(1, 100))->capture_default_str();
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  CLI::Option* quality = cmd->add_option("--jpeg-quality", args->jpeg_quality, "MJPEG quality")
+                             ->check(CLI::Range(1, 100))
+                             ->capture_default_str();
   cmd->add_flag("--raw", args->raw, "Store raw 8-bit gray frames (GREY) instead of MJPEG")->excludes(quality);
   cmd->add_option("--blur", args->blur, "Motion blur: sub-frames averaged over the exposure (1: none)")
-      ->check(CLI::Range(1, 64))->capture_default_str();
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   cmd->add_option("--exposure-ms", args->exposure_ms, "Exposure time that motion blur spans, ms")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
-  cmd->add_option("--fps", args->fps, "Frame rate (default: the motion file's, 30 for a built-in motion)")->check(CLI::PositiveNumber);
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--fps", args->fps, "Frame rate (default: the motion file's, 30 for a built-in motion)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--seconds", args->seconds, "Length (default: the motion file's, 4 s for a built-in motion)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--drop", args->drop, "Probability that a camera drops a frame")->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  cmd->add_option("--drop", args->drop, "Probability that a camera drops a frame")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   cmd->add_flag("--free-running", args->free_running,
                 "Cameras not triggered together (as webcams): each exposes at its own phase within the frame interval");
-  cmd->add_option("--print-margin", args->margin, "White margin printed around each tag, in cells beyond the family's border")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--print-margin", args->margin,
+                  "White margin printed around each tag, in cells beyond the family's border")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "No progress display and no summary");
   cmd->add_option("--out", args->out, "New session folder")->required();
   cmd->callback([args] {
-    if (!args->subject.empty() && args->nominal_subject) throw UsageError("--subject and --nominal-subject exclude each other");
+    if (!args->subject.empty() && args->nominal_subject)
+      throw UsageError("--subject and --nominal-subject exclude each other");
 
     const calib::Rig rig = calib::ReadRig(args->rig);
-    const hanim::MarkerSet markers = args->markers == "default" ? hanim::DefaultMarkerSet() : hanim::ReadMarkerSet(args->markers);
+    const hanim::MarkerSet markers =
+        args->markers == "default" ? hanim::DefaultMarkerSet() : hanim::ReadMarkerSet(args->markers);
     std::optional<hanim::Subject> given;
     if (!args->subject.empty()) {
       given = hanim::ReadSubject(args->subject);
@@ -109,18 +126,21 @@ void AddRenderCommand(CLI::App& app) {
     } else {
       const std::vector<std::string> names = hanim::BuiltinMotionNames();
       if (std::find(names.begin(), names.end(), args->motion) == names.end()) {
-        throw UsageError("--motion " + args->motion + ": no such file, and not a built-in motion (" + Join(names) + ")");
+        throw UsageError("--motion " + args->motion + ": no such file, and not a built-in motion (" + Join(names) +
+                         ")");
       }
       if (fps <= 0) fps = kBuiltinFps;
       const double seconds = args->seconds > 0 ? args->seconds : kBuiltinSeconds;
-      const hanim::Skeleton skeleton = given ? hanim::Skeleton::Build(given->loa, given->table) : hanim::Skeleton::Build(1);
+      const hanim::Skeleton skeleton =
+          given ? hanim::Skeleton::Build(given->loa, given->table) : hanim::Skeleton::Build(1);
       motion = hanim::BuiltinMotion(args->motion, skeleton, seconds, fps);
       frames = motion.num_frames();
     }
 
-    const hanim::Subject subject = given                   ? *given
-                                   : args->nominal_subject ? synth::NominalSubject(markers, motion.loa, motion.table)
-                                                           : synth::DrawSubject(markers, motion.loa, motion.table, args->seed);
+    const hanim::Subject subject = given ? *given
+                                   : args->nominal_subject
+                                       ? synth::NominalSubject(markers, motion.loa, motion.table)
+                                       : synth::DrawSubject(markers, motion.loa, motion.table, args->seed);
 
     synth::SessionRenderOptions options;
     options.seed = args->seed;
@@ -141,9 +161,10 @@ void AddRenderCommand(CLI::App& app) {
 
     const synth::SessionRenderSummary s = synth::RenderSession(args->out, motion, rig, markers, subject, options);
     if (!args->quiet) {
-      std::printf("hanimcap render: %s: %d frames x %d camera%s at %g fps, %d images written, %d dropped; %.1f ms per image\n",
-                  args->out.c_str(), s.frames, s.cameras, s.cameras == 1 ? "" : "s", fps, s.images_written,
-                  s.images_dropped, s.ms_per_image);
+      std::printf(
+          "hanimcap render: %s: %d frames x %d camera%s at %g fps, %d images written, %d dropped; %.1f ms per image\n",
+          args->out.c_str(), s.frames, s.cameras, s.cameras == 1 ? "" : "s", fps, s.images_written, s.images_dropped,
+          s.ms_per_image);
     }
   });
 }

@@ -21,7 +21,8 @@ void AddSkeletonCommand(CLI::App& app) {
   cmd->add_option("--hanim", args->edition, "Names of H-Anim 1.1 or HAnim 2.0 (default: 2.0 for .x3d, else 1.1)")
       ->check(CLI::IsMember({"1.1", "2.0"}));
   cmd->add_option("--table", args->table, "Annex values as printed, or with the errata corrected")
-      ->check(CLI::IsMember({"annex", "corrected"}))->capture_default_str();
+      ->check(CLI::IsMember({"annex", "corrected"}))
+      ->capture_default_str();
   cmd->add_option("--out", args->out, "Output file: .x3d, .wrl, .bvh or .json")->required();
   cmd->callback([args] {
     hanim::Table table;

@@ -38,8 +38,10 @@ struct InputArgs {
 void AddInputOptions(CLI::App* cmd, InputArgs* a) {
   cmd->add_option("SESSION", a->session, "Session folder (recorded or rendered)")->required();
   cmd->add_option("--rig", a->rig, "Calibrated rig (rig.yaml from `hanimcap calibrate`); default: SESSION/rig.yaml");
-  cmd->add_option("--markers", a->markers, "Marker set (markers.yaml); default: SESSION/markers.yaml, or the subject's");
-  cmd->add_option("--subject", a->subject, "Subject (subject.yaml from `hanimcap calibrate-subject`); default: the default body");
+  cmd->add_option("--markers", a->markers,
+                  "Marker set (markers.yaml); default: SESSION/markers.yaml, or the subject's");
+  cmd->add_option("--subject", a->subject,
+                  "Subject (subject.yaml from `hanimcap calibrate-subject`); default: the default body");
   cmd->add_option("--loa", a->loa, "H-Anim level of articulation to solve: 1 or 2")->capture_default_str();
   cmd->add_option("--camera", a->cameras, "Use only this camera of the rig (repeatable); default: all");
   cmd->add_option("--subject-seconds", a->subject_seconds, "Seconds from the start used to calibrate the subject")
@@ -48,8 +50,9 @@ void AddInputOptions(CLI::App* cmd, InputArgs* a) {
                   "Subject calibration leaves out tags shorter than this on a side, px (their depth is biased)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd->add_flag("--time-offsets", a->time_offsets,
-                "Also estimate each camera's time offset when calibrating the subject (rigs not hardware-synchronised)");
+  cmd->add_flag(
+      "--time-offsets", a->time_offsets,
+      "Also estimate each camera's time offset when calibrating the subject (rigs not hardware-synchronised)");
   cmd->add_flag("--no-time-interpolation", a->no_time_interpolation,
                 "Use each camera's sightings as seen, not moved to the instant's time (free-running cameras)");
   cmd->add_option("--quad-decimate", a->quad_decimate,
@@ -82,11 +85,13 @@ void PrintSubjectCalibration(const solve::SubjectCalibration& c) {
               c.stats.frames, c.stats.rms_px_before, c.stats.rms_px_after, c.scales.size(), c.mounts.size(),
               c.stats.seconds);
   for (const solve::SegmentScaleEstimate& s : c.scales) {
-    if (std::abs(s.scale - 1) > 0.01) std::printf("    %-14s scale %.3f +- %.3f\n", s.segment.c_str(), s.scale, s.sigma);
+    if (std::abs(s.scale - 1) > 0.01)
+      std::printf("    %-14s scale %.3f +- %.3f\n", s.segment.c_str(), s.scale, s.sigma);
   }
   for (size_t k = 0; k < c.time_offset_s.size(); ++k) {
     if (c.time_offset_sigma_s[k] > 0)
-      std::printf("    camera %zu time offset %+.2f +- %.2f ms\n", k, 1e3 * c.time_offset_s[k], 1e3 * c.time_offset_sigma_s[k]);
+      std::printf("    camera %zu time offset %+.2f +- %.2f ms\n", k, 1e3 * c.time_offset_s[k],
+                  1e3 * c.time_offset_sigma_s[k]);
   }
 }
 
@@ -97,8 +102,8 @@ void PrintSummary(const std::string& session, const SessionSolve& s) {
               s.solution.motion.frames.empty() ? 0 : static_cast<int>(s.solution.motion.frames[0].rotations.size()));
   std::printf("  %d solved, %d initialised, %d bridged (too few tags; interpolated, confidence stated per frame)\n",
               m.solved, m.initialised, m.bridged);
-  std::printf("  reprojection RMS %.3f px; %.2f ms per frame solved (one core), detection %.1f s, total %.1f s\n", m.rms_px,
-              m.ms_per_frame, s.detect_seconds, s.seconds);
+  std::printf("  reprojection RMS %.3f px; %.2f ms per frame solved (one core), detection %.1f s, total %.1f s\n",
+              m.rms_px, m.ms_per_frame, s.detect_seconds, s.seconds);
   if (s.grouping.unknown_tags > 0)
     std::printf("  %d detections of tags not in the marker set ignored\n", s.grouping.unknown_tags);
 }
@@ -162,7 +167,8 @@ void AddCalibrateSubjectCommand(CLI::App& app) {
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
-      "calibrate-subject", "Calibrate the subject's proportions and tag mounts from a session's first seconds (subject.yaml)");
+      "calibrate-subject",
+      "Calibrate the subject's proportions and tag mounts from a session's first seconds (subject.yaml)");
   AddInputOptions(cmd, &args->in);
   cmd->add_option("--out", args->out, "Subject file to write (subject.yaml)")->required();
   cmd->callback([args] {

@@ -107,7 +107,7 @@ struct LiveSolver::State {
   // Fixed after construction: read by every thread.
   const std::vector<capture::CameraInfo> cameras;
   const std::vector<std::string> camera_names;
-  const calib::Rig rig;  // the cameras of the rig among `cameras`
+  const calib::Rig rig;        // the cameras of the rig among `cameras`
   std::vector<int> rig_index;  // per camera, its index in `rig` (-1: not in it)
   const hanim::Subject subject;
   const hanim::Body body;
@@ -159,7 +159,9 @@ void LiveSolver::State::DetectLoop() {
       int camera = -1;
       {
         std::unique_lock lock(mutex);
-        auto waiting = [&] { return std::any_of(input.begin(), input.end(), [](const auto& q) { return !q.empty(); }); };
+        auto waiting = [&] {
+          return std::any_of(input.begin(), input.end(), [](const auto& q) { return !q.empty(); });
+        };
         input_ready.wait(lock, [&] { return error || finishing || waiting(); });
         if (error) return;
         // The earliest waiting frame of any camera first, so that the instants fill in time order
@@ -265,7 +267,8 @@ void LiveSolver::State::SolveReady(bool flush) {
         oldest = std::min(oldest, window_frames[k].detected);
       }
       bool every_camera = true;
-      for (size_t r = 0; r < rig.cameras.size(); ++r) every_camera = every_camera && (held[r] || newest_t[r] > first.t_ns);
+      for (size_t r = 0; r < rig.cameras.size(); ++r)
+        every_camera = every_camera && (held[r] || newest_t[r] > first.t_ns);
       complete = every_camera || Clock::now() - oldest > max_wait;
     }
     if (!complete) return;
@@ -290,8 +293,8 @@ void LiveSolver::State::Step(const solve::InstantFrames& instant) {
   frame.t_ns = instant.t_ns;
   // Moved to the instant's time as GroupObservations does, from the neighbouring frames the window
   // still holds (the later ones: the earlier were stepped and let go).
-  const solve::SightingTiming timing{solve::CameraNeighbours(window), {}, 5 * tolerance_ns,
-                                     solve::GroupingOptions{}.min_interpolation_dt_ns};
+  const solve::SightingTiming timing{
+      solve::CameraNeighbours(window), {}, 5 * tolerance_ns, solve::GroupingOptions{}.min_interpolation_dt_ns};
   frame.sightings = solve::InstantSightings(instant, window, camera_names, rig, subject.markers, nullptr, &timing);
   hanim::Pose pose;
   const solve::SolvedFrame solved = tracker.Step(frame, &pose);

@@ -40,13 +40,13 @@ struct LiveSolveOptions {
 
 struct LiveStats {
   int pushed = 0;
-  int skipped = 0;      // pushed out of a full queue before detection (never detected nor solved)
-  int detected = 0;     // frames decoded (or found undecodable) and searched
+  int skipped = 0;   // pushed out of a full queue before detection (never detected nor solved)
+  int detected = 0;  // frames decoded (or found undecodable) and searched
   int undecodable = 0;
-  int late = 0;         // detected after their instant had been solved: not used
-  int instants = 0;     // instants stepped
-  int solved = 0;       // of those, solved or initialised (the others bridged)
-  double latency_ms = 0;      // mean, from the Push of an instant's first frame to its solve
+  int late = 0;           // detected after their instant had been solved: not used
+  int instants = 0;       // instants stepped
+  int solved = 0;         // of those, solved or initialised (the others bridged)
+  double latency_ms = 0;  // mean, from the Push of an instant's first frame to its solve
   double max_latency_ms = 0;
   double detect_ms_per_frame = 0;  // CPU of the detection thread
   double solve_ms_per_frame = 0;   // CPU per solved instant (MotionTracker's summary)

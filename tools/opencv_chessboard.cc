@@ -74,8 +74,8 @@ int IllConditionedView(const cv::Exception& e) {
   return at == std::string::npos ? -1 : std::atoi(e.msg.c_str() + at + key.size());
 }
 
-Intrinsics CalibrateIntrinsics(const std::vector<View>& views, const std::vector<cv::Point3f>& board, const cv::Size& size,
-                               calib::CameraModel model, const OpenCvChessboardOptions& options) {
+Intrinsics CalibrateIntrinsics(const std::vector<View>& views, const std::vector<cv::Point3f>& board,
+                               const cv::Size& size, calib::CameraModel model, const OpenCvChessboardOptions& options) {
   ObjectPoints object;
   ImagePoints image;
   for (size_t i : Spread(views.size(), options.max_views)) {
@@ -92,13 +92,14 @@ Intrinsics CalibrateIntrinsics(const std::vector<View>& views, const std::vector
     // ill-conditioned view instead, which is dropped before trying again, as its users do.
     for (;;) {
       try {
-        out.rms = cv::fisheye::calibrate(object, image, size, out.K, out.D, rvecs, tvecs,
-                                         cv::fisheye::CALIB_RECOMPUTE_EXTRINSIC | cv::fisheye::CALIB_CHECK_COND |
-                                             cv::fisheye::CALIB_FIX_SKEW);
+        out.rms = cv::fisheye::calibrate(
+            object, image, size, out.K, out.D, rvecs, tvecs,
+            cv::fisheye::CALIB_RECOMPUTE_EXTRINSIC | cv::fisheye::CALIB_CHECK_COND | cv::fisheye::CALIB_FIX_SKEW);
         break;
       } catch (const cv::Exception& e) {
         const int bad = IllConditionedView(e);
-        if (bad < 0 || bad >= static_cast<int>(image.size()) || static_cast<int>(image.size()) <= options.min_views) throw;
+        if (bad < 0 || bad >= static_cast<int>(image.size()) || static_cast<int>(image.size()) <= options.min_views)
+          throw;
         object.erase(object.begin() + bad);
         image.erase(image.begin() + bad);
       }
@@ -179,9 +180,10 @@ PeerCalibration CalibrateChessboardWithOpenCv(const std::string& session_dir, co
                                               calib::CameraModel model, const std::function<void(int, int)>& progress,
                                               const OpenCvChessboardOptions& options) {
   if (chessboard.squares_x < 3 || chessboard.squares_y < 3 || (chessboard.squares_x + chessboard.squares_y) % 2 == 0) {
-    throw std::invalid_argument("the OpenCV chessboard peer needs a chessboard of at least 3 squares a side, one count odd and "
-                                "one even (so that its corner order has one reading); it has " +
-                                std::to_string(chessboard.squares_x) + " x " + std::to_string(chessboard.squares_y));
+    throw std::invalid_argument(
+        "the OpenCV chessboard peer needs a chessboard of at least 3 squares a side, one count odd and "
+        "one even (so that its corner order has one reading); it has " +
+        std::to_string(chessboard.squares_x) + " x " + std::to_string(chessboard.squares_y));
   }
   const auto start = std::chrono::steady_clock::now();
   PeerCalibration out;
@@ -222,16 +224,18 @@ PeerCalibration CalibrateChessboardWithOpenCv(const std::string& session_dir, co
       continue;
     }
     try {
-      intrinsics[c] = CalibrateIntrinsics(views[c], board, cv::Size(cameras[c].width, cameras[c].height), model, options);
+      intrinsics[c] =
+          CalibrateIntrinsics(views[c], board, cv::Size(cameras[c].width, cameras[c].height), model, options);
       calibrated[c] = true;
     } catch (const cv::Exception& e) {
       left_out.push_back(cameras[c].name + " (calibration failed: " + e.what() + ")");
     }
   }
   if (num_cameras == 0 || !calibrated[0]) {
-    out.error = num_cameras == 0 ? "the session has no cameras"
-                                 : "camera " + cameras[0].name + ", whose frame is the world, could not be calibrated: " +
-                                       (left_out.empty() ? std::string() : left_out.front());
+    out.error = num_cameras == 0
+                    ? "the session has no cameras"
+                    : "camera " + cameras[0].name + ", whose frame is the world, could not be calibrated: " +
+                          (left_out.empty() ? std::string() : left_out.front());
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return out;
   }
@@ -276,8 +280,8 @@ PeerCalibration CalibrateChessboardWithOpenCv(const std::string& session_dir, co
     try {
       if (model == calib::CameraModel::kPinholeRadtan) {
         cv::Mat E, F;
-        cv::stereoCalibrate(object, image_p, image_c, intrinsics[p].K, intrinsics[p].D, intrinsics[c].K, intrinsics[c].D, size,
-                            R, T, E, F, cv::CALIB_FIX_INTRINSIC);
+        cv::stereoCalibrate(object, image_p, image_c, intrinsics[p].K, intrinsics[p].D, intrinsics[c].K,
+                            intrinsics[c].D, size, R, T, E, F, cv::CALIB_FIX_INTRINSIC);
       } else {
         cv::fisheye::stereoCalibrate(object, image_p, image_c, intrinsics[p].K, intrinsics[p].D, intrinsics[c].K,
                                      intrinsics[c].D, size, R, T, cv::fisheye::CALIB_FIX_INTRINSIC);
@@ -297,8 +301,8 @@ PeerCalibration CalibrateChessboardWithOpenCv(const std::string& session_dir, co
       for (int p = 0; p < num_cameras; ++p) {
         if (in_tree[p]) most = std::max(most, shared[p][c].size());
       }
-      left_out.push_back(cameras[c].name + " (shares too few frames with the cameras chained to " + cameras[0].name + ": " +
-                         std::to_string(most) + ", " + std::to_string(options.min_shared_views) + " needed)");
+      left_out.push_back(cameras[c].name + " (shares too few frames with the cameras chained to " + cameras[0].name +
+                         ": " + std::to_string(most) + ", " + std::to_string(options.min_shared_views) + " needed)");
     }
     if (!in_tree[c]) continue;
     calib::RigCamera rc;

@@ -36,7 +36,8 @@ struct OpenCvChessboardOptions {
 // chessboard whose corner order a half turn makes ambiguous (squares_x + squares_y even), and
 // capture::SessionError for a session that cannot be read.
 PeerCalibration CalibrateChessboardWithOpenCv(const std::string& session_dir, const synth::Chessboard& chessboard,
-                                              calib::CameraModel model, const std::function<void(int, int)>& progress = {},
+                                              calib::CameraModel model,
+                                              const std::function<void(int, int)>& progress = {},
                                               const OpenCvChessboardOptions& options = {});
 
 // The inner corners of `chessboard` in `gray`, in the board's order (synth::Chessboard: row by row

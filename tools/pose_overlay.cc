@@ -34,8 +34,10 @@ bool Project(const calib::RigCamera& cam, const Eigen::Vector3d& p, Eigen::Vecto
 
 cv::Mat OverlayCanvas(const cv::Mat& gray, int width, int height) {
   cv::Mat image;
-  if (gray.empty()) image = cv::Mat(height, width, CV_8UC3, cv::Scalar(64, 64, 64));
-  else cv::cvtColor(gray, image, cv::COLOR_GRAY2BGR);
+  if (gray.empty())
+    image = cv::Mat(height, width, CV_8UC3, cv::Scalar(64, 64, 64));
+  else
+    cv::cvtColor(gray, image, cv::COLOR_GRAY2BGR);
   return image;
 }
 
@@ -85,7 +87,8 @@ void DrawSolvedPose(const calib::RigCamera& cam, const hanim::Body& body, const 
 
 std::string SolvedFrameLabel(int instant, double t_s, const solve::SolvedFrame& f) {
   std::string label = fmt::format("instant {}  t {:.2f} s  {}", instant, t_s, solve::FrameStatusName(f.status));
-  if (f.status != solve::FrameStatus::kBridged) label += fmt::format("  {} tags  RMS {:.2f} px", f.stats.sightings, f.stats.rms_px);
+  if (f.status != solve::FrameStatus::kBridged)
+    label += fmt::format("  {} tags  RMS {:.2f} px", f.stats.sightings, f.stats.rms_px);
   return label;
 }
 

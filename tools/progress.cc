@@ -7,7 +7,8 @@
 
 namespace hanimcap {
 
-Progress::Progress(std::string label, bool quiet) : label_(std::move(label)), enabled_(!quiet && ::isatty(STDERR_FILENO)) {}
+Progress::Progress(std::string label, bool quiet)
+    : label_(std::move(label)), enabled_(!quiet && ::isatty(STDERR_FILENO)) {}
 
 Progress::~Progress() { Finish(); }
 

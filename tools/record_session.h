@@ -47,20 +47,20 @@ struct RecordOptions {
 struct CameraRecording {
   std::string name, device;
   capture::V4L2Granted granted;
-  capture::V4L2CameraStats stats;           // frames, drops (sequence gaps), error and truncated frames
+  capture::V4L2CameraStats stats;             // frames, drops (sequence gaps), error and truncated frames
   std::optional<capture::FakeUvcStats> fake;  // fake cameras: what the device saw (dropped_no_buffer...)
   uint64_t written = 0;
   // The camera thread's CPU time: dequeue, copy, checksum, write (a fake camera's driver work, which
   // ran on that thread where a real driver's runs in the kernel, taken off: FakeUvcStats).
   double cpu_seconds = 0;
   double system_seconds = 0;  // of which in the kernel (writing to the page cache, waiting in poll)
-  std::string error;       // why it stopped early (unplugged, stalled), empty when it ran to the end
+  std::string error;          // why it stopped early (unplugged, stalled), empty when it ran to the end
 };
 
 struct RecordResult {
   std::vector<CameraRecording> cameras;
-  double seconds = 0;  // wall time from the first camera started to the last one stopped
-  uint64_t bytes = 0;  // payload bytes written
+  double seconds = 0;        // wall time from the first camera started to the last one stopped
+  uint64_t bytes = 0;        // payload bytes written
   std::string writer_error;  // the session could not be written on (disk full): every camera stopped
   // The recorded frames grouped into frame sets (each camera's clock moved onto the host's by the
   // median of host - device, capture/clock_alignment.h), within half a frame.

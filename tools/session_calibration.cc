@@ -46,7 +46,8 @@ BoardDetection DetectBoard(capture::SessionReader& reader, const calib::Board& b
       reader, options,
       [&](const capture::FrameDetections& frame, const capture::Frame& data) {
         clocks.Add(frame.camera, data);
-        if (!d.any_frame[frame.camera] || frame.t_ns > d.last_t_ns[frame.camera]) d.last_t_ns[frame.camera] = frame.t_ns;
+        if (!d.any_frame[frame.camera] || frame.t_ns > d.last_t_ns[frame.camera])
+          d.last_t_ns[frame.camera] = frame.t_ns;
         d.any_frame[frame.camera] = true;
         if (std::optional<calib::BoardView> view = calib::ExtractBoardView(board, frame)) {
           view->camera = frame.camera;
@@ -70,8 +71,8 @@ BoardDetection DetectBoard(capture::SessionReader& reader, const calib::Board& b
 // frame in which the board is still being put down. Returns the seqs for RigCalibrationOptions;
 // *rig_views drops any view outside its camera's window whose seq is among them (cameras whose
 // seq counters are far apart), since CalibrateRig would take its instant for a floor one.
-std::vector<uint64_t> FloorSeqs(const BoardDetection& d, const std::vector<capture::CameraInfo>& cameras, double floor_seconds,
-                                std::vector<calib::BoardView>* rig_views, int* dropped) {
+std::vector<uint64_t> FloorSeqs(const BoardDetection& d, const std::vector<capture::CameraInfo>& cameras,
+                                double floor_seconds, std::vector<calib::BoardView>* rig_views, int* dropped) {
   std::vector<int64_t> start(cameras.size());
   for (size_t c = 0; c < cameras.size(); ++c) {
     const double half_period = cameras[c].fps > 0 ? 0.5 / cameras[c].fps : 0;
@@ -96,13 +97,15 @@ std::vector<uint64_t> FloorSeqs(const BoardDetection& d, const std::vector<captu
 std::string Reason(const std::exception& e) {
   std::string s = e.what();
   const size_t colon = s.find(": ");
-  if (colon != std::string::npos && s.find(' ') > colon && s.substr(0, colon).find("Calibrate") == 0) s.erase(0, colon + 2);
+  if (colon != std::string::npos && s.find(' ') > colon && s.substr(0, colon).find("Calibrate") == 0)
+    s.erase(0, colon + 2);
   return s;
 }
 
 std::string ViewCounts(const BoardDetection& d, const std::vector<capture::CameraInfo>& cameras) {
   std::vector<std::string> counts;
-  for (size_t c = 0; c < cameras.size(); ++c) counts.push_back(fmt::format("{} {}", cameras[c].name, d.views_per_camera[c]));
+  for (size_t c = 0; c < cameras.size(); ++c)
+    counts.push_back(fmt::format("{} {}", cameras[c].name, d.views_per_camera[c]));
   return fmt::format("{} frames ({}) of {}", d.views.size(), fmt::join(counts, ", "), d.stats.frames);
 }
 
@@ -125,7 +128,8 @@ bool DetectWithLenses(calib::CameraModel model) { return model == calib::CameraM
 // command, after all were tried, with every such camera's reason.
 std::vector<std::optional<calib::IntrinsicsResult>> CalibrateCameras(const calib::Board& board, const BoardDetection& d,
                                                                      const std::vector<capture::CameraInfo>& cameras,
-                                                                     const calib::IntrinsicsOptions& options, bool quiet) {
+                                                                     const calib::IntrinsicsOptions& options,
+                                                                     bool quiet) {
   std::vector<std::future<calib::IntrinsicsResult>> jobs;
   for (size_t c = 0; c < cameras.size(); ++c) {
     std::vector<calib::BoardView> views;
@@ -142,10 +146,11 @@ std::vector<std::optional<calib::IntrinsicsResult>> CalibrateCameras(const calib
   for (size_t c = 0; c < cameras.size(); ++c) {
     try {
       results[c] = jobs[c].get();
-      Stage(quiet, fmt::format("intrinsics of {}: RMS {:.3f} px from {} of {} views", cameras[c].name, results[c]->rms_px,
-                               results[c]->used_views.size(), d.views_per_camera[c]));
+      Stage(quiet, fmt::format("intrinsics of {}: RMS {:.3f} px from {} of {} views", cameras[c].name,
+                               results[c]->rms_px, results[c]->used_views.size(), d.views_per_camera[c]));
     } catch (const std::exception& e) {
-      failures += fmt::format("\n  camera {} ({} frames show the board): {}", cameras[c].name, d.views_per_camera[c], Reason(e));
+      failures += fmt::format("\n  camera {} ({} frames show the board): {}", cameras[c].name, d.views_per_camera[c],
+                              Reason(e));
     }
   }
   if (!failures.empty())
@@ -176,7 +181,8 @@ SessionCalibration CalibrateSession(const std::string& session, const std::strin
   if (options.world != "floor" && reader.FindCamera(options.world) < 0) {
     std::string names;
     for (const capture::CameraInfo& c : cameras) names += " " + c.name;
-    throw UsageError("--world " + options.world + ": neither floor nor a camera of the session (" + names.substr(1) + ")");
+    throw UsageError("--world " + options.world + ": neither floor nor a camera of the session (" + names.substr(1) +
+                     ")");
   }
 
   SessionCalibration out;
@@ -187,7 +193,8 @@ SessionCalibration CalibrateSession(const std::string& session, const std::strin
   for (size_t c = 1; c < cameras.size(); ++c)
     shifts.push_back(fmt::format("{} {:+.1f} ms", cameras[c].name, 1e-6 * (d.clock_shift_ns[0] - d.clock_shift_ns[c])));
   if (!shifts.empty())
-    Stage(quiet, fmt::format("device clocks against {}'s (from the host timestamps): {}", cameras[0].name, fmt::join(shifts, ", ")));
+    Stage(quiet, fmt::format("device clocks against {}'s (from the host timestamps): {}", cameras[0].name,
+                             fmt::join(shifts, ", ")));
 
   CalibrationReport& report = out.report;
   report.session = session;
@@ -230,22 +237,24 @@ SessionCalibration CalibrateSession(const std::string& session, const std::strin
           "{} board view{} left out of the rig: their seq is also that of another camera's floor frame (the cameras' "
           "frame counters are far apart)",
           dropped, dropped == 1 ? "" : "s"));
-    Stage(quiet, fmt::format("floor: {} frame seqs in the last {:g} s", rig_options.floor_seqs.size(), options.floor_seconds));
+    Stage(quiet,
+          fmt::format("floor: {} frame seqs in the last {:g} s", rig_options.floor_seqs.size(), options.floor_seconds));
   } else {
     rig_views = d.views;
   }
   std::vector<calib::Camera> initial;
   for (const auto& r : report.intrinsics) initial.push_back(r->camera);
-  Stage(quiet, fmt::format("rig: bundle adjustment{}, world = {}", options.refine_intrinsics ? " with the intrinsics" : "",
-                           options.world));
+  Stage(quiet, fmt::format("rig: bundle adjustment{}, world = {}",
+                           options.refine_intrinsics ? " with the intrinsics" : "", options.world));
   try {
     report.rig = calib::CalibrateRig(board, initial, rig_views, rig_options);
   } catch (const std::invalid_argument& e) {
     std::string hint;
     if (options.world == "floor")
-      hint = fmt::format(" (the floor frames are those of the last {:g} s of each camera: --floor-seconds; or calibrate "
-                         "in a camera's frame with --world {})",
-                         options.floor_seconds, cameras[0].name);
+      hint = fmt::format(
+          " (the floor frames are those of the last {:g} s of each camera: --floor-seconds; or calibrate "
+          "in a camera's frame with --world {})",
+          options.floor_seconds, cameras[0].name);
     throw std::runtime_error("cannot calibrate the rig: " + Reason(e) + hint);
   }
   const std::set<uint64_t> floor_seqs(rig_options.floor_seqs.begin(), rig_options.floor_seqs.end());
@@ -253,13 +262,15 @@ SessionCalibration CalibrateSession(const std::string& session, const std::strin
     const std::string& name = report.rig.excluded_cameras[i];
     const int c = reader.FindCamera(name);
     // The floor's world is built by the cameras tied to the floor; say so when this one is not.
-    const bool saw_floor = std::any_of(rig_views.begin(), rig_views.end(),
-                                       [&](const calib::BoardView& v) { return v.camera == c && floor_seqs.count(v.seq); });
-    report.warnings.push_back(fmt::format(
-        "camera {} is NOT in the rig: {}{}. The rig file holds the other cameras. Show the board to {} and a calibrated "
-        "camera at the same time, then calibrate again",
-        name, report.rig.excluded_reasons[i], options.world == "floor" && !saw_floor ? ", and it did not see the board on the floor" : "",
-        name));
+    const bool saw_floor = std::any_of(rig_views.begin(), rig_views.end(), [&](const calib::BoardView& v) {
+      return v.camera == c && floor_seqs.count(v.seq);
+    });
+    report.warnings.push_back(
+        fmt::format("camera {} is NOT in the rig: {}{}. The rig file holds the other cameras. Show the board to {} and "
+                    "a calibrated "
+                    "camera at the same time, then calibrate again",
+                    name, report.rig.excluded_reasons[i],
+                    options.world == "floor" && !saw_floor ? ", and it did not see the board on the floor" : "", name));
   }
   for (const std::string& w : report.rig.warnings)
     if (w.rfind("camera ", 0) != 0) report.warnings.push_back("rig: " + w);  // cameras left out are said above

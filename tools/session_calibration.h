@@ -28,7 +28,7 @@ struct SessionCalibrationOptions {
   // one camera's views do (bench calib, front3, 10 views: largest projection error 0.115 -> 0.040 px,
   // as mrcal's joint solve on the same corners, 0.037; docs/BENCHMARKS.md).
   bool refine_intrinsics = true;
-  bool quiet = false;                   // no progress display and no stage lines on stderr
+  bool quiet = false;  // no progress display and no stage lines on stderr
 };
 
 // The board views of a session (the last detection's, when there are two), their t_ns moved onto
@@ -36,11 +36,11 @@ struct SessionCalibrationOptions {
 struct BoardDetection {
   std::vector<calib::BoardView> views;  // all cameras, in the session's order
   std::vector<int> views_per_camera;
-  std::vector<int64_t> last_t_ns;       // per camera, of its last frame (decoded or not)
+  std::vector<int64_t> last_t_ns;  // per camera, of its last frame (decoded or not)
   std::vector<bool> any_frame;
   std::vector<int64_t> clock_shift_ns;  // per camera, added to its device timestamps
   capture::DetectPipelineStats stats;
-  double seconds = 0;                   // wall time of the detection (both passes, if two)
+  double seconds = 0;  // wall time of the detection (both passes, if two)
 };
 
 struct SessionCalibration {

@@ -52,22 +52,24 @@ solve::MotionSolution SolveFrames(const hanim::Subject& subject, const calib::Ri
 
 }  // namespace
 
-calib::Rig SelectCameras(const calib::Rig& rig, const std::string& rig_file, const std::vector<std::string>& session_cameras,
-                         const std::vector<std::string>& wanted) {
+calib::Rig SelectCameras(const calib::Rig& rig, const std::string& rig_file,
+                         const std::vector<std::string>& session_cameras, const std::vector<std::string>& wanted) {
   for (const std::string& name : wanted) {
-    const bool in_rig = std::any_of(rig.cameras.begin(), rig.cameras.end(), [&](const calib::RigCamera& c) { return c.camera.name == name; });
+    const bool in_rig = std::any_of(rig.cameras.begin(), rig.cameras.end(),
+                                    [&](const calib::RigCamera& c) { return c.camera.name == name; });
     if (!in_rig) throw std::runtime_error("camera " + name + " is not in the rig " + rig_file);
   }
   calib::Rig out = rig;
   out.cameras.clear();
   for (const calib::RigCamera& c : rig.cameras) {
-    const bool recorded = std::find(session_cameras.begin(), session_cameras.end(), c.camera.name) != session_cameras.end();
+    const bool recorded =
+        std::find(session_cameras.begin(), session_cameras.end(), c.camera.name) != session_cameras.end();
     const bool asked = wanted.empty() || std::find(wanted.begin(), wanted.end(), c.camera.name) != wanted.end();
     if (recorded && asked) out.cameras.push_back(c);
   }
   if (out.cameras.empty())
-    throw std::runtime_error("no camera of the rig " + rig_file + " is in the session (its cameras: " +
-                             fmt::format("{}", fmt::join(session_cameras, ", ")) +
+    throw std::runtime_error("no camera of the rig " + rig_file +
+                             " is in the session (its cameras: " + fmt::format("{}", fmt::join(session_cameras, ", ")) +
                              "); calibrate this session's cameras or pass the rig that holds them");
   return out;
 }

@@ -52,14 +52,14 @@ struct SessionSolveOptions {
 };
 
 struct SessionSolve {
-  calib::Rig rig;                  // the cameras used
-  hanim::Subject subject;          // the subject solved with (calibrated, if asked)
+  calib::Rig rig;          // the cameras used
+  hanim::Subject subject;  // the subject solved with (calibrated, if asked)
   std::optional<solve::SubjectCalibration> subject_calibration;
-  std::vector<std::string> camera_names;               // the session's cameras, its order
-  std::vector<int64_t> clock_shift_ns;                 // per session camera, added to its t_ns
-  std::vector<capture::FrameDetections> detections;    // every frame of every camera, session order
+  std::vector<std::string> camera_names;             // the session's cameras, its order
+  std::vector<int64_t> clock_shift_ns;               // per session camera, added to its t_ns
+  std::vector<capture::FrameDetections> detections;  // every frame of every camera, session order
   capture::DetectPipelineStats detect;
-  std::vector<solve::FrameObservations> frames;        // the instants solved
+  std::vector<solve::FrameObservations> frames;  // the instants solved
   solve::GroupingStats grouping;
   solve::MotionSolution solution;
   double detect_seconds = 0;  // wall time of decoding and detection
@@ -83,8 +83,8 @@ SessionDetections DetectSessionTags(const std::string& session, const std::strin
 // The rig's cameras that the session recorded (`session_cameras`), and when `wanted` names some,
 // only those. Throws std::runtime_error, naming `rig_file`, for a wanted camera the rig lacks or when
 // no camera is left.
-calib::Rig SelectCameras(const calib::Rig& rig, const std::string& rig_file, const std::vector<std::string>& session_cameras,
-                         const std::vector<std::string>& wanted);
+calib::Rig SelectCameras(const calib::Rig& rig, const std::string& rig_file,
+                         const std::vector<std::string>& session_cameras, const std::vector<std::string>& wanted);
 // The one tag family of `markers` (read from `file`); throws std::runtime_error for none or several.
 std::string MarkerFamily(const hanim::MarkerSet& markers, const std::string& file);
 

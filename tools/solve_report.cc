@@ -105,7 +105,8 @@ int64_t ReferenceShift(const SessionSolve& s) {
 std::vector<int> StillInstants(int instants, int count) {
   std::set<int> chosen;
   if (instants <= 0 || count <= 0) return {};
-  if (count == 1) chosen.insert(instants / 2);
+  if (count == 1)
+    chosen.insert(instants / 2);
   else
     for (int k = 0; k < count; ++k)
       chosen.insert(static_cast<int>(std::lround(static_cast<double>(k) * (instants - 1) / (count - 1))));
@@ -115,9 +116,9 @@ std::vector<int> StillInstants(int instants, int count) {
 struct CameraOutput {
   std::string name;
   int session_index = 0;
-  int frames = 0;                   // in the session
-  int frames_with_tags = 0;         // in which the subject's tags were detected
-  double mean_tags = 0;             // of the subject's, per frame
+  int frames = 0;            // in the session
+  int frames_with_tags = 0;  // in which the subject's tags were detected
+  double mean_tags = 0;      // of the subject's, per frame
   int undecodable = 0;
   std::map<int, std::string> stills;  // instant -> file (relative)
   std::string video;                  // relative; empty when none
@@ -131,8 +132,8 @@ void Write(const cv::Mat& image, const fs::path& path) {
 // Reads every frame a camera's stills and video need, draws and writes them.
 void WriteOverlays(const Context& c, capture::SessionReader& reader, int rig_camera, const fs::path& dir,
                    const SolveReportOptions& options, const std::vector<int>& still_instants,
-                   const std::map<std::pair<int, uint64_t>, const capture::FrameDetections*>& detections, CameraOutput* out,
-                   Progress* progress, int* done, int total) {
+                   const std::map<std::pair<int, uint64_t>, const capture::FrameDetections*>& detections,
+                   CameraOutput* out, Progress* progress, int* done, int total) {
   const SessionSolve& s = c.solve;
   const calib::RigCamera& cam = s.rig.cameras[rig_camera];
   const int reader_camera = reader.FindCamera(cam.camera.name);
@@ -142,7 +143,8 @@ void WriteOverlays(const Context& c, capture::SessionReader& reader, int rig_cam
   // Each frame's instant, and per still instant the camera's frame nearest it.
   std::vector<int> instant_of(records.size());
   std::map<size_t, int> still_frames;  // frame index -> instant
-  for (size_t k = 0; k < records.size(); ++k) instant_of[k] = NearestInstant(s.frames, records[k].t_ns + shift, c.frame_period_s);
+  for (size_t k = 0; k < records.size(); ++k)
+    instant_of[k] = NearestInstant(s.frames, records[k].t_ns + shift, c.frame_period_s);
   for (int i : still_instants) {
     int64_t best = std::numeric_limits<int64_t>::max();
     size_t best_k = records.size();
@@ -156,7 +158,8 @@ void WriteOverlays(const Context& c, capture::SessionReader& reader, int rig_cam
   cv::Size video_size;
   if (options.video) {
     const double f = std::min(1.0, static_cast<double>(options.video_max_width) / cam.camera.width);
-    video_size = {2 * static_cast<int>(std::lround(f * cam.camera.width / 2)), 2 * static_cast<int>(std::lround(f * cam.camera.height / 2))};
+    video_size = {2 * static_cast<int>(std::lround(f * cam.camera.width / 2)),
+                  2 * static_cast<int>(std::lround(f * cam.camera.height / 2))};
     out->video = cam.camera.name + "_overlay.avi";
     const double fps = s.solution.motion.fps > 0 ? s.solution.motion.fps : 30;
     const std::string path = (dir / out->video).string();
@@ -188,7 +191,8 @@ void WriteOverlays(const Context& c, capture::SessionReader& reader, int rig_cam
 }
 
 // Stretches of consecutive frames with `status`, shaded on the time charts.
-std::vector<svg::Span> StatusSpans(const Context& c, solve::FrameStatus status, const char* colour, const std::string& what) {
+std::vector<svg::Span> StatusSpans(const Context& c, solve::FrameStatus status, const char* colour,
+                                   const std::string& what) {
   std::vector<svg::Span> spans;
   const auto& frames = c.solve.solution.frames;
   for (size_t i = 0; i < frames.size();) {
@@ -208,7 +212,8 @@ std::vector<svg::Span> StatusSpans(const Context& c, solve::FrameStatus status, 
 
 std::vector<svg::Span> AllSpans(const Context& c) {
   std::vector<svg::Span> spans = StatusSpans(c, solve::FrameStatus::kBridged, kBridgedSpan, "bridged (too few tags)");
-  for (svg::Span& s : StatusSpans(c, solve::FrameStatus::kInitialised, kInitialisedSpan, "initialised from their own tags"))
+  for (svg::Span& s :
+       StatusSpans(c, solve::FrameStatus::kInitialised, kInitialisedSpan, "initialised from their own tags"))
     spans.push_back(std::move(s));
   return spans;
 }
@@ -246,29 +251,37 @@ std::string Charts(const Context& c) {
     h << "<figure>" << chart << "<figcaption>" << caption << "</figcaption></figure>\n";
   };
   h << "<section id=\"plots\"><h2>Over time</h2>";
-  figure(svg::LineChart({PerFrame(c, "RMS", kBlue,
-                                  [&](int i) { return frames[i].status == solve::FrameStatus::kBridged ? kNaN : frames[i].stats.rms_px; })},
-                        spans, time, "reprojection RMS (px)", true),
-         "Reprojection RMS of each solved frame's tag corners. Shaded orange: bridged frames (too few tags: interpolated, "
-         "no RMS); blue: frames initialised from their own tags (the first, and where the track was lost).");
+  figure(
+      svg::LineChart({PerFrame(c, "RMS", kBlue,
+                               [&](int i) {
+                                 return frames[i].status == solve::FrameStatus::kBridged ? kNaN
+                                                                                         : frames[i].stats.rms_px;
+                               })},
+                     spans, time, "reprojection RMS (px)", true),
+      "Reprojection RMS of each solved frame's tag corners. Shaded orange: bridged frames (too few tags: interpolated, "
+      "no RMS); blue: frames initialised from their own tags (the first, and where the track was lost).");
   figure(svg::LineChart({PerFrame(c, "tags seen", "#999", [&](int i) { return double(s.frames[i].sightings.size()); }),
                          PerFrame(c, "tags used", kBlue, [&](int i) { return double(frames[i].stats.sightings); })},
                         spans, time, "tags", true),
          "The subject's tags seen by all cameras at each instant, and those the solve used.");
   figure(svg::LineChart({PerFrame(c, "cameras", kPurple,
-                                  [&](int i) { return frames[i].status == solve::FrameStatus::kBridged ? kNaN : frames[i].stats.cameras; })},
-                        spans, time,
-                        "cameras", true),
+                                  [&](int i) {
+                                    return frames[i].status == solve::FrameStatus::kBridged ? kNaN
+                                                                                            : frames[i].stats.cameras;
+                                  })},
+                        spans, time, "cameras", true),
          "Cameras that saw at least one of the subject's tags in each solved frame.");
-  figure(svg::LineChart({PerFrame(c, "confidence", kBlue, [&](int i) { return frames[i].confidence; })}, spans, time, "confidence",
-                        true),
-         "Confidence of each frame: 1 for a frame solved from enough tags in several cameras, lower with fewer; a bridged "
-         "frame's falls with its distance to the nearest solved one.");
+  figure(
+      svg::LineChart({PerFrame(c, "confidence", kBlue, [&](int i) { return frames[i].confidence; })}, spans, time,
+                     "confidence", true),
+      "Confidence of each frame: 1 for a frame solved from enough tags in several cameras, lower with fewer; a bridged "
+      "frame's falls with its distance to the nearest solved one.");
   h << "</section>\n<section id=\"joints\"><h2>Joint angles</h2><div class=\"row\">";
   const hanim::Skeleton& sk = c.body.skeleton();
   for (const FlexedJoint& fj : kFlexedJoints) {
     std::vector<svg::Series> series;
-    for (const auto& [side, name, colour] : {std::tuple{"left", fj.left, kBlue}, std::tuple{"right", fj.right, svg::kBad}}) {
+    for (const auto& [side, name, colour] :
+         {std::tuple{"left", fj.left, kBlue}, std::tuple{"right", fj.right, svg::kBad}}) {
       const int j = sk.JointIndex(name);
       if (j < 0) continue;
       series.push_back(PerFrame(c, fmt::format("{} ({})", side, name), colour, [&](int i) {
@@ -279,11 +292,13 @@ std::string Charts(const Context& c) {
       figure(svg::LineChart(series, spans, time, "flexion (deg)", false), fmt::format("Flexion of the {}.", fj.title));
   }
   const Eigen::Vector3d root_rest = c.body.center(0);
-  figure(svg::LineChart({PerFrame(c, "root height", kPurple,
-                                  [&](int i) { return root_rest.y() + s.solution.motion.frames[i].root_translation.y(); })},
-                        spans, time, "root height (m)", false),
+  figure(svg::LineChart(
+             {PerFrame(c, "root height", kPurple,
+                       [&](int i) { return root_rest.y() + s.solution.motion.frames[i].root_translation.y(); })},
+             spans, time, "root height (m)", false),
          "Height of the HumanoidRoot's centre above the floor (world +Y).");
-  h << "</div><p class=\"note\">Flexion: the first angle of each joint's rotation decomposed as R = Rx &middot; Rz &middot; Ry "
+  h << "</div><p class=\"note\">Flexion: the first angle of each joint's rotation decomposed as R = Rx &middot; Rz "
+       "&middot; Ry "
        "in its parent's frame (the joint limits' decomposition), signed so that bending a hip, knee, shoulder or elbow "
        "forward/back as it naturally bends is positive.</p></section>\n";
   return h.str();
@@ -295,37 +310,55 @@ std::string CalibrationSection(const SessionSolve& s, json* j) {
   const solve::SubjectCalibrationStats& st = cal.stats;
   std::ostringstream h;
   h << "<section id=\"subject\"><h2>Subject calibration</h2>";
-  h << fmt::format("<p class=\"figures\">{} frames, {} tag sightings; reprojection RMS {:.3f} px with the nominal subject, "
-                   "<b>{:.3f} px</b> calibrated; {} after {} iterations ({:.2f} s).</p>",
-                   st.frames, st.sightings, st.rms_px_before, st.rms_px_after,
-                   st.converged ? "converged" : "<b class=\"bad\">did not converge</b>", st.iterations, st.seconds);
-  json jc = {{"frames", st.frames},          {"sightings", st.sightings},   {"rms_px_before", st.rms_px_before},
-             {"rms_px_after", st.rms_px_after}, {"iterations", st.iterations}, {"converged", st.converged},
-             {"seconds", st.seconds},        {"scales", json::array()},     {"mounts", json::array()},
+  h << fmt::format(
+      "<p class=\"figures\">{} frames, {} tag sightings; reprojection RMS {:.3f} px with the nominal subject, "
+      "<b>{:.3f} px</b> calibrated; {} after {} iterations ({:.2f} s).</p>",
+      st.frames, st.sightings, st.rms_px_before, st.rms_px_after,
+      st.converged ? "converged" : "<b class=\"bad\">did not converge</b>", st.iterations, st.seconds);
+  json jc = {{"frames", st.frames},
+             {"sightings", st.sightings},
+             {"rms_px_before", st.rms_px_before},
+             {"rms_px_after", st.rms_px_after},
+             {"iterations", st.iterations},
+             {"converged", st.converged},
+             {"seconds", st.seconds},
+             {"scales", json::array()},
+             {"mounts", json::array()},
              {"time_offsets", json::array()}};
-  h << "<div class=\"row\"><div><h3>Segment scales</h3><table><tr><th>segment</th><th>scale</th><th>&plusmn; 1&sigma;</th></tr>";
+  h << "<div class=\"row\"><div><h3>Segment scales</h3><table><tr><th>segment</th><th>scale</th><th>&plusmn; "
+       "1&sigma;</th></tr>";
   for (const solve::SegmentScaleEstimate& e : cal.scales) {
-    h << fmt::format("<tr><td>{}</td><td>{:.3f}</td><td>{:.3f}</td></tr>", util::EscapeXml(e.segment), e.scale, e.sigma);
+    h << fmt::format("<tr><td>{}</td><td>{:.3f}</td><td>{:.3f}</td></tr>", util::EscapeXml(e.segment), e.scale,
+                     e.sigma);
     jc["scales"].push_back({{"segment", e.segment}, {"scale", e.scale}, {"sigma", e.sigma}});
   }
   h << "</table></div><div><h3>Tags moved</h3><table><tr><th>tag</th><th>site</th><th>moved (mm)</th><th>turned "
        "(deg)</th><th>position &sigma; (mm)</th></tr>";
   for (const solve::TagMountEstimate& m : cal.mounts) {
-    const hanim::TagMount* mount = m.tag >= 0 && m.tag < static_cast<int>(s.subject.markers.tags.size()) ? &s.subject.markers.tags[m.tag] : nullptr;
+    const hanim::TagMount* mount = m.tag >= 0 && m.tag < static_cast<int>(s.subject.markers.tags.size())
+                                       ? &s.subject.markers.tags[m.tag]
+                                       : nullptr;
     const std::string name = mount ? fmt::format("{} {}", mount->family, mount->id) : std::to_string(m.tag);
-    h << fmt::format("<tr><td>{}</td><td>{}</td><td>{:.1f}</td><td>{:.1f}</td><td>{:.1f}</td></tr>", util::EscapeXml(name),
-                     mount ? util::EscapeXml(mount->site) : "", m.moved_mm, m.turned_deg, m.position_sigma_mm);
-    jc["mounts"].push_back({{"tag", m.tag}, {"name", name}, {"moved_mm", m.moved_mm}, {"turned_deg", m.turned_deg},
+    h << fmt::format("<tr><td>{}</td><td>{}</td><td>{:.1f}</td><td>{:.1f}</td><td>{:.1f}</td></tr>",
+                     util::EscapeXml(name), mount ? util::EscapeXml(mount->site) : "", m.moved_mm, m.turned_deg,
+                     m.position_sigma_mm);
+    jc["mounts"].push_back({{"tag", m.tag},
+                            {"name", name},
+                            {"moved_mm", m.moved_mm},
+                            {"turned_deg", m.turned_deg},
                             {"position_sigma_mm", m.position_sigma_mm}});
   }
   h << "</table></div>";
   if (!cal.time_offset_s.empty()) {
-    h << "<div><h3>Camera time offsets</h3><table><tr><th>camera</th><th>offset (ms)</th><th>&plusmn; 1&sigma; (ms)</th></tr>";
+    h << "<div><h3>Camera time offsets</h3><table><tr><th>camera</th><th>offset (ms)</th><th>&plusmn; 1&sigma; "
+         "(ms)</th></tr>";
     for (size_t k = 0; k < cal.time_offset_s.size(); ++k) {
       const std::string name = k < s.rig.cameras.size() ? s.rig.cameras[k].camera.name : std::to_string(k);
       const double sigma = k < cal.time_offset_sigma_s.size() ? cal.time_offset_sigma_s[k] : 0;
-      h << fmt::format("<tr><td>{}</td><td>{:.2f}</td><td>{:.2f}</td></tr>", util::EscapeXml(name), 1e3 * cal.time_offset_s[k], 1e3 * sigma);
-      jc["time_offsets"].push_back({{"camera", name}, {"offset_ms", 1e3 * cal.time_offset_s[k]}, {"sigma_ms", 1e3 * sigma}});
+      h << fmt::format("<tr><td>{}</td><td>{:.2f}</td><td>{:.2f}</td></tr>", util::EscapeXml(name),
+                       1e3 * cal.time_offset_s[k], 1e3 * sigma);
+      jc["time_offsets"].push_back(
+          {{"camera", name}, {"offset_ms", 1e3 * cal.time_offset_s[k]}, {"sigma_ms", 1e3 * sigma}});
     }
     h << "</table></div>";
   }
@@ -368,7 +401,8 @@ void WriteSolveReport(const std::string& dir, const std::string& session, const 
     out.name = rc.camera.name;
     const auto it = std::find(solve.camera_names.begin(), solve.camera_names.end(), out.name);
     if (it == solve.camera_names.end())
-      throw std::invalid_argument("WriteSolveReport: the rig's camera " + out.name + " is not among the session's cameras");
+      throw std::invalid_argument("WriteSolveReport: the rig's camera " + out.name +
+                                  " is not among the session's cameras");
     out.session_index = static_cast<int>(it - solve.camera_names.begin());
     int subject_tags = 0;
     for (const capture::FrameDetections& d : solve.detections) {
@@ -393,11 +427,13 @@ void WriteSolveReport(const std::string& dir, const std::string& session, const 
   const std::vector<int> still_instants = StillInstants(n, options.overlay_frames);
   int total = 0, done = 0;
   for (const CameraOutput& out : cameras)
-    total += options.video ? static_cast<int>(reader.num_frames(reader.FindCamera(out.name))) : static_cast<int>(still_instants.size());
+    total += options.video ? static_cast<int>(reader.num_frames(reader.FindCamera(out.name)))
+                           : static_cast<int>(still_instants.size());
   {
     Progress progress("report", options.quiet);
     for (size_t r = 0; r < cameras.size(); ++r)
-      WriteOverlays(c, reader, static_cast<int>(r), dir, options, still_instants, detections, &cameras[r], &progress, &done, total);
+      WriteOverlays(c, reader, static_cast<int>(r), dir, options, still_instants, detections, &cameras[r], &progress,
+                    &done, total);
     progress.Finish();
   }
 
@@ -416,17 +452,24 @@ void WriteSolveReport(const std::string& dir, const std::string& session, const 
             {"solve_seconds", sum.solve_seconds},
             {"smoothing_seconds", sum.smoothing_seconds},
             {"mean_confidence", mean_confidence},
-            {"detect", {{"frames", solve.detect.frames}, {"undecodable", solve.detect.undecodable},
-                        {"observations", solve.detect.observations}, {"duplicate_ids", solve.detect.duplicate_ids},
-                        {"seconds", solve.detect_seconds}}},
-            {"grouping", {{"instants", solve.grouping.frames}, {"sightings", solve.grouping.sightings},
-                          {"unknown_tags", solve.grouping.unknown_tags}, {"unknown_cameras", solve.grouping.unknown_cameras}}},
+            {"detect",
+             {{"frames", solve.detect.frames},
+              {"undecodable", solve.detect.undecodable},
+              {"observations", solve.detect.observations},
+              {"duplicate_ids", solve.detect.duplicate_ids},
+              {"seconds", solve.detect_seconds}}},
+            {"grouping",
+             {{"instants", solve.grouping.frames},
+              {"sightings", solve.grouping.sightings},
+              {"unknown_tags", solve.grouping.unknown_tags},
+              {"unknown_cameras", solve.grouping.unknown_cameras}}},
             {"seconds", solve.seconds},
             {"cameras", json::array()},
             {"subject_calibration", nullptr}};
   for (const CameraOutput& out : cameras) {
-    json jc = {{"name", out.name}, {"frames", out.frames}, {"frames_with_tags", out.frames_with_tags}, {"mean_tags", out.mean_tags},
-               {"undecodable", out.undecodable}, {"stills", json::array()}};
+    json jc = {
+        {"name", out.name},           {"frames", out.frames},           {"frames_with_tags", out.frames_with_tags},
+        {"mean_tags", out.mean_tags}, {"undecodable", out.undecodable}, {"stills", json::array()}};
     for (const auto& [i, file] : out.stills) jc["stills"].push_back({{"instant", i}, {"file", file}});
     if (!out.video.empty()) jc["video"] = {{"file", out.video}, {"frames", out.video_frames}};
     j["cameras"].push_back(jc);
@@ -434,41 +477,51 @@ void WriteSolveReport(const std::string& dir, const std::string& session, const 
   const std::string calibration = CalibrationSection(solve, &j);
 
   std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>hanimcap solve: " << util::EscapeXml(session)
-    << "</title><style>" << svg::kReportStyle << kExtraStyle << "</style></head><body>\n";
+  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>hanimcap solve: "
+    << util::EscapeXml(session) << "</title><style>" << svg::kReportStyle << kExtraStyle << "</style></head><body>\n";
   h << "<h1>Solve of " << util::EscapeXml(session) << "</h1>";
   auto pct = [&](int k) { return n ? fmt::format(" ({:.1f} %)", 100.0 * k / n) : std::string(); };
-  h << fmt::format("<p class=\"figures\">{} instants at {:g} fps, LOA {}, subject {}: <b>{}</b> solved{}, <b>{}</b> initialised{}, "
-                   "<b>{}</b> bridged{}. Reprojection RMS <b>{:.3f} px</b>; {:.2f} ms per frame ({:.2f} s of solving{}); mean "
-                   "confidence {:.2f}. The whole solve took {:.1f} s, of which {:.1f} s decoding and detecting.</p>",
-                   n, fps, solve.subject.loa, util::EscapeXml(solve.subject.name.empty() ? "(unnamed)" : solve.subject.name),
-                   sum.solved, pct(sum.solved), sum.initialised, pct(sum.initialised), sum.bridged, pct(sum.bridged), sum.rms_px,
-                   sum.ms_per_frame, sum.solve_seconds,
-                   sum.smoothing_seconds > 0 ? fmt::format(", {:.2f} s smoothing", sum.smoothing_seconds) : "", mean_confidence,
-                   solve.seconds, solve.detect_seconds);
+  h << fmt::format(
+      "<p class=\"figures\">{} instants at {:g} fps, LOA {}, subject {}: <b>{}</b> solved{}, <b>{}</b> initialised{}, "
+      "<b>{}</b> bridged{}. Reprojection RMS <b>{:.3f} px</b>; {:.2f} ms per frame ({:.2f} s of solving{}); mean "
+      "confidence {:.2f}. The whole solve took {:.1f} s, of which {:.1f} s decoding and detecting.</p>",
+      n, fps, solve.subject.loa, util::EscapeXml(solve.subject.name.empty() ? "(unnamed)" : solve.subject.name),
+      sum.solved, pct(sum.solved), sum.initialised, pct(sum.initialised), sum.bridged, pct(sum.bridged), sum.rms_px,
+      sum.ms_per_frame, sum.solve_seconds,
+      sum.smoothing_seconds > 0 ? fmt::format(", {:.2f} s smoothing", sum.smoothing_seconds) : "", mean_confidence,
+      solve.seconds, solve.detect_seconds);
   if (sum.bridged > 0 && sum.bridged * 10 > n)
-    h << fmt::format("<p class=\"warnbox\">{} of {} instants were bridged: too few tags were seen there. More cameras, or "
-                     "cameras where the subject faces, would see more.</p>", sum.bridged, n);
-  h << fmt::format("<p>Detection: {} frames ({} undecodable), {} tags detected ({} ids seen twice in a frame); {} sightings of "
-                   "the subject's tags in {} instants; {} detections of other tags, {} from cameras not in the rig.</p>",
-                   solve.detect.frames, solve.detect.undecodable, solve.detect.observations, solve.detect.duplicate_ids,
-                   solve.grouping.sightings, solve.grouping.frames, solve.grouping.unknown_tags, solve.grouping.unknown_cameras);
-  h << "<table><tr><th>camera</th><th>image</th><th>frames</th><th>with the subject's tags</th><th>tags per frame</th><th>clock "
+    h << fmt::format(
+        "<p class=\"warnbox\">{} of {} instants were bridged: too few tags were seen there. More cameras, or "
+        "cameras where the subject faces, would see more.</p>",
+        sum.bridged, n);
+  h << fmt::format(
+      "<p>Detection: {} frames ({} undecodable), {} tags detected ({} ids seen twice in a frame); {} sightings of "
+      "the subject's tags in {} instants; {} detections of other tags, {} from cameras not in the rig.</p>",
+      solve.detect.frames, solve.detect.undecodable, solve.detect.observations, solve.detect.duplicate_ids,
+      solve.grouping.sightings, solve.grouping.frames, solve.grouping.unknown_tags, solve.grouping.unknown_cameras);
+  h << "<table><tr><th>camera</th><th>image</th><th>frames</th><th>with the subject's tags</th><th>tags per "
+       "frame</th><th>clock "
        "shift (ms)</th><th>overlay video</th></tr>";
   for (size_t r = 0; r < cameras.size(); ++r) {
     const CameraOutput& out = cameras[r];
     const calib::Camera& cam = solve.rig.cameras[r].camera;
     const double shift = 1e-6 * static_cast<double>(ClockShift(solve, out.session_index));
-    h << fmt::format("<tr><td>{}</td><td>{}x{}</td><td>{}</td><td>{}</td><td>{:.1f}</td><td>{:.3f}</td><td>{}</td></tr>",
-                     util::EscapeXml(out.name), cam.width, cam.height, out.frames, out.frames_with_tags, out.mean_tags, shift,
-                     out.video.empty() ? "&ndash;"
-                                       : fmt::format("<a href=\"{0}\">{0}</a> ({1} frames)", util::EscapeXml(out.video), out.video_frames));
+    h << fmt::format(
+        "<tr><td>{}</td><td>{}x{}</td><td>{}</td><td>{}</td><td>{:.1f}</td><td>{:.3f}</td><td>{}</td></tr>",
+        util::EscapeXml(out.name), cam.width, cam.height, out.frames, out.frames_with_tags, out.mean_tags, shift,
+        out.video.empty()
+            ? "&ndash;"
+            : fmt::format("<a href=\"{0}\">{0}</a> ({1} frames)", util::EscapeXml(out.video), out.video_frames));
   }
   h << "</table>\n";
   h << Charts(c) << calibration;
-  h << "<section id=\"overlays\"><h2>Overlays</h2><p class=\"legend\">Camera images with <span style=\"color:#00c800\">the "
-       "detected tags</span>, <span style=\"color:#ff00ff\">the solved tags reprojected</span> (those facing the camera; the dot "
-       "marks each tag's first corner) and <span style=\"color:#c8a000\">the skeleton</span>. Click an image for full size.</p>";
+  h << "<section id=\"overlays\"><h2>Overlays</h2><p class=\"legend\">Camera images with <span "
+       "style=\"color:#00c800\">the "
+       "detected tags</span>, <span style=\"color:#ff00ff\">the solved tags reprojected</span> (those facing the "
+       "camera; the dot "
+       "marks each tag's first corner) and <span style=\"color:#c8a000\">the skeleton</span>. Click an image for full "
+       "size.</p>";
   for (int i : still_instants) {
     h << fmt::format("<h3>Instant {} (t {:.2f} s, {})</h3><div class=\"row gallery\">", i, c.t_s[i],
                      solve::FrameStatusName(solve.solution.frames[i].status));
@@ -479,8 +532,10 @@ void WriteSolveReport(const std::string& dir, const std::string& session, const 
         continue;
       }
       const std::string file = util::EscapeXml(it->second);
-      h << fmt::format("<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1} at instant {2}\"></a><figcaption>{1}</figcaption></figure>",
-                       file, util::EscapeXml(out.name), i);
+      h << fmt::format(
+          "<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1} at instant "
+          "{2}\"></a><figcaption>{1}</figcaption></figure>",
+          file, util::EscapeXml(out.name), i);
     }
     h << "</div>";
   }

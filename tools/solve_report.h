@@ -13,10 +13,10 @@
 namespace hanimcap {
 
 struct SolveReportOptions {
-  int overlay_frames = 6;       // still overlays per camera, spread over the session
-  bool video = true;            // overlay video per camera
-  int video_max_width = 960;    // videos are downscaled to at most this width
-  bool quiet = false;           // no progress display
+  int overlay_frames = 6;     // still overlays per camera, spread over the session
+  bool video = true;          // overlay video per camera
+  int video_max_width = 960;  // videos are downscaled to at most this width
+  bool quiet = false;         // no progress display
 };
 
 // Writes the report into `dir` (created if missing; files already there with the same names are

@@ -55,8 +55,10 @@ struct Frame {
 template <typename YOf>
 void YGrid(std::ostringstream& s, const Frame& f, double lo, double hi, double step, YOf y_of) {
   for (double v = lo; v <= hi + step / 2; v += step) {
-    s << fmt::format(R"(<line x1="{}" y1="{:.1f}" x2="{}" y2="{:.1f}" stroke="#ddd"/>)", f.left, y_of(v), f.w - f.right, y_of(v));
-    s << fmt::format(R"(<text x="{}" y="{:.1f}" text-anchor="end" class="tick">{}</text>)", f.left - 4, y_of(v) + 4, Number(v));
+    s << fmt::format(R"(<line x1="{}" y1="{:.1f}" x2="{}" y2="{:.1f}" stroke="#ddd"/>)", f.left, y_of(v), f.w - f.right,
+                     y_of(v));
+    s << fmt::format(R"(<text x="{}" y="{:.1f}" text-anchor="end" class="tick">{}</text>)", f.left - 4, y_of(v) + 4,
+                     Number(v));
   }
 }
 
@@ -64,8 +66,8 @@ void YGrid(std::ostringstream& s, const Frame& f, double lo, double hi, double s
 void Axes(std::ostringstream& s, const Frame& f, const std::string& x_title, const std::string& y_title) {
   const double bottom = f.top + f.plot_h();
   s << fmt::format(R"(<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="#333"/>)", f.left, bottom, f.w - f.right, bottom);
-  s << fmt::format(R"(<text x="{}" y="{}" text-anchor="middle" class="axis">{}</text>)", f.left + f.plot_w() / 2, f.h - 4,
-                   util::EscapeXml(x_title));
+  s << fmt::format(R"(<text x="{}" y="{}" text-anchor="middle" class="axis">{}</text>)", f.left + f.plot_w() / 2,
+                   f.h - 4, util::EscapeXml(x_title));
   s << fmt::format(R"~(<text x="12" y="{}" text-anchor="middle" class="axis" transform="rotate(-90 12 {})">{}</text>)~",
                    f.top + f.plot_h() / 2, f.top + f.plot_h() / 2, util::EscapeXml(y_title));
   s << "</svg>";
@@ -78,8 +80,8 @@ std::string Open(const Frame& f) {
 }  // namespace
 
 std::string BarChart(const std::vector<Bar>& bars, const std::vector<std::pair<int, std::string>>& x_labels,
-                     bool labels_at_left_edges, const std::string& x_title, const std::string& y_title, double reference,
-                     const std::string& reference_label) {
+                     bool labels_at_left_edges, const std::string& x_title, const std::string& y_title,
+                     double reference, const std::string& reference_label) {
   const Frame f{560, 210};
   double max = reference;
   for (const Bar& b : bars) max = std::max(max, b.value);
@@ -99,7 +101,8 @@ std::string BarChart(const std::vector<Bar>& bars, const std::vector<std::pair<i
   }
   for (const auto& [i, label] : x_labels)
     s << fmt::format(R"(<text x="{:.1f}" y="{}" text-anchor="middle" class="tick">{}</text>)",
-                     f.left + (i + (labels_at_left_edges ? 0 : 0.5)) * bar_w, f.top + f.plot_h() + 14, util::EscapeXml(label));
+                     f.left + (i + (labels_at_left_edges ? 0 : 0.5)) * bar_w, f.top + f.plot_h() + 14,
+                     util::EscapeXml(label));
   if (reference > 0) {
     s << fmt::format(R"(<line x1="{}" y1="{:.1f}" x2="{}" y2="{:.1f}" stroke="#333" stroke-dasharray="5,3"/>)", f.left,
                      y_of(reference), f.w - f.right, y_of(reference));
@@ -133,39 +136,45 @@ std::string LineChart(const std::vector<Series>& series, const std::vector<Span>
   s << Open(f);
   for (const Span& sp : spans) {
     const double a = x_of(std::clamp(sp.x0, x0, x1)), b = x_of(std::clamp(sp.x1, x0, x1));
-    s << fmt::format(R"(<rect x="{:.1f}" y="{}" width="{:.1f}" height="{}" fill="{}" fill-opacity="0.3"><title>{}</title></rect>)",
-                     a, f.top, std::max(b - a, 1.0), f.plot_h(), sp.colour, util::EscapeXml(sp.tooltip));
+    s << fmt::format(
+        R"(<rect x="{:.1f}" y="{}" width="{:.1f}" height="{}" fill="{}" fill-opacity="0.3"><title>{}</title></rect>)",
+        a, f.top, std::max(b - a, 1.0), f.plot_h(), sp.colour, util::EscapeXml(sp.tooltip));
   }
   YGrid(s, f, lo, hi, step, y_of);
   const double x_step = NiceStep(x1 - x0, 8);
   for (double x = std::ceil(x0 / x_step) * x_step; x <= x1 + x_step * 1e-6; x += x_step)
-    s << fmt::format(R"(<text x="{:.1f}" y="{}" text-anchor="middle" class="tick">{}</text>)", x_of(x), f.top + f.plot_h() + 14,
-                     Number(x));
+    s << fmt::format(R"(<text x="{:.1f}" y="{}" text-anchor="middle" class="tick">{}</text>)", x_of(x),
+                     f.top + f.plot_h() + 14, Number(x));
   for (const Series& ser : series) {
     // One polyline per run of finite values; a run of one point is a dot.
     std::vector<std::pair<double, double>> run;
     auto close_run = [&] {
       if (run.size() == 1) {
-        s << fmt::format(R"(<circle cx="{:.1f}" cy="{:.1f}" r="2" fill="{}"/>)", run[0].first, run[0].second, ser.colour);
+        s << fmt::format(R"(<circle cx="{:.1f}" cy="{:.1f}" r="2" fill="{}"/>)", run[0].first, run[0].second,
+                         ser.colour);
       } else if (run.size() > 1) {
         s << fmt::format(R"(<polyline fill="none" stroke="{}" stroke-width="1.5" points=")", ser.colour);
-        for (size_t i = 0; i < run.size(); ++i) s << fmt::format("{}{:.1f},{:.1f}", i ? " " : "", run[i].first, run[i].second);
+        for (size_t i = 0; i < run.size(); ++i)
+          s << fmt::format("{}{:.1f},{:.1f}", i ? " " : "", run[i].first, run[i].second);
         s << fmt::format(R"("><title>{}</title></polyline>)", util::EscapeXml(ser.label));
       }
       run.clear();
     };
     for (size_t i = 0; i < ser.x.size(); ++i) {
-      if (std::isfinite(ser.y[i])) run.emplace_back(x_of(ser.x[i]), y_of(ser.y[i]));
-      else close_run();
+      if (std::isfinite(ser.y[i]))
+        run.emplace_back(x_of(ser.x[i]), y_of(ser.y[i]));
+      else
+        close_run();
     }
     close_run();
   }
   if (series.size() > 1) {
     double x = f.left + 8;
     for (const Series& ser : series) {
-      s << fmt::format(R"(<line x1="{:.1f}" y1="{}" x2="{:.1f}" y2="{}" stroke="{}" stroke-width="3"/>)", x, f.top - 10, x + 18,
-                       f.top - 10, ser.colour);
-      s << fmt::format(R"(<text x="{:.1f}" y="{}" class="tick">{}</text>)", x + 22, f.top - 6, util::EscapeXml(ser.label));
+      s << fmt::format(R"(<line x1="{:.1f}" y1="{}" x2="{:.1f}" y2="{}" stroke="{}" stroke-width="3"/>)", x, f.top - 10,
+                       x + 18, f.top - 10, ser.colour);
+      s << fmt::format(R"(<text x="{:.1f}" y="{}" class="tick">{}</text>)", x + 22, f.top - 6,
+                       util::EscapeXml(ser.label));
       x += 40 + 6.5 * ser.label.size();
     }
   }

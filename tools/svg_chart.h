@@ -32,8 +32,8 @@ struct Bar {
 // (e.g. the RMS; none when `reference` <= 0) and x labels at some bars, under their middles or (a
 // histogram's bin edges) their left edges.
 std::string BarChart(const std::vector<Bar>& bars, const std::vector<std::pair<int, std::string>>& x_labels,
-                     bool labels_at_left_edges, const std::string& x_title, const std::string& y_title, double reference,
-                     const std::string& reference_label);
+                     bool labels_at_left_edges, const std::string& x_title, const std::string& y_title,
+                     double reference, const std::string& reference_label);
 
 struct Series {
   std::string label;  // in the legend

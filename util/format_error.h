@@ -11,7 +11,8 @@ class FormatError : public std::runtime_error {
  public:
   // what() = "<source>:<line>: <field>: <message>", without "<field>: " when the field is empty.
   FormatError(const std::string& source, int line, const std::string& field, const std::string& message);
-  FormatError(const std::string& source, int line, const std::string& message) : FormatError(source, line, "", message) {}
+  FormatError(const std::string& source, int line, const std::string& message)
+      : FormatError(source, line, "", message) {}
 
   const std::string& source() const { return source_; }
   int line() const { return line_; }  // 1-based; 0 when the error concerns the whole file

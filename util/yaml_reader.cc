@@ -32,7 +32,9 @@ std::string Describe(const YAML::Node& node) {
   return "nothing";
 }
 
-std::string Field(const std::string& parent, const std::string& key) { return parent.empty() ? key : parent + "." + key; }
+std::string Field(const std::string& parent, const std::string& key) {
+  return parent.empty() ? key : parent + "." + key;
+}
 
 std::string Index(const std::string& field, size_t i) { return field + "[" + std::to_string(i) + "]"; }
 
@@ -48,10 +50,12 @@ void YamlReader::ExpectFormat(const YAML::Node& root, const char* name, int vers
   if (format != name) Fail(root["format"], "format", "expected '" + std::string(name) + "', got '" + format + "'");
   const YAML::Node version_node = Required(root, "", "version", std::to_string(version));
   const int v = Integer(version_node, "version");
-  if (v != version) Fail(version_node, "version", std::to_string(v) + " is not supported; expected " + std::to_string(version));
+  if (v != version)
+    Fail(version_node, "version", std::to_string(v) + " is not supported; expected " + std::to_string(version));
 }
 
-void YamlReader::CheckKeys(const YAML::Node& map, const std::string& field, std::initializer_list<const char*> allowed) const {
+void YamlReader::CheckKeys(const YAML::Node& map, const std::string& field,
+                           std::initializer_list<const char*> allowed) const {
   std::string allowed_list;
   for (const char* key : allowed) allowed_list += std::string(allowed_list.empty() ? "" : ", ") + key;
   std::map<std::string, int> seen;
@@ -59,7 +63,9 @@ void YamlReader::CheckKeys(const YAML::Node& map, const std::string& field, std:
     const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : "";
     bool known = false;
     for (const char* a : allowed) known = known || key == a;
-    if (!known) Fail(entry.first, Field(field, key), "unknown key " + Describe(entry.first) + "; expected one of " + allowed_list);
+    if (!known)
+      Fail(entry.first, Field(field, key),
+           "unknown key " + Describe(entry.first) + "; expected one of " + allowed_list);
     if (!seen.emplace(key, LineOf(entry.first)).second) {
       Fail(entry.first, Field(field, key), "repeated key (first on line " + std::to_string(seen[key]) + ")");
     }
@@ -115,8 +121,8 @@ int YamlReader::Integer(const YAML::Node& node, const std::string& field) const 
   return value;
 }
 
-std::vector<double> YamlReader::Numbers(const YAML::Node& node, const std::string& field, size_t count, const char* names,
-                                        bool non_negative) const {
+std::vector<double> YamlReader::Numbers(const YAML::Node& node, const std::string& field, size_t count,
+                                        const char* names, bool non_negative) const {
   const std::string expected = "expected a list of " + std::to_string(count) + " numbers " + names;
   if (!node.IsSequence()) Fail(node, field, expected + ", got " + Describe(node));
   if (node.size() != count) Fail(node, field, expected + ", got a list of " + std::to_string(node.size()));
@@ -133,7 +139,8 @@ Eigen::Vector3d YamlReader::Vector3(const YAML::Node& node, const std::string& f
 }
 
 YAML::Node YamlReader::List(const YAML::Node& node, const std::string& field, const std::string& what) const {
-  if (!node.IsSequence() || node.size() == 0) Fail(node, field, "expected a list of at least one " + what + ", got " + Describe(node));
+  if (!node.IsSequence() || node.size() == 0)
+    Fail(node, field, "expected a list of at least one " + what + ", got " + Describe(node));
   return node;
 }
 

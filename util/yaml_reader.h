@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
 #include <yaml-cpp/yaml.h>
+#include <Eigen/Core>
 
 #include "util/format_error.h"
 
@@ -33,7 +33,8 @@ class YamlReader {
   void ExpectFormat(const YAML::Node& root, const char* name, int version) const;
   // Unknown keys are errors, and so are repeated ones (yaml-cpp would silently keep one).
   void CheckKeys(const YAML::Node& map, const std::string& field, std::initializer_list<const char*> allowed) const;
-  YAML::Node Required(const YAML::Node& map, const std::string& parent, const char* key, const std::string& expected) const;
+  YAML::Node Required(const YAML::Node& map, const std::string& parent, const char* key,
+                      const std::string& expected) const;
 
   std::string String(const YAML::Node& node, const std::string& field) const;
   // Exact (std::from_chars, independent of the locale) and finite.
@@ -55,7 +56,7 @@ class YamlReader {
 };
 
 std::string Field(const std::string& parent, const std::string& key);  // "a.b", or "b" at the top
-std::string Index(const std::string& field, size_t i);                // "a[3]"
+std::string Index(const std::string& field, size_t i);                 // "a[3]"
 
 // The shortest text that reads back to the same double ("900", "0.0004", "0.7071067811865476"):
 // fixed where short, scientific otherwise, always with a '.' in the mantissa ("1.0e-20") so that

@@ -9,8 +9,8 @@ namespace hanimcap::board_test {
 
 // T_world_board with the board's centre at `centre` and its face (+z) towards `facing`, turned by
 // `spin` about its normal.
-inline Eigen::Isometry3d FacingPose(const calib::Board& board, const Eigen::Vector3d& centre, const Eigen::Vector3d& facing,
-                                    double spin) {
+inline Eigen::Isometry3d FacingPose(const calib::Board& board, const Eigen::Vector3d& centre,
+                                    const Eigen::Vector3d& facing, double spin) {
   const Eigen::Vector3d z = facing.normalized();
   const Eigen::Vector3d x0 = z.cross(Eigen::Vector3d::UnitY()).normalized();
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

@@ -99,7 +99,8 @@ TEST_F(BoardPrint, PngDecodesWithCornersAtTheBoardGeometry) {
     const int offset = (family->total_width - family->width_at_border) / 2;
     for (int r = 0; r < tag->height; ++r) {
       for (int c = 0; c < tag->width; ++c) {
-        const Eigen::Vector2d centre = (top_left + cell_mm * Eigen::Vector2d(c - offset + 0.5, r - offset + 0.5)) * px_per_mm;
+        const Eigen::Vector2d centre =
+            (top_left + cell_mm * Eigen::Vector2d(c - offset + 0.5, r - offset + 0.5)) * px_per_mm;
         const int value = image.at<uint8_t>(static_cast<int>(centre.y()), static_cast<int>(centre.x()));
         const bool white = tag->buf[r * tag->stride + c] > 127;
         wrong_cells += white ? value < 250 : value > 5;
@@ -119,7 +120,8 @@ TEST_F(BoardPrint, SvgPageInMmWithEveryCellAtItsPlace) {
   const std::string path = (dir_ / "a3.svg").string();
   PrintBoard(board, path);
   const std::string svg = Slurp(path);
-  EXPECT_NE(svg.find("width=\"297mm\" height=\"420mm\" viewBox=\"0 0 297 420\""), std::string::npos) << svg.substr(0, 300);
+  EXPECT_NE(svg.find("width=\"297mm\" height=\"420mm\" viewBox=\"0 0 297 420\""), std::string::npos)
+      << svg.substr(0, 300);
 
   // Cairo writes each filled cell as a closed subpath "M x0 y0 L x1 y0 L x1 y1 L x0 y1 Z" in user
   // units, which are mm here, after rounding it to its 24.8 fixed point: to 1/256 mm (4 um, a tenth
@@ -177,7 +179,8 @@ TEST_F(BoardPrint, RefusesWhatCannotBePrintedRight) {
   const Board a4 = ReadBoard(kBoards + "a4.yaml");
   EXPECT_THROW(PrintBoard(a4, (dir_ / "a4.jpg").string()), std::invalid_argument);
   EXPECT_THROW(PrintBoard(a4, (dir_ / "a4.png").string(), {"", 5}), std::invalid_argument);
-  EXPECT_THROW(PrintBoard(ReadBoard(kBoards + "a2.yaml"), (dir_ / "a2.svg").string(), {"a4", 300}), std::invalid_argument);
+  EXPECT_THROW(PrintBoard(ReadBoard(kBoards + "a2.yaml"), (dir_ / "a2.svg").string(), {"a4", 300}),
+               std::invalid_argument);
   EXPECT_FALSE(fs::exists(dir_ / "k.svg"));
   EXPECT_FALSE(fs::exists(dir_ / "a2.svg"));
 }
@@ -207,7 +210,8 @@ TEST_F(BoardPrint, Command) {
   EXPECT_NE(r.output.find("does not fit on A4"), std::string::npos) << r.output;
 
   EXPECT_EQ(Hanimcap("board --board " + kBoards + "a4.yaml --out " + (dir_ / "a4.jpg").string()).exit_code, 2);
-  EXPECT_EQ(Hanimcap("board --board " + kBoards + "a4.yaml --out " + (dir_ / "a4.png").string() + " --dpi 5").exit_code, 2);
+  EXPECT_EQ(Hanimcap("board --board " + kBoards + "a4.yaml --out " + (dir_ / "a4.png").string() + " --dpi 5").exit_code,
+            2);
   EXPECT_EQ(Hanimcap("board --out " + (dir_ / "a4.png").string()).exit_code, 2);
 }
 

@@ -89,7 +89,8 @@ TEST(Board, ShippedBoardsFitTheirPaper) {
     // The ids stay clear of the default marker set (0-56) and of each other.
     EXPECT_GE(b.first_id, 300);
   }
-  const Board a4 = ReadBoard(kBoards + "a4.yaml"), a3 = ReadBoard(kBoards + "a3.yaml"), a2 = ReadBoard(kBoards + "a2.yaml");
+  const Board a4 = ReadBoard(kBoards + "a4.yaml"), a3 = ReadBoard(kBoards + "a3.yaml"),
+              a2 = ReadBoard(kBoards + "a2.yaml");
   EXPECT_LT(a4.first_id + NumTags(a4), a3.first_id + 1);
   EXPECT_LT(a3.first_id + NumTags(a3), a2.first_id + 1);
   EXPECT_EQ(LayOutBoard(a4).width_mm, 210);
@@ -106,9 +107,10 @@ TEST(Board, ShippedBoardsFitTheirPaper) {
 }
 
 TEST(Board, ReadsKalibrsAprilgridWithItsTwoBitBorder) {
-  const Board b = ParseBoard("target_type: 'aprilgrid'\ntagCols: 6\ntagRows: 6\ntagSize: 0.088\ntagSpacing: 0.3\n"
-                             "codeOffset: 36\n",
-                             "aprilgrid.yaml");
+  const Board b = ParseBoard(
+      "target_type: 'aprilgrid'\ntagCols: 6\ntagRows: 6\ntagSize: 0.088\ntagSpacing: 0.3\n"
+      "codeOffset: 36\n",
+      "aprilgrid.yaml");
   EXPECT_EQ(b.family, "tag36h11");
   EXPECT_EQ(b.rows, 6);
   EXPECT_EQ(b.cols, 6);
@@ -124,7 +126,8 @@ TEST(Board, ReadsKalibrsAprilgridWithItsTwoBitBorder) {
     EXPECT_NE(what.find("Kalibr"), std::string::npos) << what;
     EXPECT_NE(what.find("border_bits: 1"), std::string::npos) << what;
   }
-  EXPECT_EQ(ParseBoard("target_type: aprilgrid\ntagCols: 2\ntagRows: 3\ntagSize: 0.05\ntagSpacing: 0.25\n").first_id, 0);
+  EXPECT_EQ(ParseBoard("target_type: aprilgrid\ntagCols: 2\ntagRows: 3\ntagSize: 0.05\ntagSpacing: 0.25\n").first_id,
+            0);
   // Converted to the project's format, it keeps its geometry and its border.
   EXPECT_EQ(ParseBoard(BoardToYaml(b)), b);
   EXPECT_NO_THROW(CheckDecodable(SmallBoard()));

@@ -62,13 +62,16 @@ struct Holding {
   double max_tilt_deg = 60;
 };
 
-Holding Anywhere(const Camera& c) { return {Eigen::AlignedBox2d(Eigen::Vector2d(0, 0), Eigen::Vector2d(c.width, c.height))}; }
+Holding Anywhere(const Camera& c) {
+  return {Eigen::AlignedBox2d(Eigen::Vector2d(0, 0), Eigen::Vector2d(c.width, c.height))};
+}
 
 // T_cam_board with the board facing the camera (its printed face towards it, upright), tilted by
 // up to max_tilt about a random axis in the image plane and rolled by up to 30 degrees.
 Eigen::Isometry3d RandomPose(const Camera& camera, const Board& board, const Holding& h, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(0, 1);
-  const Eigen::Vector2d pixel = h.place.min() + (h.place.max() - h.place.min()).cwiseProduct(Eigen::Vector2d(u(rng), u(rng)));
+  const Eigen::Vector2d pixel =
+      h.place.min() + (h.place.max() - h.place.min()).cwiseProduct(Eigen::Vector2d(u(rng), u(rng)));
   Eigen::Vector3d ray;
   if (!UnprojectPixel(camera, pixel, &ray)) ray = Eigen::Vector3d::UnitZ();
   const double distance = h.min_distance + (h.max_distance - h.min_distance) * u(rng);
@@ -76,8 +79,9 @@ Eigen::Isometry3d RandomPose(const Camera& camera, const Board& board, const Hol
   const double tilt = h.max_tilt_deg * kDeg * std::sqrt(u(rng));
   const double roll = (u(rng) - 0.5) * 60 * kDeg;
   const Eigen::Matrix3d facing = Eigen::Vector3d(1, -1, -1).asDiagonal();  // board x right, y up, z to the camera
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(tilt, Eigen::Vector3d(std::cos(axis_angle), std::sin(axis_angle), 0)).toRotationMatrix() *
-                            Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix() * facing;
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(tilt, Eigen::Vector3d(std::cos(axis_angle), std::sin(axis_angle), 0)).toRotationMatrix() *
+      Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix() * facing;
   const Eigen::Vector2d extent = BoardExtent(board);
   const Eigen::Vector3d centre(extent.x() / 2, extent.y() / 2, 0);
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -132,10 +136,13 @@ std::vector<BoardView> Views(const Camera& camera, const Board& board, int n, co
 // frames that fits best: a calibration only knows its camera frame through the board poses, and a
 // small rotation of it trades against the principal point; the rig calibration carries that
 // rotation in the camera's pose, so it does not reach the user.
-double ProjectionError(const Camera& truth, const Camera& estimate) { return ProjectionDifference(truth, estimate).max_px; }
+double ProjectionError(const Camera& truth, const Camera& estimate) {
+  return ProjectionDifference(truth, estimate).max_px;
+}
 
 bool HasAdvice(const IntrinsicsResult& r, const std::string& text) {
-  return std::any_of(r.advice.begin(), r.advice.end(), [&](const std::string& a) { return a.find(text) != std::string::npos; });
+  return std::any_of(r.advice.begin(), r.advice.end(),
+                     [&](const std::string& a) { return a.find(text) != std::string::npos; });
 }
 
 void Print(const std::string& what, const Camera& truth, const Camera& c) {
@@ -226,9 +233,9 @@ TEST(Intrinsics, AgreesWithOpenCVOnTheSameObservations) {
   cv::Mat K, dist;
   std::vector<cv::Mat> rvecs, tvecs;
   std::vector<double> std_intrinsics, std_extrinsics, per_view;
-  const double cv_rms = cv::calibrateCamera(ObjectPoints(views), ImagePoints(views), cv::Size(truth.width, truth.height),
-                                            K, dist, rvecs, tvecs, std_intrinsics, std_extrinsics, per_view,
-                                            cv::CALIB_FIX_K3);
+  const double cv_rms =
+      cv::calibrateCamera(ObjectPoints(views), ImagePoints(views), cv::Size(truth.width, truth.height), K, dist, rvecs,
+                          tvecs, std_intrinsics, std_extrinsics, per_view, cv::CALIB_FIX_K3);
   Camera opencv = truth;
   opencv.intrinsics = {K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2), K.at<double>(1, 2)};
   for (int i = 0; i < 5; ++i) opencv.distortion[i] = dist.at<double>(i);
@@ -315,7 +322,8 @@ TEST(Intrinsics, ViewSelectionPicksDiverseViews) {
   IntrinsicsOptions options;
   options.max_views = 30;
   const IntrinsicsResult r = CalibrateIntrinsics(board, views, truth.width, truth.height, options);
-  const int still_chosen = static_cast<int>(std::count_if(r.used_views.begin(), r.used_views.end(), [](int i) { return i < 150; }));
+  const int still_chosen =
+      static_cast<int>(std::count_if(r.used_views.begin(), r.used_views.end(), [](int i) { return i < 150; }));
   double largest_tilt = 0;
   for (const IntrinsicsViewStats& s : r.views) largest_tilt = std::max(largest_tilt, s.tilt_deg);
   std::cout << "still views chosen: " << still_chosen << " of 30; largest tilt " << largest_tilt << " deg\n";
@@ -334,7 +342,8 @@ TEST_F(IntrinsicsAdvice, NamesTheQuartersNeverCoveredAndTheMapShadesThem) {
   Holding h{Eigen::AlignedBox2d(Eigen::Vector2d(100, 100), Eigen::Vector2d(540, 260)), 1.5, 2.5, 60};
   std::vector<BoardView> views;
   for (const BoardView& v : Views(truth, board, 120, h, 7)) {
-    if (std::all_of(v.corners.begin(), v.corners.end(), [](const BoardCorner& c) { return c.pixel.x() < 640 && c.pixel.y() < 360; }))
+    if (std::all_of(v.corners.begin(), v.corners.end(),
+                    [](const BoardCorner& c) { return c.pixel.x() < 640 && c.pixel.y() < 360; }))
       views.push_back(v);
   }
   ASSERT_GE(views.size(), 30u);
@@ -351,7 +360,7 @@ TEST_F(IntrinsicsAdvice, NamesTheQuartersNeverCoveredAndTheMapShadesThem) {
   const cv::Mat image = cv::imread(png, cv::IMREAD_COLOR);
   ASSERT_FALSE(image.empty());
   EXPECT_EQ(image.cols, 1280);
-  EXPECT_GT(image.rows, 720);  // the caption below the image area
+  EXPECT_GT(image.rows, 720);                                         // the caption below the image area
   EXPECT_EQ(image.at<cv::Vec3b>(650, 1200), cv::Vec3b(40, 40, 140));  // a shaded cell (bottom-right)
   EXPECT_NE(image.at<cv::Vec3b>(100, 100), cv::Vec3b(40, 40, 140));
 }
@@ -375,7 +384,8 @@ TEST(Intrinsics, TooFewViewsFailWithAClearMessage) {
     CalibrateIntrinsics(board, views, truth.width, truth.height);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("only 5 of 5 views have at least 16 board corners"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("only 5 of 5 views have at least 16 board corners"), std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("at least 8 are needed: record more views"), std::string::npos) << e.what();
   }
   EXPECT_THROW(CalibrateIntrinsics(board, {}, truth.width, truth.height), std::invalid_argument);
@@ -395,7 +405,8 @@ TEST(Intrinsics, FisheyeMeetsTheFocalLengthAndPrincipalPointTargets) {
   const IntrinsicsResult r = CalibrateIntrinsics(board, views, truth.width, truth.height, options);
   Print("fisheye", truth, r.camera);
   std::cout << "std fx fy cx cy: " << r.intrinsics_std[0] << " " << r.intrinsics_std[1] << " " << r.intrinsics_std[2]
-            << " " << r.intrinsics_std[3] << ", rms " << r.rms_px << ", max projection std " << r.max_projection_std_px << "\n";
+            << " " << r.intrinsics_std[3] << ", rms " << r.rms_px << ", max projection std " << r.max_projection_std_px
+            << "\n";
   for (const std::string& a : r.advice) std::cout << "advice: " << a << "\n";
   EXPECT_EQ(r.camera.model, CameraModel::kFisheyeEquidistant);
   EXPECT_EQ(r.camera.distortion[4], 0);

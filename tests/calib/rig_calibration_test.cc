@@ -96,8 +96,8 @@ Scene MakeScene(int pair_instants = 16, bool cam3_alone = false) {
   }
   for (int k = 0; k < 4; ++k) {
     s.floor_seqs.push_back(seq);
-    AddInstant(s, k == 0 ? FloorPose(s.board, 0, 0, 0) : FloorPose(s.board, 0.2 * u(rng), 0.2 * u(rng), u(rng)),
-               seq++, rng);
+    AddInstant(s, k == 0 ? FloorPose(s.board, 0, 0, 0) : FloorPose(s.board, 0.2 * u(rng), 0.2 * u(rng), u(rng)), seq++,
+               rng);
   }
   return s;
 }
@@ -277,7 +277,8 @@ TEST(RigCalibration, DegenerateInputFailsClearly) {
   unknown.world = "cam9";
   EXPECT_EQ(message(s.cameras, s.views, unknown),
             "CalibrateRig: world \"cam9\" is neither \"floor\" nor one of the cameras' names");
-  EXPECT_EQ(message({s.cameras[0]}, s.views, floor), "CalibrateRig: a view (seq 0) is of camera 1, but there are 1 cameras");
+  EXPECT_EQ(message({s.cameras[0]}, s.views, floor),
+            "CalibrateRig: a view (seq 0) is of camera 1, but there are 1 cameras");
 
   // With the floor, one camera alone is a rig: its pose in the floor world, from its 4 floor
   // views alone. Measured: 0.97 mm, 0.033 deg.

@@ -188,8 +188,8 @@ TEST(EvaluateRig, FloorTiltAndHeading) {
   EXPECT_NEAR(both.floor_tilt_deg, 0.05, 1e-12);
   EXPECT_NEAR(both.heading_err_deg, 0.3, 1e-12);
   // Taken from the rigs as given: the alignment, which undoes the turn, does not hide it.
-  const RigEvaluation aligned = EvaluateRig(Truth(), turned(Eigen::AngleAxisd(0.1 * kDeg, x).toRotationMatrix()),
-                                            RigAlignment::kRigid);
+  const RigEvaluation aligned =
+      EvaluateRig(Truth(), turned(Eigen::AngleAxisd(0.1 * kDeg, x).toRotationMatrix()), RigAlignment::kRigid);
   EXPECT_NEAR(aligned.cameras[0].rotation_err_deg, 0, 1e-9);
   EXPECT_NEAR(aligned.floor_tilt_deg, 0.1, 1e-12);
 }
@@ -265,12 +265,12 @@ TEST_F(EvalRigCli, PrintsOneJsonLinePerCameraAndASummary) {
     return names;
   };
   EXPECT_EQ(keys(text[3]),
-            (std::vector<std::string>{"summary", "cameras", "aligned", "max_focal_rel_err", "max_principal_point_err_px",
-                                      "max_position_err_mm", "max_rotation_err_deg", "max_projection_err_px",
-                                      "floor_tilt_deg", "heading_err_deg"}));
-  EXPECT_EQ(keys(text[0]), (std::vector<std::string>{"camera", "focal_rel_err", "principal_point_err_px",
-                                                     "position_err_mm", "rotation_err_deg", "projection_err_px",
-                                                     "projection_rms_px"}));
+            (std::vector<std::string>{"summary", "cameras", "aligned", "max_focal_rel_err",
+                                      "max_principal_point_err_px", "max_position_err_mm", "max_rotation_err_deg",
+                                      "max_projection_err_px", "floor_tilt_deg", "heading_err_deg"}));
+  EXPECT_EQ(keys(text[0]),
+            (std::vector<std::string>{"camera", "focal_rel_err", "principal_point_err_px", "position_err_mm",
+                                      "rotation_err_deg", "projection_err_px", "projection_rms_px"}));
   EXPECT_EQ(text[0].rfind("{\"camera\":\"cam0\",\"focal_rel_err\":0.0,\"principal_point_err_px\":0.0,", 0), 0u)
       << text[0];
   EXPECT_NEAR(json[0]["projection_err_px"].get<double>(), 0, 1e-9);
@@ -288,7 +288,8 @@ TEST_F(EvalRigCli, PrintsOneJsonLinePerCameraAndASummary) {
   EXPECT_NEAR(json[3]["max_position_err_mm"].get<double>(), 5, 1e-9);
   EXPECT_DOUBLE_EQ(json[3]["max_focal_rel_err"].get<double>(), 0.01);
 
-  const test_util::CommandResult aligned = test_util::Hanimcap("eval-rig " + truth + " " + estimate + " --align", false);
+  const test_util::CommandResult aligned =
+      test_util::Hanimcap("eval-rig " + truth + " " + estimate + " --align", false);
   EXPECT_EQ(aligned.exit_code, 0);
   EXPECT_NE(aligned.output.find("\"aligned\":true"), std::string::npos);
 }

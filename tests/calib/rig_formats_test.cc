@@ -90,8 +90,10 @@ TEST(RigFormats, KalibrExtrinsicsChainFromTheWorldPoses) {
   std::istringstream lines(RigToKalibr(rig));
   bool in_extras = false;
   for (std::string line; std::getline(lines, line);) {
-    if (line == "  hanimcap:") in_extras = true;
-    else if (line.rfind("    ", 0) != 0) in_extras = false;
+    if (line == "  hanimcap:")
+      in_extras = true;
+    else if (line.rfind("    ", 0) != 0)
+      in_extras = false;
     if (!in_extras) plain += line + "\n";
   }
   const Rig chained = ParseKalibrCamchain(plain, "camchain.yaml");
@@ -197,7 +199,8 @@ TEST(RigFormats, BadKalibrFilesSayWhereAndWhat) {
   const std::string k = kKalibrCamchain;
   ExpectError(k + "imu0:\n  rostopic: /imu\n", "imu0", 22, "Kalibr counts every top-level key as a camera");
   ExpectError(Edited(k, "cam1:", "cam2:"), "cam2", 9, "expected cam0 to cam1 without gaps");
-  ExpectError(Edited(k, "camera_model: pinhole\n  distortion_coeffs: [-0.2836", "camera_model: omni\n  distortion_coeffs: [-0.2836"),
+  ExpectError(Edited(k, "camera_model: pinhole\n  distortion_coeffs: [-0.2836",
+                     "camera_model: omni\n  distortion_coeffs: [-0.2836"),
               "cam1.camera_model", 16, "'omni' cannot be converted");
   ExpectError(Edited(k, "distortion_model: radtan", "distortion_model: fov"), "cam0.distortion_model", 5,
               "expected radtan, equidistant or none");
@@ -209,15 +212,17 @@ TEST(RigFormats, BadKalibrFilesSayWhereAndWhat) {
               "last row");
   ExpectError(Edited(k, "[0.9999972564778362,", "[0.99,"), "cam1.T_cn_cnm1", 11, "not orthonormal");
   ExpectError(Edited(k, "cam1:\n  T_cn_cnm1:", "cam1:\n  T_cn_cnm2:"), "cam1.T_cn_cnm2", 10, "unknown key");
-  ExpectError(Edited(k, "  cam_overlaps: [1]\n", "  T_cn_cnm1: [1]\n"), "cam0.T_cn_cnm1", 2, "cam0 has no previous camera");
+  ExpectError(Edited(k, "  cam_overlaps: [1]\n", "  T_cn_cnm1: [1]\n"), "cam0.T_cn_cnm1", 2,
+              "cam0 has no previous camera");
 
   // hanimcap's maps: present on all cameras or none, and agreeing with the chain.
   const std::string written = RigToKalibr(ReadRig(kRigs + "desk2.yaml"));
-  ExpectError(Edited(written, "  hanimcap:\n    name: \"cam1\"", "  x_hanimcap:\n    name: \"cam1\""), "cam1.x_hanimcap", 30,
-              "unknown key");
+  ExpectError(Edited(written, "  hanimcap:\n    name: \"cam1\"", "  x_hanimcap:\n    name: \"cam1\""),
+              "cam1.x_hanimcap", 30, "unknown key");
   const std::string moved = Edited(written, "    - [0, -0.9968602748246672, -0.07918075824648957, 1.2]\n    - [-0.119",
                                    "    - [0, -0.9968602748246672, -0.07918075824648957, 1.25]\n    - [-0.119");
-  ExpectError(moved, "cam1.T_cn_cnm1", 21, "disagrees with the hanimcap maps' T_world_cam of cam0 and cam1 by up to 0.0498");
+  ExpectError(moved, "cam1.T_cn_cnm1", 21,
+              "disagrees with the hanimcap maps' T_world_cam of cam0 and cam1 by up to 0.0498");
 }
 
 TEST(RigFormats, ReadsOpenCvCalibrationFiles) {
@@ -255,40 +260,46 @@ avg_reprojection_error: 3.9259109564815405e-01
   const RigCamera& rc = rig.cameras[0];
   EXPECT_EQ(rc.camera.name, "cam0");
   EXPECT_EQ(rc.camera.width, 640);
-  EXPECT_EQ(rc.camera.intrinsics, (std::array<double, 4>{6.5746697944293521e+02, 6.5746697944293521e+02, 319.5, 239.5}));
+  EXPECT_EQ(rc.camera.intrinsics,
+            (std::array<double, 4>{6.5746697944293521e+02, 6.5746697944293521e+02, 319.5, 239.5}));
   EXPECT_EQ(rc.camera.distortion[4], -5.7843597214487474e-01);
   EXPECT_EQ(rc.rms_px, 3.9259109564815405e-01);
   EXPECT_TRUE(rc.T_world_cam.matrix().isIdentity(0));
   EXPECT_NE(rig.description.find("One camera"), std::string::npos);
 
-  const Rig fisheye = ParseOpenCvRig(
-      Edited(Edited(sample, "fisheye_model: 0", "fisheye_model: 1"), "rows: 5\n   cols: 1\n   dt: d\n   data: [ -4.1802327176423804e-01, ",
-             "rows: 4\n   cols: 1\n   dt: d\n   data: [ "));
+  const Rig fisheye = ParseOpenCvRig(Edited(Edited(sample, "fisheye_model: 0", "fisheye_model: 1"),
+                                            "rows: 5\n   cols: 1\n   dt: d\n   data: [ -4.1802327176423804e-01, ",
+                                            "rows: 4\n   cols: 1\n   dt: d\n   data: [ "));
   EXPECT_EQ(fisheye.cameras[0].camera.model, CameraModel::kFisheyeEquidistant);
-  EXPECT_EQ(fisheye.cameras[0].camera.distortion, (std::array<double, 5>{5.0715244063187526e-01, 0, 0, -5.7843597214487474e-01, 0}));
+  EXPECT_EQ(fisheye.cameras[0].camera.distortion,
+            (std::array<double, 5>{5.0715244063187526e-01, 0, 0, -5.7843597214487474e-01, 0}));
 
   ExpectError(Edited(sample, "fisheye_model: 0", "fisheye_model: 1"), "distortion_coefficients", 0,
               "expected the fisheye model's 4 coefficients");
-  ExpectError(Edited(sample, "rows: 5\n   cols: 1\n   dt: d\n   data: [ -4.18", "rows: 8\n   cols: 1\n   dt: d\n   data: [ 0.1, 0.2, 0.3, -4.18"),
+  ExpectError(Edited(sample, "rows: 5\n   cols: 1\n   dt: d\n   data: [ -4.18",
+                     "rows: 8\n   cols: 1\n   dt: d\n   data: [ 0.1, 0.2, 0.3, -4.18"),
               "distortion_coefficients[7]", 0, "k1 k2 p1 p2 k3 only");
-  ExpectError(Edited(sample, "6.5746697944293521e+02, 0., 3.195", "6.5746697944293521e+02, 0.5, 3.195"), "camera_matrix", 0,
-              "no skew");
+  ExpectError(Edited(sample, "6.5746697944293521e+02, 0., 3.195", "6.5746697944293521e+02, 0.5, 3.195"),
+              "camera_matrix", 0, "no skew");
   ExpectError(Edited(sample, "image_width: 640\n", ""), "image_width", 0, "missing");
-  ExpectError(Edited(sample, "rows: 3\n   cols: 3", "rows: 3\n   cols: 2"), "camera_matrix", 0, "expected an opencv-matrix");
+  ExpectError(Edited(sample, "rows: 3\n   cols: 3", "rows: 3\n   cols: 2"), "camera_matrix", 0,
+              "expected an opencv-matrix");
 }
 
 TEST(RigFormats, BadOpenCvRigsSayWhat) {
   const std::string written = RigToOpenCv(ReadRig(kRigs + "mono1.yaml"));
-  ExpectError(Edited(written, "image_height: 720", "image_height: 720\n      lens: wide"), "cameras[0].lens", 0, "unknown key");
+  ExpectError(Edited(written, "image_height: 720", "image_height: 720\n      lens: wide"), "cameras[0].lens", 0,
+              "unknown key");
   ExpectError(Edited(written, "name: cam0", "name: \"\""), "cameras[0].name", 0, "non-empty");
   ExpectError(Edited(written, "model: pinhole-radtan", "model: orthographic"), "cameras[0].model", 0, "unknown model");
   // A rotation edited by another tool: the exact pose no longer matches.
   ExpectError(Edited(written, "data: [ 0., 9.9778515785660882e-01, 3.0731782861983556e+00 ]",
                      "data: [ 0., 9.9778515785660882e-01, 3.07 ]"),
               "cameras[0].hanimcap_T_world_cam", 0, "disagrees with R and T");
-  ExpectError(Edited(written, "R: !!opencv-matrix\n         rows: 3\n         cols: 3\n         dt: d\n         data: [ 1.,",
-                     "R: !!opencv-matrix\n         rows: 3\n         cols: 3\n         dt: d\n         data: [ 1.1,"),
-              "cameras[0].R", 0, "not orthonormal");
+  ExpectError(
+      Edited(written, "R: !!opencv-matrix\n         rows: 3\n         cols: 3\n         dt: d\n         data: [ 1.,",
+             "R: !!opencv-matrix\n         rows: 3\n         cols: 3\n         dt: d\n         data: [ 1.1,"),
+      "cameras[0].R", 0, "not orthonormal");
   ExpectError("%YAML:1.0\n---\nfoo: [1, 2\n", "", 0, "malformed OpenCV YAML");
   ExpectError("%YAML:1.0\n---\nfoo: 1\n", "", 0, "expected hanimcap's `cameras` list");
   ExpectError("cameras: []\n", "", 1, "not a rig file");

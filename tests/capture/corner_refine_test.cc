@@ -20,8 +20,8 @@ namespace hanimcap {
 
 namespace {
 
-using capture::CornerRefineOptions;
 using capture::CornerRefinement;
+using capture::CornerRefineOptions;
 using capture::RefineTagCorners;
 using Corners = std::array<Eigen::Vector2d, 4>;
 
@@ -39,7 +39,7 @@ const std::vector<tag_test::RenderedFrame>& Frames(bool near, const tag_test::Re
   return frames;
 }
 
-const tag_test::RenderSettings kClean{0, 0, 1};   // noise-free, uncompressed
+const tag_test::RenderSettings kClean{0, 0, 1};    // noise-free, uncompressed
 const tag_test::RenderSettings kWebcam{2, 90, 1};  // read noise 2 DN, JPEG quality 90
 const tag_test::RenderSettings kRawNoise{2, 0, 1};
 
@@ -71,14 +71,16 @@ struct Stats {
   double BiasY() const { return sum_y / corners; }
   double MeanMahalanobis() const { return mahalanobis / corners; }
   void Print(const char* what) const {
-    std::printf("%s: %d refinements, %d refused; corner RMS %.4f px, bias (%.4f, %.4f), worst %.3f, mean e'C^-1e %.2f\n",
-                what, tags, refused, Rms(), BiasX(), BiasY(), worst, MeanMahalanobis());
+    std::printf(
+        "%s: %d refinements, %d refused; corner RMS %.4f px, bias (%.4f, %.4f), worst %.3f, mean e'C^-1e %.2f\n", what,
+        tags, refused, Rms(), BiasX(), BiasY(), worst, MeanMahalanobis());
   }
 };
 
 // Every well visible tag refined from its true corners each moved by up to `offset_px` in a random
 // direction, four draws per tag.
-Stats RefinePerturbed(const std::vector<tag_test::RenderedFrame>& frames, double offset_px, const CornerRefineOptions& options) {
+Stats RefinePerturbed(const std::vector<tag_test::RenderedFrame>& frames, double offset_px,
+                      const CornerRefineOptions& options) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> angle(0, 2 * M_PI), unit(0, 1);
   Stats stats;
@@ -176,7 +178,8 @@ TEST(CornerRefine, TagCutByTheImageBorderIsRefused) {
   int tested = 0;
   for (const tag_test::TrueTag& t : f.truth) {
     if (!WellVisible(t)) continue;
-    const int cut = static_cast<int>(0.25 * (t.corners[0].x() + t.corners[1].x() + t.corners[2].x() + t.corners[3].x()));
+    const int cut =
+        static_cast<int>(0.25 * (t.corners[0].x() + t.corners[1].x() + t.corners[2].x() + t.corners[3].x()));
     if (cut < 1 || cut >= f.gray.cols - 1) continue;
     const cv::Mat right = f.gray(cv::Rect(cut, 0, f.gray.cols - cut, f.gray.rows));
     Corners shifted = t.corners;
@@ -281,7 +284,8 @@ TEST(CornerRefine, CornerMovingTooFarIsRefused) {
 
 TEST(CornerRefine, BadOptionsThrow) {
   const cv::Mat gray(100, 100, CV_8UC1, cv::Scalar(128));
-  const Corners square = {Eigen::Vector2d(30, 70), Eigen::Vector2d(70, 70), Eigen::Vector2d(70, 30), Eigen::Vector2d(30, 30)};
+  const Corners square = {Eigen::Vector2d(30, 70), Eigen::Vector2d(70, 70), Eigen::Vector2d(70, 30),
+                          Eigen::Vector2d(30, 30)};
   CornerRefineOptions options;
   options.cells_across = 0;
   EXPECT_THROW(RefineTagCorners(gray, square, options), std::invalid_argument);

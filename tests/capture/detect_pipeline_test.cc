@@ -41,7 +41,8 @@ class DetectPipeline : public TempDirTest {
   // Four cameras of the studio rig, cropped to their central 640x360 (full-size tags, a quarter of
   // the pixels), walking at 10 fps: the clock offsets interleave the cameras' frames in varying order.
   static void SetUpTestSuite() {
-    session_ = new fs::path(fs::temp_directory_path() / ("hanimcap_" + std::to_string(::getpid()) + "_detect_pipeline"));
+    session_ =
+        new fs::path(fs::temp_directory_path() / ("hanimcap_" + std::to_string(::getpid()) + "_detect_pipeline"));
     fs::remove_all(*session_);
     calib::Rig rig = calib::ReadRig(std::string(HANIMCAP_SOURCE_DIR) + "/calib/rigs/studio4.yaml");
     ASSERT_EQ(rig.cameras.size(), size_t(kCameras));
@@ -109,7 +110,8 @@ class DetectPipeline : public TempDirTest {
     while (std::optional<Frame> f = reader.Next()) {
       const CameraInfo& info = reader.cameras()[f->camera];
       std::string error;
-      if (!decoder.Decode(f->data.data(), f->data.size(), info.format, info.width, info.height, &f->gray, &error)) continue;
+      if (!decoder.Decode(f->data.data(), f->data.size(), info.format, info.width, info.height, &f->gray, &error))
+        continue;
       out.push_back({f->camera, f->seq, DetectionsToJsonLine(trackers[f->camera]->Process(*f), info.name)});
     }
     return out;

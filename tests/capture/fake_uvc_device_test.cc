@@ -162,7 +162,7 @@ TEST_F(FakeUvcTest, CapabilitiesAndEnumeration) {
   v4l2_fmtdesc d{};
   for (d.type = kCapture; Call(VIDIOC_ENUM_FMT, &d) == 0; ++d.index) formats.push_back({d.pixelformat, d.flags});
   EXPECT_EQ(formats, (std::vector<std::pair<uint32_t, uint32_t>>{{V4L2_PIX_FMT_MJPEG, V4L2_FMT_FLAG_COMPRESSED},
-                                                                  {V4L2_PIX_FMT_YUYV, 0}}));
+                                                                 {V4L2_PIX_FMT_YUYV, 0}}));
   std::vector<std::pair<int, int>> sizes;
   v4l2_frmsizeenum s{};
   for (s.pixel_format = V4L2_PIX_FMT_MJPEG; Call(VIDIOC_ENUM_FRAMESIZES, &s) == 0; ++s.index) {

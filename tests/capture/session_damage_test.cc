@@ -57,7 +57,7 @@ TEST_F(SessionDamage, TruncatedAtEveryKindOfPlaceKeepsTheFramesBefore) {
     const char* what;  // in the damage text; nullptr: a clean cut between records
   };
   const std::vector<Cut> cuts = {
-      {off[4], 4, nullptr},                              // exactly between records: nothing torn
+      {off[4], 4, nullptr},  // exactly between records: nothing torn
       {off[4] + 1, 4, "torn last record: 1 of 48 header bytes"},
       {off[4] + 47, 4, "torn last record: 47 of 48 header bytes"},
       {off[4] + 48, 4, "torn last record (seq 4): payload has 0 of"},

@@ -17,8 +17,9 @@ class SessionManifestTest : public TempDirTest {
  protected:
   void SetUp() override {
     TempDirTest::SetUp();
-    WriteSession(dir_ / "s", Manifest({Camera("cam0", 16, 12, PixelFormat::kGray8),
-                                       Camera("cam1", 16, 12, PixelFormat::kMjpeg)}), 2);
+    WriteSession(dir_ / "s",
+                 Manifest({Camera("cam0", 16, 12, PixelFormat::kGray8), Camera("cam1", 16, 12, PixelFormat::kMjpeg)}),
+                 2);
     good_ = json::parse(ReadBytes(dir_ / "s" / "session.json"));
   }
 
@@ -100,7 +101,8 @@ TEST_F(SessionManifestTest, FrameFileOfAnotherCamera) {
   json j = good_;
   j["cameras"][0]["width"] = 32;  // the file header says 16
   const std::string error = WithManifest(j);
-  EXPECT_NE(error.find("cam0.frames: this frame file is camera \"cam0\" GREY 16x12 but session.json says \"cam0\" GREY 32x12"),
+  EXPECT_NE(error.find(
+                "cam0.frames: this frame file is camera \"cam0\" GREY 16x12 but session.json says \"cam0\" GREY 32x12"),
             std::string::npos)
       << error;
 }

@@ -161,7 +161,8 @@ TEST_F(SessionRoundTrip, EmptyPayloadsAndReaderFlagsAreNotRecorded) {
 }
 
 TEST_F(SessionRoundTrip, WriterDefaultsAndRefusals) {
-  SessionManifest m = Manifest({Camera("left cam", 8, 8, PixelFormat::kGray8), Camera("right", 8, 8, PixelFormat::kGray8)});
+  SessionManifest m =
+      Manifest({Camera("left cam", 8, 8, PixelFormat::kGray8), Camera("right", 8, 8, PixelFormat::kGray8)});
   m.created.clear();
   {
     SessionWriter w((dir_ / "nested" / "s").string(), m);

@@ -24,7 +24,8 @@ std::vector<RecordInfo> Records(const std::vector<std::pair<uint64_t, int64_t>>&
 
 TEST(SessionStats, GapsAndIntervals) {
   // seq 10, 11, 13, 14, 18 at 0, 10, 30, 40, 80 ms: two gaps (1 and 3 missing), 20 ms steady.
-  std::vector<RecordInfo> r = Records({{10, 0}, {11, 10'000'000}, {13, 30'000'000}, {14, 40'000'000}, {18, 80'000'000}});
+  std::vector<RecordInfo> r =
+      Records({{10, 0}, {11, 10'000'000}, {13, 30'000'000}, {14, 40'000'000}, {18, 80'000'000}});
   r[3].flags = kFlagError;
   const StreamStats st = ComputeStreamStats(r);
   EXPECT_EQ(st.frames, 5u);

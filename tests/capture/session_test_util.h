@@ -12,9 +12,9 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/test_util.h"
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include "tests/test_util.h"
 
 #include "capture/frame.h"
 #include "capture/session_format.h"
@@ -52,7 +52,8 @@ inline cv::Mat Pattern(int camera, uint64_t seq, int width, int height) {
   cv::Mat img(height, width, CV_8UC1);
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x)
-      img.at<uint8_t>(y, x) = uint8_t((x * 3 + y * 7 + int(seq) * 11 + camera * 101 + ((x / 8 + y / 8) % 2) * 60) & 0xff);
+      img.at<uint8_t>(y, x) =
+          uint8_t((x * 3 + y * 7 + int(seq) * 11 + camera * 101 + ((x / 8 + y / 8) % 2) * 60) & 0xff);
   return img;
 }
 

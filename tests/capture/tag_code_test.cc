@@ -20,7 +20,8 @@ using capture::CodeCheck;
 using Corners = std::array<Eigen::Vector2d, 4>;
 
 const tag_test::RenderedFrame& FrontFrame() {
-  static const tag_test::RenderedFrame frame = tag_test::Render(tag_test::FrontCamera(), {tag_test::MotionPose("walk", 0)});
+  static const tag_test::RenderedFrame frame =
+      tag_test::Render(tag_test::FrontCamera(), {tag_test::MotionPose("walk", 0)});
   return frame;
 }
 
@@ -35,8 +36,8 @@ Corners Rotated(const Corners& c, int by) {
 // Reads every well visible tag of `frame` at its true corners as `family`: the true id with at most
 // `max_true_bits` wrong (and at least `min_exact` tags without error), every other order of the
 // corners (rotations, mirror images) and other ids with at least `min_wrong_bits` wrong.
-void ExpectReadsTrueIdOnly(const tag_test::RenderedFrame& frame, const std::string& family, int other_ids, int max_true_bits,
-                           int min_exact, int min_wrong_bits) {
+void ExpectReadsTrueIdOnly(const tag_test::RenderedFrame& frame, const std::string& family, int other_ids,
+                           int max_true_bits, int min_exact, int min_wrong_bits) {
   int tested = 0, exact = 0, fewest_wrong = 99, most_true = 0;
   double weakest = 1e9;
   for (const tag_test::TrueTag& t : frame.truth) {
@@ -63,8 +64,10 @@ void ExpectReadsTrueIdOnly(const tag_test::RenderedFrame& frame, const std::stri
       fewest_wrong = std::min(fewest_wrong, bits);
     }
   }
-  std::printf("%s: %d tags, %d read exactly (worst %d bits wrong), weakest true margin %.1f DN, fewest wrong bits otherwise %d\n",
-              family.c_str(), tested, exact, most_true, weakest, fewest_wrong);
+  std::printf(
+      "%s: %d tags, %d read exactly (worst %d bits wrong), weakest true margin %.1f DN, fewest wrong bits otherwise "
+      "%d\n",
+      family.c_str(), tested, exact, most_true, weakest, fewest_wrong);
   EXPECT_GE(tested, 8);
   EXPECT_GE(exact, min_exact);
   EXPECT_GT(weakest, 20);
@@ -83,9 +86,8 @@ TEST(TagCode, ReadsTagStandard41h12) {
   // 36h11, lets neighbouring cards cover some tags' outer data ring (visibility counts only the
   // black square). Measured: 8 of 12 read exactly, the 4 covered ones with 3-5 bits wrong, weakest
   // margin 35 DN; any other id or corner order >= 8 bits wrong.
-  const tag_test::RenderedFrame frame =
-      tag_test::Render(tag_test::FrontCamera(), {tag_test::MotionPose("walk", 0)},
-                       tag_test::RenderSettings{.family = "tagStandard41h12"});
+  const tag_test::RenderedFrame frame = tag_test::Render(tag_test::FrontCamera(), {tag_test::MotionPose("walk", 0)},
+                                                         tag_test::RenderSettings{.family = "tagStandard41h12"});
   ExpectReadsTrueIdOnly(frame, "tagStandard41h12", 60, 5, 8, 8);
 }
 
@@ -107,10 +109,12 @@ TEST(TagCode, ReadsAtRefinedCorners) {
 
 TEST(TagCode, UnreadableAndBadArguments) {
   const tag_test::RenderedFrame& f = FrontFrame();
-  const Corners off_image = {Eigen::Vector2d(-30, 40), Eigen::Vector2d(10, 40), Eigen::Vector2d(10, 0), Eigen::Vector2d(-30, 0)};
+  const Corners off_image = {Eigen::Vector2d(-30, 40), Eigen::Vector2d(10, 40), Eigen::Vector2d(10, 0),
+                             Eigen::Vector2d(-30, 0)};
   EXPECT_EQ(CheckTagCode(f.gray, off_image, "tag36h11", 0).hamming, 99);
   const cv::Mat blank(f.gray.size(), CV_8UC1, cv::Scalar(128));
-  const Corners square = {Eigen::Vector2d(100, 140), Eigen::Vector2d(140, 140), Eigen::Vector2d(140, 100), Eigen::Vector2d(100, 100)};
+  const Corners square = {Eigen::Vector2d(100, 140), Eigen::Vector2d(140, 140), Eigen::Vector2d(140, 100),
+                          Eigen::Vector2d(100, 100)};
   EXPECT_EQ(CheckTagCode(blank, square, "tag36h11", 0).hamming, 99);  // no contrast
   EXPECT_THROW(CheckTagCode(f.gray, square, "tag99h1", 0), std::invalid_argument);
   EXPECT_THROW(CheckTagCode(f.gray, square, "tag36h11", 587), std::invalid_argument);  // 587 codes: 0-586

@@ -26,10 +26,12 @@ void Print(const char* what, const Score& s) {
 // What a test's output should show when a visible tag was not found.
 void PrintMissed(const tag_test::RenderedFrame& f, const FrameDetections& d) {
   for (const tag_test::TrueTag& t : f.truth)
-    if (Score::Visible(t) && std::none_of(d.tags.begin(), d.tags.end(), [&](const TagObservation& o) { return o.id == t.id; }))
-      std::printf("missed tag %d (side %.1f px, visibility %.2f); frame's refusals: %d refine-failed, %d shape, %d weak\n",
-                  t.id, t.shortest_side, t.visibility, d.rejected[static_cast<int>(Rejection::kRefineFailed)],
-                  d.rejected[static_cast<int>(Rejection::kShape)], d.rejected[static_cast<int>(Rejection::kWeakDecode)]);
+    if (Score::Visible(t) &&
+        std::none_of(d.tags.begin(), d.tags.end(), [&](const TagObservation& o) { return o.id == t.id; }))
+      std::printf(
+          "missed tag %d (side %.1f px, visibility %.2f); frame's refusals: %d refine-failed, %d shape, %d weak\n",
+          t.id, t.shortest_side, t.visibility, d.rejected[static_cast<int>(Rejection::kRefineFailed)],
+          d.rejected[static_cast<int>(Rejection::kShape)], d.rejected[static_cast<int>(Rejection::kWeakDecode)]);
 }
 
 TEST(TagDetectorTest, UnknownFamilyNamesTheSupportedOnes) {
@@ -49,10 +51,12 @@ TEST(TagDetectorTest, UnknownFamilyNamesTheSupportedOnes) {
 
 TEST(TagDetectorTest, QuadShapeChecks) {
   const TagDetectorOptions options;
-  const auto check = [&](std::array<Eigen::Vector2d, 4> q, Rejection* why) { return CheckQuadShape(q, 640, 360, options, why); };
+  const auto check = [&](std::array<Eigen::Vector2d, 4> q, Rejection* why) {
+    return CheckQuadShape(q, 640, 360, options, why);
+  };
   Rejection why = Rejection::kDuplicate;
   EXPECT_TRUE(check({{{100, 130}, {130, 130}, {130, 100}, {100, 100}}}, &why));
-  EXPECT_EQ(why, Rejection::kDuplicate);  // untouched
+  EXPECT_EQ(why, Rejection::kDuplicate);                                    // untouched
   EXPECT_FALSE(check({{{2, 130}, {30, 130}, {30, 100}, {2, 100}}}, &why));  // 2 px from the left edge
   EXPECT_EQ(why, Rejection::kBorder);
   EXPECT_FALSE(check({{{610, 358}, {630, 358}, {630, 340}, {610, 340}}}, &why));  // 1 px from the bottom
@@ -166,10 +170,12 @@ TEST(TagDetectorTest, RegionDetectionGivesFullImagePixels) {
   int inside = 0;
   for (const TagObservation& t : full.tags) {
     bool in = true;
-    for (const Eigen::Vector2d& c : t.corners) in = in && roi.contains(cv::Point(c.x() - 8, c.y() - 8)) && roi.contains(cv::Point(c.x() + 8, c.y() + 8));
+    for (const Eigen::Vector2d& c : t.corners)
+      in = in && roi.contains(cv::Point(c.x() - 8, c.y() - 8)) && roi.contains(cv::Point(c.x() + 8, c.y() + 8));
     if (!in) continue;
     ++inside;
-    const auto it = std::find_if(part.tags.begin(), part.tags.end(), [&](const TagObservation& p) { return p.id == t.id; });
+    const auto it =
+        std::find_if(part.tags.begin(), part.tags.end(), [&](const TagObservation& p) { return p.id == t.id; });
     ASSERT_NE(it, part.tags.end()) << "tag " << t.id;
     // apriltag's threshold tiles fall differently in the region, so its quads differ slightly; the
     // refinement converges to nearly the same edges (measured: within 0.007 px).
@@ -209,7 +215,8 @@ TEST(TagDetectorTest, RefusesTagsCutByTheBorder) {
     for (int k = 0; k < 4; ++k)
       EXPECT_LT((it->corners[k] + Eigen::Vector2d(x0, 0) - truth.corners[k]).norm(), 0.5) << "crop at " << x0;
   }
-  std::printf("border sweep over tag %d: reported in %d crops, refused as border %d times\n", tag.id, reported, border_rejections);
+  std::printf("border sweep over tag %d: reported in %d crops, refused as border %d times\n", tag.id, reported,
+              border_rejections);
   EXPECT_GE(reported, 4);  // the crops with the tag well inside
   EXPECT_GE(border_rejections, 1);
 }

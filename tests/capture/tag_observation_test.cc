@@ -42,7 +42,8 @@ std::vector<FrameDetections> SampleFrames() {
   a.seq = (uint64_t(1) << 63) + 5;  // above int64's range
   a.t_ns = -123456789012345;
   a.full_search = false;
-  a.tags = {Tag(1, a.seq, a.t_ns, 3, 100.125), Tag(1, a.seq, a.t_ns, 586, 1279.999999999), Tag(1, a.seq, a.t_ns, 12, 5e-9)};
+  a.tags = {Tag(1, a.seq, a.t_ns, 3, 100.125), Tag(1, a.seq, a.t_ns, 586, 1279.999999999),
+            Tag(1, a.seq, a.t_ns, 12, 5e-9)};
   a.duplicate_ids = {7, 40};
   a.rejected = {1, 0, 2, 0, 4};
   FrameDetections b;
@@ -173,8 +174,9 @@ TEST_F(TagObservationFile, MalformedLinesNameFileLineAndField) {
     std::string message;
   };
   const std::vector<Case> cases = {
-      {"{\"camera\":", ":2: not valid JSON: parse error at line 1, column 11: syntax error while parsing value - "
-                       "unexpected end of input; expected '[', '{', or a literal"},
+      {"{\"camera\":",
+       ":2: not valid JSON: parse error at line 1, column 11: syntax error while parsing value - "
+       "unexpected end of input; expected '[', '{', or a literal"},
       {"[1,2]", ":2: expected an object, found [1,2]"},
       {with([](auto& j) { j.erase("camera"); }), ":2: camera: missing"},
       {with([](auto& j) { j["camera"] = "cam7"; }), ":2: camera: unknown camera \"cam7\" (the session has cam0, cam1)"},
@@ -192,15 +194,25 @@ TEST_F(TagObservationFile, MalformedLinesNameFileLineAndField) {
       {with([](auto& j) { j["tags"][0]["id"] = 4294967296; }),
        ":2: tags[0].id: 4294967296 is out of range (0 to 2147483647)"},
       {with([](auto& j) { j["tags"][2]["corners"].erase(3); }), ":2: tags[2].corners: expected 4 elements, found 3"},
-      {with([](auto& j) { j["tags"][2]["corners"][1] = {1, 2, 3}; }),
+      {with([](auto& j) {
+         j["tags"][2]["corners"][1] = {1, 2, 3};
+       }),
        ":2: tags[2].corners[1]: expected 2 elements, found 3"},
-      {with([](auto& j) { j["tags"][2]["corners"][3][1] = "x"; }), ":2: tags[2].corners[3]: expected a number, found \"x\""},
-      {with([](auto& j) { j["tags"][0]["cov"][0] = {1, 2}; }), ":2: tags[0].cov[0]: expected 3 elements, found 2"},
+      {with([](auto& j) { j["tags"][2]["corners"][3][1] = "x"; }),
+       ":2: tags[2].corners[3]: expected a number, found \"x\""},
+      {with([](auto& j) {
+         j["tags"][0]["cov"][0] = {1, 2};
+       }),
+       ":2: tags[0].cov[0]: expected 3 elements, found 2"},
       {with([](auto& j) { j["tags"][0]["cov"][2][0] = nullptr; }), ":2: tags[0].cov[2]: expected a number, found null"},
       {with([](auto& j) { j["tags"][0]["margin"] = true; }), ":2: tags[0].margin: expected a number, found true"},
       {with([](auto& j) { j["tags"][0]["hamming"] = 99; }), ":2: tags[0].hamming: 99 is out of range (0 to 64)"},
-      {with([](auto& j) { j["tags"][0]["tracked"] = "yes"; }), ":2: tags[0].tracked: expected true or false, found \"yes\""},
-      {with([](auto& j) { j["duplicate_ids"] = {4, "5"}; }), ":2: duplicate_ids[1]: expected an integer, found \"5\""},
+      {with([](auto& j) { j["tags"][0]["tracked"] = "yes"; }),
+       ":2: tags[0].tracked: expected true or false, found \"yes\""},
+      {with([](auto& j) {
+         j["duplicate_ids"] = {4, "5"};
+       }),
+       ":2: duplicate_ids[1]: expected an integer, found \"5\""},
       {with([](auto& j) { j["rejected"] = 3; }), ":2: rejected: expected an object, found 3"},
       {with([](auto& j) { j["rejected"]["shape"] = -1; }), ":2: rejected.shape: -1 is out of range (0 to 2147483647)"},
   };
@@ -212,9 +224,9 @@ TEST_F(TagObservationFile, MalformedLinesNameFileLineAndField) {
   EXPECT_EQ(ErrorFor({inf}), ":1: not valid JSON: number overflow parsing '1e999'");
   // Fields this version does not know (a later version's) are ignored.
   EXPECT_EQ(ErrorFor({with([](auto& j) {
-    j["exposure_us"] = 250;
-    j["rejected"]["glare"] = 2;
-  })}),
+              j["exposure_us"] = 250;
+              j["rejected"]["glare"] = 2;
+            })}),
             "");
 }
 
@@ -242,9 +254,15 @@ TEST_F(TagObservationFile, MutatedLinesParseOrThrowFormatError) {
     for (int e = 0; e < edits && !line.empty(); ++e) {
       const size_t at = rng() % line.size();
       switch (rng() % 3) {
-        case 0: line[at] = alphabet[rng() % alphabet.size()]; break;
-        case 1: line.erase(at, 1 + rng() % 8); break;
-        default: line.insert(at, 1, alphabet[rng() % alphabet.size()]); break;
+        case 0:
+          line[at] = alphabet[rng() % alphabet.size()];
+          break;
+        case 1:
+          line.erase(at, 1 + rng() % 8);
+          break;
+        default:
+          line.insert(at, 1, alphabet[rng() % alphabet.size()]);
+          break;
       }
     }
     const std::string path = Write({line});

@@ -13,10 +13,10 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "calib/rig.h"
+#include "capture/gray_encoder.h"
 #include "capture/tag_observation.h"
 #include "hanim/builtin_motions.h"
 #include "hanim/markers.h"
-#include "capture/gray_encoder.h"
 #include "synth/random.h"
 #include "synth/sensor.h"
 #include "synth/studio.h"
@@ -43,15 +43,15 @@ struct RenderedFrame {
 };
 
 struct RenderSettings {
-  double read_noise = 2;      // DN
-  int jpeg_quality = 90;      // 0: no compression (the sensor's bytes as they are)
+  double read_noise = 2;  // DN
+  int jpeg_quality = 90;  // 0: no compression (the sensor's bytes as they are)
   uint64_t seed = 1;
   std::string family = "tag36h11";  // printed on every tag of the marker set
 };
 
 // A camera at `eye` looking at `target` (f in px, no distortion unless k1).
-inline calib::RigCamera Camera(int width, int height, double f, const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
-                               double k1 = 0) {
+inline calib::RigCamera Camera(int width, int height, double f, const Eigen::Vector3d& eye,
+                               const Eigen::Vector3d& target, double k1 = 0) {
   return synth_test::LookingCamera("cam0", width, height, f, eye, target, k1);
 }
 
@@ -78,7 +78,8 @@ class Scene {
     const int w = camera.width, h = camera.height;
     RenderedFrame frame;
     if (settings_.jpeg_quality > 0) {
-      frame.gray = cv::imdecode(capture::EncodeGrayJpeg(bytes.data(), w, h, settings_.jpeg_quality), cv::IMREAD_GRAYSCALE);
+      frame.gray =
+          cv::imdecode(capture::EncodeGrayJpeg(bytes.data(), w, h, settings_.jpeg_quality), cv::IMREAD_GRAYSCALE);
     } else {
       frame.gray = cv::Mat(h, w, CV_8UC1, bytes.data()).clone();
     }
@@ -88,7 +89,8 @@ class Scene {
       tt.corners = t.corners;
       tt.visibility = t.visibility;
       tt.shortest_side = 1e9;
-      for (int k = 0; k < 4; ++k) tt.shortest_side = std::min(tt.shortest_side, (t.corners[(k + 1) % 4] - t.corners[k]).norm());
+      for (int k = 0; k < 4; ++k)
+        tt.shortest_side = std::min(tt.shortest_side, (t.corners[(k + 1) % 4] - t.corners[k]).norm());
       frame.truth.push_back(tt);
     }
     return frame;

@@ -29,8 +29,8 @@ Frame MakeFrame(uint64_t seq, const cv::Mat& gray) {
   return f;
 }
 
-std::vector<tag_test::RenderedFrame> RenderSequence(const calib::RigCamera& camera, const std::string& motion, int frames,
-                                                    int step) {
+std::vector<tag_test::RenderedFrame> RenderSequence(const calib::RigCamera& camera, const std::string& motion,
+                                                    int frames, int step) {
   tag_test::Scene scene(camera);
   std::vector<tag_test::RenderedFrame> out;
   for (int i = 0; i < frames; ++i) out.push_back(scene.Render({tag_test::MotionPose(motion, i * step)}));
@@ -126,7 +126,8 @@ TEST(TagTrackerTest, AGapInTheFramesCountsInTheSchedule) {
 
 // The same frames through a tracker searching every frame and one tracking (the defaults), both
 // printed.
-std::pair<TrackRun, TrackRun> FullAndTracked(const std::vector<tag_test::RenderedFrame>& frames, const std::string& what) {
+std::pair<TrackRun, TrackRun> FullAndTracked(const std::vector<tag_test::RenderedFrame>& frames,
+                                             const std::string& what) {
   TagTrackerOptions full_options;
   full_options.tracking = false;
   std::pair<TrackRun, TrackRun> runs{Track(frames, full_options), Track(frames, {})};

@@ -41,8 +41,8 @@ const std::vector<tag_test::RenderedFrame>& Rendered() {
 struct Container {
   const char* file;
   const char* fourcc;
-  bool passthrough;   // MJPEG: the packets become the payloads
-  int64_t tick_ns;    // the container's time resolution: AVI and MP4 count frames, Matroska whole ms
+  bool passthrough;  // MJPEG: the packets become the payloads
+  int64_t tick_ns;   // the container's time resolution: AVI and MP4 count frames, Matroska whole ms
 };
 
 const Container kAvi{"mjpg.avi", "MJPG", true, 1};
@@ -167,7 +167,8 @@ TEST_F(VideoFileSourceTest, ReencodingMovesCornersByHundredthsOfAPixel) {
     detector.Detect(gray, &original);
     detector.Detect(f.gray, &imported);
     for (const TagObservation& o : original.tags) {
-      const auto it = std::find_if(imported.tags.begin(), imported.tags.end(), [&](const TagObservation& t) { return t.id == o.id; });
+      const auto it = std::find_if(imported.tags.begin(), imported.tags.end(),
+                                   [&](const TagObservation& t) { return t.id == o.id; });
       ASSERT_NE(it, imported.tags.end()) << "tag " << o.id << " lost in frame " << f.seq;
       for (int k = 0; k < 4; ++k) {
         const double e = (it->corners[k] - o.corners[k]).norm();
@@ -180,8 +181,8 @@ TEST_F(VideoFileSourceTest, ReencodingMovesCornersByHundredthsOfAPixel) {
     ++frames;
   }
   const double rms = std::sqrt(sum_sq / std::max(corners, 1));
-  std::printf("re-encoded at q95: %d corners, RMS %.4f px, max %.4f px; %.1f KB per frame (raw %.1f KB)\n", corners, rms,
-              max_error, bytes / 1e3 / frames, 640 * 480 / 1e3);
+  std::printf("re-encoded at q95: %d corners, RMS %.4f px, max %.4f px; %.1f KB per frame (raw %.1f KB)\n", corners,
+              rms, max_error, bytes / 1e3 / frames, 640 * 480 / 1e3);
   EXPECT_GT(corners, 40);
   EXPECT_LT(rms, 0.02);
   EXPECT_LT(max_error, 0.1);
@@ -222,7 +223,8 @@ TEST_F(VideoFileSourceTest, FramesWithoutTimestampsFollowAtTheFrameRate) {
   ASSERT_EQ(frames.size(), 12u);
   EXPECT_EQ(source.cameras()[0].fps, kFps);
   for (size_t i = 0; i < frames.size(); ++i) EXPECT_NEAR(frames[i].t_ns, std::llround(i * 1e9 / kFps), 10) << i;
-  std::printf("H.264: %llu of 12 frames without a timestamp\n", static_cast<unsigned long long>(source.stats(0).extrapolated));
+  std::printf("H.264: %llu of 12 frames without a timestamp\n",
+              static_cast<unsigned long long>(source.stats(0).extrapolated));
   EXPECT_LT(source.stats(0).extrapolated, 6u);
 }
 

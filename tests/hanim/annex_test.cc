@@ -41,8 +41,15 @@ TEST(Annex, MatchesTheSpecVerbatim) {
   std::string kind;
   std::vector<std::string> spec;
   while (std::getline(in, line)) {
-    if (line.rfind("| Joint |", 0) == 0) { ++loa; kind = "joint"; continue; }
-    if (line.rfind("| Site |", 0) == 0) { kind = "site"; continue; }
+    if (line.rfind("| Joint |", 0) == 0) {
+      ++loa;
+      kind = "joint";
+      continue;
+    }
+    if (line.rfind("| Site |", 0) == 0) {
+      kind = "site";
+      continue;
+    }
     const auto cells = Cells(line);
     const bool row = cells.size() == 2 && std::count(cells[1].begin(), cells[1].end(), ' ') == 2;
     if (!kind.empty() && loa <= 3 && row) {
@@ -53,7 +60,8 @@ TEST(Annex, MatchesTheSpecVerbatim) {
   }
   std::vector<std::string> ours;
   for (const AnnexEntry& e : AnnexEntries()) {
-    ours.push_back(std::to_string(e.loa) + " " + (e.kind == EntryKind::kJoint ? "joint" : "site") + " " + e.name + " " + e.text);
+    ours.push_back(std::to_string(e.loa) + " " + (e.kind == EntryKind::kJoint ? "joint" : "site") + " " + e.name + " " +
+                   e.text);
   }
   EXPECT_EQ(ours, spec);
 }
@@ -109,7 +117,9 @@ TEST(Skeleton, ParentsComeBeforeChildren) {
 TEST(Skeleton, SitesMoveToTheNearestPresentSegment) {
   const Skeleton loa1 = Skeleton::Build(1);
   const Skeleton loa3 = Skeleton::Build(3);
-  const auto segment_of = [](const Skeleton& s, const char* site) { return s.joints()[s.sites()[s.SiteIndex(site)].joint].segment; };
+  const auto segment_of = [](const Skeleton& s, const char* site) {
+    return s.joints()[s.sites()[s.SiteIndex(site)].joint].segment;
+  };
   // l_forefoot is absent at LOA 1: its sites ride on l_middistal (l_midtarsal).
   EXPECT_EQ(segment_of(loa3, "l_metatarsal_pha5"), "l_forefoot");
   EXPECT_EQ(segment_of(loa1, "l_metatarsal_pha5"), "l_middistal");
@@ -176,7 +186,8 @@ TEST(Errata, CorrectedTableDiffersExactlyAtTheErrata) {
   };
   EXPECT_EQ(value("l_olecranon", 1, EntryKind::kSite, Table::kCorrected), Eigen::Vector3d(0.1962, 1.1375, -0.1123));
   EXPECT_EQ(value("l_ulnar_styloid", 3, EntryKind::kSite, Table::kCorrected), Eigen::Vector3d(0.2142, 0.8529, -0.0648));
-  EXPECT_EQ(value("waist_preferred_post", 0, EntryKind::kSite, Table::kCorrected), Eigen::Vector3d(0.0029, 1.0915, -0.1091));
+  EXPECT_EQ(value("waist_preferred_post", 0, EntryKind::kSite, Table::kCorrected),
+            Eigen::Vector3d(0.0029, 1.0915, -0.1091));
   EXPECT_EQ(value("r_pinky3", 2, EntryKind::kJoint, Table::kCorrected), Eigen::Vector3d(-0.1908, 0.7308, -0.0960));
   EXPECT_EQ(value("r_forefoot_tip", 3, EntryKind::kSite, Table::kCorrected), Eigen::Vector3d(-0.1043, 0.0016, 0.1450));
   EXPECT_EQ(value("r_middistal_tip", 1, EntryKind::kSite, Table::kCorrected), Eigen::Vector3d(-0.1043, 0.0016, 0.1450));

@@ -40,7 +40,8 @@ TEST(AppendMotion, BlendsFromOneMotionIntoTheNextWithoutAJump) {
   EXPECT_NEAR(step(37), (w(8.0 / 16) - w(7.0 / 16)) * distance, 1e-12);
   EXPECT_NEAR(step(45), (1 - w(15.0 / 16)) * distance, 1e-12);
   EXPECT_EQ(m.frames[45].root_translation, walk.frames[0].root_translation);
-  EXPECT_LT(AngleBetween(m.frames[30].rotations[3], last.rotations[3]), AngleBetween(walk.frames[0].rotations[3], last.rotations[3]));
+  EXPECT_LT(AngleBetween(m.frames[30].rotations[3], last.rotations[3]),
+            AngleBetween(walk.frames[0].rotations[3], last.rotations[3]));
   Motion other = BuiltinMotion("walk", s, 1.0, 60);
   EXPECT_THROW(AppendMotion(&other, walk, 0.5), std::invalid_argument);
 }

@@ -290,34 +290,38 @@ Frame Time: 0.01
   EXPECT_EQ(file.motion.loa, 2);
   const Skeleton sk = Skeleton::Build(2);
   const auto& r = file.motion.frames[0].rotations;
-  EXPECT_LT(AngleBetween(r[sk.JointIndex("l_subtalar")], Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitX()))), 1e-12);
-  EXPECT_LT(AngleBetween(r[sk.JointIndex("l_knee")], Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 6, Eigen::Vector3d::UnitY()))), 1e-12);
+  EXPECT_LT(AngleBetween(r[sk.JointIndex("l_subtalar")],
+                         Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitX()))),
+            1e-12);
+  EXPECT_LT(AngleBetween(r[sk.JointIndex("l_knee")],
+                         Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 6, Eigen::Vector3d::UnitY()))),
+            1e-12);
   EXPECT_EQ(r[sk.JointIndex("l_ankle")].coeffs(), Eigen::Quaterniond::Identity().coeffs());
   EXPECT_EQ(file.joint_names, (std::vector<std::string>{"HumanoidRoot", "l_knee", "l_tarsometatarsal_2"}));
 }
 
 // A small valid file; the error tests below change one line each, keeping the line numbers.
 const std::vector<std::string> kBase = {
-    "HIERARCHY",                                                                  // 1
-    "ROOT HumanoidRoot",                                                          // 2
-    "{",                                                                          // 3
-    "  OFFSET 0 0.824 0.0277",                                                    // 4
+    "HIERARCHY",                                                                 // 1
+    "ROOT HumanoidRoot",                                                         // 2
+    "{",                                                                         // 3
+    "  OFFSET 0 0.824 0.0277",                                                   // 4
     "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",  // 5
-    "  JOINT sacroiliac",                                                         // 6
-    "  {",                                                                        // 7
-    "    OFFSET 0 0.09 -0.01",                                                    // 8
-    "    CHANNELS 3 Zrotation Xrotation Yrotation",                               // 9
-    "    End Site",                                                               // 10
-    "    {",                                                                      // 11
-    "      OFFSET 0 0.1 0",                                                       // 12
-    "    }",                                                                      // 13
-    "  }",                                                                        // 14
-    "}",                                                                          // 15
-    "MOTION",                                                                     // 16
-    "Frames: 2",                                                                  // 17
-    "Frame Time: 0.04",                                                           // 18
-    "0 0.824 0.0277 0 0 0 0 0 0",                                                 // 19
-    "0 0.824 0.0277 10 0 0 0 0 0",                                                // 20
+    "  JOINT sacroiliac",                                                        // 6
+    "  {",                                                                       // 7
+    "    OFFSET 0 0.09 -0.01",                                                   // 8
+    "    CHANNELS 3 Zrotation Xrotation Yrotation",                              // 9
+    "    End Site",                                                              // 10
+    "    {",                                                                     // 11
+    "      OFFSET 0 0.1 0",                                                      // 12
+    "    }",                                                                     // 13
+    "  }",                                                                       // 14
+    "}",                                                                         // 15
+    "MOTION",                                                                    // 16
+    "Frames: 2",                                                                 // 17
+    "Frame Time: 0.04",                                                          // 18
+    "0 0.824 0.0277 0 0 0 0 0 0",                                                // 19
+    "0 0.824 0.0277 10 0 0 0 0 0",                                               // 20
 };
 
 std::string Join(const std::vector<std::string>& lines) {
@@ -449,10 +453,21 @@ TEST(Bvh, MutatedFilesParseOrThrowFormatError) {
       const size_t at = rng() % text.size();
       const char c = (rng() % 2) ? alphabet[rng() % alphabet.size()] : static_cast<char>(rng() % 256);
       switch (rng() % 7) {
-        case 0: case 1: text[at] = c; break;
-        case 2: case 3: text.insert(at, 1, c); break;
-        case 4: case 5: text.erase(at, 1 + rng() % 8); break;
-        default: text.erase(at); break;  // truncation
+        case 0:
+        case 1:
+          text[at] = c;
+          break;
+        case 2:
+        case 3:
+          text.insert(at, 1, c);
+          break;
+        case 4:
+        case 5:
+          text.erase(at, 1 + rng() % 8);
+          break;
+        default:
+          text.erase(at);
+          break;  // truncation
       }
     }
     try {

@@ -134,7 +134,8 @@ TEST(Rotation, EulerRoundTripEveryOrder) {
 TEST(Rotation, EulerConventionIsBvhs) {
   // "ZXY" composes Rz * Rx * Ry and returns (z, x, y) angles.
   const EulerOrder zxy = *ParseEulerOrder("ZXY");
-  const Eigen::Quaterniond q = Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()) *
+  const Eigen::Quaterniond q = Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()) *
                                Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY());
   const Eigen::Vector3d a = ToEuler(q, zxy);
   EXPECT_NEAR(a[0], 0.1, 1e-14);
@@ -156,7 +157,9 @@ TEST(Rotation, RotationVectorRoundTrip) {
     EXPECT_LT(AngleBetween(FromRotationVector(v), q), 1e-12);
   }
   EXPECT_EQ(ToRotationVector(Eigen::Quaterniond::Identity()), Eigen::Vector3d::Zero());
-  EXPECT_NEAR(AngleBetween(Eigen::Quaterniond::Identity(), Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()))), 0.5, 1e-15);
+  EXPECT_NEAR(AngleBetween(Eigen::Quaterniond::Identity(),
+                           Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()))),
+              0.5, 1e-15);
 }
 
 TEST(Rotation, LocalGlobalRoundTrip) {

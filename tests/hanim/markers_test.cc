@@ -52,7 +52,8 @@ TEST(DefaultMarkerSet, LeftAndRightAreMirrorImages) {
     if (l.site.rfind("l_", 0) != 0) continue;
     int twins = 0;
     for (const TagMount& r : m.tags) {
-      twins += r.site == "r_" + l.site.substr(2) && r.offset == Eigen::Vector3d(-l.offset.x(), l.offset.y(), l.offset.z()) &&
+      twins += r.site == "r_" + l.site.substr(2) &&
+               r.offset == Eigen::Vector3d(-l.offset.x(), l.offset.y(), l.offset.z()) &&
                r.normal == Eigen::Vector3d(-l.normal.x(), l.normal.y(), l.normal.z()) && r.size == l.size &&
                r.segment == (l.segment.empty() ? "" : "r_" + l.segment.substr(2));
     }
@@ -133,7 +134,8 @@ TEST(PlaceTags, OffsetsStretchWithTheSegment) {
   m.tags = {t};
   const Body scaled(s, scales);
   const auto p = PlaceTags(scaled, m);
-  EXPECT_LT((p[0].T_rest_tag.translation - (scaled.site(s.SiteIndex(t.site)) + Eigen::Vector3d(0, 0.12, 0))).norm(), 1e-15);
+  EXPECT_LT((p[0].T_rest_tag.translation - (scaled.site(s.SiteIndex(t.site)) + Eigen::Vector3d(0, 0.12, 0))).norm(),
+            1e-15);
 }
 
 TEST(MarkerSetYaml, RoundTrip) {
@@ -167,12 +169,16 @@ void ExpectError(const std::string& yaml, const std::string& field, int line) {
 
 TEST(MarkerSetYaml, ErrorsNameFieldAndLine) {
   const std::string head = "format: hanimcap-markers\nversion: 1\ntags:\n";
-  ExpectError(head + "  - {id: 0, size: 0.05, site: navel, normal: [0, 0, 1]}\n  - {id: 1, size: -1, site: navel, normal: [0, 0, 1]}\n",
+  ExpectError(head +
+                  "  - {id: 0, size: 0.05, site: navel, normal: [0, 0, 1]}\n  - {id: 1, size: -1, site: navel, normal: "
+                  "[0, 0, 1]}\n",
               "tags[1].size", 5);
   ExpectError(head + "  - {id: 0, size: 0.05, site: navel, normal: [0, 0]}\n", "tags[0].normal", 4);
   ExpectError(head + "  - {id: 0, size: 0.05, site: navel}\n", "tags[0].normal", 4);
   ExpectError(head + "  - {id: 0, size: 0.05, site: navel, normal: [0, 0, 1], colour: red}\n", "tags[0].colour", 4);
-  ExpectError(head + "  - {id: 0, size: 0.05, site: navel, normal: [0, 0, 1]}\n  - {id: 0, size: 0.05, site: navel, normal: [1, 0, 0]}\n",
+  ExpectError(head +
+                  "  - {id: 0, size: 0.05, site: navel, normal: [0, 0, 1]}\n  - {id: 0, size: 0.05, site: navel, "
+                  "normal: [1, 0, 0]}\n",
               "tags[1].id", 5);
   ExpectError("format: hanimcap-rig\nversion: 1\n", "format", 1);
   ExpectError(head + "  - {id: 0, size: 0.05, site: navel, normal: [0, 0, 0]}\n", "tags[0].normal", 4);
@@ -195,7 +201,8 @@ TEST(SubjectYaml, RoundTripAndBody) {
   EXPECT_THROW(MakeBody(s), std::invalid_argument);
   ExpectErrorIn(ParseSubject, "format: hanimcap-subject\nversion: 1\nsegment_scales:\n  l_thigh: 1.1\n  pelvis: 0\n",
                 "segment_scales.pelvis", 5);
-  ExpectErrorIn(ParseSubject, "format: hanimcap-subject\nversion: 1\nmarkers:\n  tags:\n    - {id: 0, size: 0.05, site: navel}\n",
+  ExpectErrorIn(ParseSubject,
+                "format: hanimcap-subject\nversion: 1\nmarkers:\n  tags:\n    - {id: 0, size: 0.05, site: navel}\n",
                 "markers.tags[0].normal", 5);
 }
 
@@ -210,8 +217,9 @@ TEST(MountForPlacement, PlaceTagsReproducesThePlacement) {
   for (size_t t = 0; t < markers.tags.size(); ++t) {
     const double a = 0.7 * t;
     const Eigen::Vector3d axis = Eigen::Vector3d(std::cos(a), std::sin(2 * a), 0.5).normalized();
-    const Rigid wanted{Eigen::Quaterniond(Eigen::AngleAxisd(0.05 + 0.1 * (t % 7), axis)) * placed[t].T_rest_tag.rotation,
-                       placed[t].T_rest_tag.translation + 0.01 * Eigen::Vector3d(std::sin(a), std::cos(a), -0.5)};
+    const Rigid wanted{
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.05 + 0.1 * (t % 7), axis)) * placed[t].T_rest_tag.rotation,
+        placed[t].T_rest_tag.translation + 0.01 * Eigen::Vector3d(std::sin(a), std::cos(a), -0.5)};
     const TagMount mount = MountForPlacement(body, markers.tags[t], wanted);
     EXPECT_EQ(mount.family, markers.tags[t].family);
     EXPECT_EQ(mount.id, markers.tags[t].id);

@@ -113,7 +113,8 @@ TEST(MotionJson, Layout) {
   const Motion m = RandomMotion(1, Table::kCorrected, 3, rng);
   const std::vector<std::string> lines = Lines(Write(m));
   ASSERT_EQ(lines.size(), 7u);
-  EXPECT_EQ(lines[0].rfind(R"({"format":"hanimcap-motion","version":1,"loa":1,"table":"corrected","fps":)", 0), 0u) << lines[0];
+  EXPECT_EQ(lines[0].rfind(R"({"format":"hanimcap-motion","version":1,"loa":1,"table":"corrected","fps":)", 0), 0u)
+      << lines[0];
   EXPECT_EQ(lines[1].rfind(R"("joints":["HumanoidRoot","sacroiliac","l_hip",)", 0), 0u) << lines[1];
   EXPECT_EQ(lines[2], R"("frames":[)");
   for (int f = 0; f < 3; ++f) {
@@ -179,12 +180,16 @@ TEST(MotionJson, ErrorsNameTheLine) {
       {with(5, R"({"root_translation":[0.0,0.0,0.0],"rotations":[[1.0,0.0,0.0,0.0]]},)"), 5, "missing \"t_ns\""},
       {with(5, R"({"t_ns":1000.5,"root_translation":[0.0,0.0,0.0],"rotations":[[1.0,0.0,0.0,0.0]]},)"), 5, "integer"},
       {with(6, R"({"t_ns":1000,"root_translation":[0.0,0.0,0.0],"rotations":[[1.0,0.0,0.0,0.0]]})"), 6, "not after"},
-      {with(5, R"({"t_ns":1000,"root_translation":[0.0,0.0],"rotations":[[1.0,0.0,0.0,0.0]]},)"), 5, "root_translation has 2"},
+      {with(5, R"({"t_ns":1000,"root_translation":[0.0,0.0],"rotations":[[1.0,0.0,0.0,0.0]]},)"), 5,
+       "root_translation has 2"},
       {with(5, R"({"t_ns":1000,"root_translation":[0.0,"0",0.0],"rotations":[[1.0,0.0,0.0,0.0]]},)"), 5, "number"},
-      {with(5, R"({"t_ns":1000,"root_translation":[0.0,0.0,0.0],"rotations":[]},)"), 5, "rotations has 0 elements, expected 1"},
+      {with(5, R"({"t_ns":1000,"root_translation":[0.0,0.0,0.0],"rotations":[]},)"), 5,
+       "rotations has 0 elements, expected 1"},
       {with(5, R"({"t_ns":1000,"root_translation":[0.0,0.0,0.0],"rotations":[[1.0,0.0,0.0]]},)"), 5, "HumanoidRoot"},
-      {with(5, R"({"t_ns":1000,"root_translation":[0.0,0.0,0.0],"rotations":[[2.0,0.0,0.0,0.0]]},)"), 5, "unit quaternion"},
-      {with(5, R"({"t_ns":1000,"root_translation":[0.0,0.0,0.0],"rotations":[[1.0,0.0,0.0,0.0]],"x":1},)"), 5, "unknown key \"x\""},
+      {with(5, R"({"t_ns":1000,"root_translation":[0.0,0.0,0.0],"rotations":[[2.0,0.0,0.0,0.0]]},)"), 5,
+       "unit quaternion"},
+      {with(5, R"({"t_ns":1000,"root_translation":[0.0,0.0,0.0],"rotations":[[1.0,0.0,0.0,0.0]],"x":1},)"), 5,
+       "unknown key \"x\""},
       {with(5, "7,"), 5, "must be an object"},
       {header_with("hanimcap-motion", "other-motion"), 1, "\"format\""},
       {header_with("\"version\":1", "\"version\":2"), 1, "version 2"},
@@ -249,10 +254,21 @@ TEST(MotionJson, MutatedFilesParseOrThrowFormatError) {
       const size_t at = rng() % text.size();
       const char c = (rng() % 2) ? alphabet[rng() % alphabet.size()] : static_cast<char>(rng() % 256);
       switch (rng() % 7) {
-        case 0: case 1: text[at] = c; break;
-        case 2: case 3: text.insert(at, 1, c); break;
-        case 4: case 5: text.erase(at, 1 + rng() % 8); break;
-        default: text.erase(at); break;
+        case 0:
+        case 1:
+          text[at] = c;
+          break;
+        case 2:
+        case 3:
+          text.insert(at, 1, c);
+          break;
+        case 4:
+        case 5:
+          text.erase(at, 1 + rng() % 8);
+          break;
+        default:
+          text.erase(at);
+          break;
       }
     }
     try {

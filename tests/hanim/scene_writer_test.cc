@@ -281,10 +281,10 @@ TEST_P(SceneLoaTest, DefNamesAreUnique) {
 
 TEST_P(SceneLoaTest, RootCenterIsTheAnnexValueExactly) {
   const Eigen::Vector3d annex = AnnexRootCenter(GetParam());
-  const std::vector<double> x3d =
-      Numbers(Attribute(ToX3d(body_, nullptr), "<HAnimJoint DEF='hanimcap_humanoid_root' name='humanoid_root'", "center"));
-  const std::vector<double> vrml =
-      Numbers(Between(Between(ToVrml(body_, nullptr), "DEF hanimcap_HumanoidRoot Joint {", "children ["), "center ", "\n"));
+  const std::vector<double> x3d = Numbers(
+      Attribute(ToX3d(body_, nullptr), "<HAnimJoint DEF='hanimcap_humanoid_root' name='humanoid_root'", "center"));
+  const std::vector<double> vrml = Numbers(
+      Between(Between(ToVrml(body_, nullptr), "DEF hanimcap_HumanoidRoot Joint {", "children ["), "center ", "\n"));
   ASSERT_EQ(x3d.size(), 3u);
   ASSERT_EQ(vrml.size(), 3u);
   for (int i = 0; i < 3; ++i) {
@@ -343,7 +343,9 @@ TEST(SceneWriterTest, HAnimMotionHasDegreesInChannelOrder) {
 
   EXPECT_NE(x3d.find("<component name='HAnim' level='2'/>"), std::string::npos);
   const std::string channels = Attribute(x3d, "<HAnimMotion ", "channels");
-  EXPECT_EQ(channels.rfind("6 Xposition Yposition Zposition Zrotation Xrotation Yrotation 3 Zrotation Xrotation Yrotation", 0), 0u);
+  EXPECT_EQ(channels.rfind(
+                "6 Xposition Yposition Zposition Zrotation Xrotation Yrotation 3 Zrotation Xrotation Yrotation", 0),
+            0u);
   EXPECT_EQ(Count(channels, "Zrotation Xrotation Yrotation"), skeleton.num_joints());
   const std::string joints = Attribute(x3d, "<HAnimMotion ", "joints");
   EXPECT_EQ(joints.rfind("humanoid_root sacroiliac l_hip", 0), 0u) << joints;
@@ -393,10 +395,10 @@ TEST(SceneWriterTest, ShortMotionsGiveTheirFirstFrameAsAStillPose) {
   const std::string x3d = ToX3d(body, &one);
   EXPECT_EQ(Count(x3d, "<TimeSensor"), 0);
   EXPECT_EQ(Count(x3d, "<ROUTE"), 0);
-  const std::vector<double> rotation =
-      Numbers(Attribute(x3d, "<HAnimJoint DEF='hanimcap_l_hip'", "rotation"));
+  const std::vector<double> rotation = Numbers(Attribute(x3d, "<HAnimJoint DEF='hanimcap_l_hip'", "rotation"));
   ExpectAxisAngle(rotation, 0, one.frames[0].rotations[body.skeleton().JointIndex("l_hip")]);
-  const std::vector<double> translation = Numbers(Attribute(x3d, "<HAnimJoint DEF='hanimcap_humanoid_root'", "translation"));
+  const std::vector<double> translation =
+      Numbers(Attribute(x3d, "<HAnimJoint DEF='hanimcap_humanoid_root'", "translation"));
   ASSERT_EQ(translation.size(), 3u);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(translation[i], one.frames[0].root_translation[i]);
   EXPECT_EQ(Count(ToVrml(body, &one), "TimeSensor"), 0);

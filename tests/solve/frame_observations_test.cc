@@ -12,7 +12,7 @@ namespace hanimcap {
 
 namespace {
 
-constexpr int64_t kPeriod = 33'333'333;          // 30 fps
+constexpr int64_t kPeriod = 33'333'333;  // 30 fps
 constexpr int64_t kClockStart = 10'000'000'000'000;
 
 calib::Rig ThreeCameraRig() {
@@ -64,7 +64,9 @@ TEST(GroupObservations, MatchesCamerasByShiftedTimeDespiteJitterDropsAndStranger
   const int64_t jitter[5] = {300'000, -250'000, 120'000, -310'000, 50'000};  // as the renderer's N(0, 0.3 ms)
   for (int k = 0; k < 5; ++k) {
     detections.push_back(Frame(1, k, kFrontOffset, jitter[k], {3, 7}));
-    if (k != 2) detections.push_back(Frame(0, k, kLeftOffset, -jitter[4 - k], k == 3 ? std::vector<int>{7, 99} : std::vector<int>{7}));
+    if (k != 2)
+      detections.push_back(
+          Frame(0, k, kLeftOffset, -jitter[4 - k], k == 3 ? std::vector<int>{7, 99} : std::vector<int>{7}));
     detections.push_back(Frame(2, k, 0, 0, {3, 7}));
   }
   std::shuffle(detections.begin(), detections.end(), std::mt19937(4));
@@ -72,7 +74,8 @@ TEST(GroupObservations, MatchesCamerasByShiftedTimeDespiteJitterDropsAndStranger
   options.clock_shift_ns = kShifts;
   options.interpolate_to_instant = false;  // the corners say which frame joined (tested below)
   solve::GroupingStats stats;
-  const auto frames = solve::GroupObservations(detections, kSessionCameras, ThreeCameraRig(), TwoTags(), options, &stats);
+  const auto frames =
+      solve::GroupObservations(detections, kSessionCameras, ThreeCameraRig(), TwoTags(), options, &stats);
 
   ASSERT_EQ(frames.size(), 5u);
   for (int k = 0; k < 5; ++k) {
@@ -153,8 +156,8 @@ TEST(GroupObservations, SightingsOfFreeRunningCamerasAreMovedToTheirInstantsTime
 TEST(GroupObservations, AFrameTheReferenceDroppedStillMakesAnInstant) {
   std::vector<capture::FrameDetections> detections = {
       Frame(1, 0, kFrontOffset, 0, {3}), Frame(0, 0, kLeftOffset, 0, {7}),
-      /* front dropped frame 1 */ Frame(0, 1, kLeftOffset, 0, {7}),
-      Frame(1, 2, kFrontOffset, 0, {3}), Frame(0, 2, kLeftOffset, 0, {7})};
+      /* front dropped frame 1 */ Frame(0, 1, kLeftOffset, 0, {7}), Frame(1, 2, kFrontOffset, 0, {3}),
+      Frame(0, 2, kLeftOffset, 0, {7})};
   solve::GroupingOptions options;
   options.clock_shift_ns = kShifts;
   const auto frames = solve::GroupObservations(detections, kSessionCameras, ThreeCameraRig(), TwoTags(), options);
@@ -206,8 +209,9 @@ TEST(GroupObservations, UndecodedFramesMarkTheirInstantWithoutSightings) {
 TEST(GroupObservations, RejectsInconsistentInput) {
   solve::GroupingOptions options;
   options.clock_shift_ns = {0, 0};
-  EXPECT_THROW(solve::GroupObservations({Frame(1, 0, 0, 0, {3})}, kSessionCameras, ThreeCameraRig(), TwoTags(), options),
-               std::invalid_argument);
+  EXPECT_THROW(
+      solve::GroupObservations({Frame(1, 0, 0, 0, {3})}, kSessionCameras, ThreeCameraRig(), TwoTags(), options),
+      std::invalid_argument);
   EXPECT_THROW(solve::GroupObservations({Frame(3, 0, 0, 0, {3})}, kSessionCameras, ThreeCameraRig(), TwoTags()),
                std::invalid_argument);
   EXPECT_TRUE(solve::GroupObservations({}, kSessionCameras, ThreeCameraRig(), TwoTags()).empty());

@@ -15,8 +15,8 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 
 TEST(JointLimits, EulerAnglesAreHanimsXZY) {
   const hanim::EulerOrder xzy = *hanim::ParseEulerOrder("XZY");
-  for (const Eigen::Vector3d& xzy_angles : {Eigen::Vector3d(0.3, -0.2, 1.1), Eigen::Vector3d(-2.5, 1.2, -0.4),
-                                           Eigen::Vector3d(1.9, 0.01, 3.0)}) {
+  for (const Eigen::Vector3d& xzy_angles :
+       {Eigen::Vector3d(0.3, -0.2, 1.1), Eigen::Vector3d(-2.5, 1.2, -0.4), Eigen::Vector3d(1.9, 0.01, 3.0)}) {
     const Eigen::Quaterniond q = hanim::FromEuler(xzy_angles, xzy);
     const Eigen::Vector3d a = EulerXZY(q);  // per axis x, y, z
     EXPECT_NEAR(a.x(), xzy_angles[0], 1e-12);
@@ -42,7 +42,9 @@ TEST(JointLimits, BuiltinMotionsStayInside) {
 
 TEST(JointLimits, KneesAndElbowsBendOneWayOnBothSides) {
   const hanim::Skeleton skeleton = hanim::Skeleton::Build(1);
-  const auto about_x = [](double deg) { return Eigen::Quaterniond(Eigen::AngleAxisd(deg * kDeg, Eigen::Vector3d::UnitX())); };
+  const auto about_x = [](double deg) {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(deg * kDeg, Eigen::Vector3d::UnitX()));
+  };
   for (const JointLimit& l : DefaultJointLimits(skeleton)) {
     const std::string& name = skeleton.joints()[l.joint].name;
     if (name.ends_with("knee")) {

@@ -96,9 +96,9 @@ TEST(EvaluateMotion, MatchesFramesByTime) {
   const solve::MotionError e = solve::EvaluateMotion(kBody1, truth, kBody1, est);
   EXPECT_EQ(e.frames, 2);
   EXPECT_EQ(e.unmatched_frames, 1);
-  const solve::MotionError frame_6_vs_7 = solve::EvaluateMotion(
-      kBody1, hanim::Motion{1, hanim::Table::kCorrected, 10, {0}, {truth.frames[7]}}, kBody1,
-      hanim::Motion{1, hanim::Table::kCorrected, 10, {0}, {truth.frames[6]}});
+  const solve::MotionError frame_6_vs_7 =
+      solve::EvaluateMotion(kBody1, hanim::Motion{1, hanim::Table::kCorrected, 10, {0}, {truth.frames[7]}}, kBody1,
+                            hanim::Motion{1, hanim::Table::kCorrected, 10, {0}, {truth.frames[6]}});
   EXPECT_GT(frame_6_vs_7.mpjpe_mm, 0.1);
   EXPECT_NEAR(e.mpjpe_mm, frame_6_vs_7.mpjpe_mm / 2, 1e-12);
 
@@ -131,10 +131,12 @@ TEST(EvaluateMotion, RejectsABodyThatDoesNotFitItsMotion) {
     solve::EvaluateMotion(kBody1, m, body2, m);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("estimate: motion is for LOA 1, skeleton is LOA 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("estimate: motion is for LOA 1, skeleton is LOA 2"), std::string::npos)
+        << e.what();
   }
   const hanim::Body body0{hanim::Skeleton::Build(0)};
-  EXPECT_THROW(solve::EvaluateMotion(body0, hanim::HoldMotion(body0.skeleton(), 0.2, 10), kBody1, m), std::invalid_argument);
+  EXPECT_THROW(solve::EvaluateMotion(body0, hanim::HoldMotion(body0.skeleton(), 0.2, 10), kBody1, m),
+               std::invalid_argument);
 }
 
 }  // namespace

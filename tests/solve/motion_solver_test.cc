@@ -96,7 +96,9 @@ TEST(SolveMotion, BridgesFramesWithTooFewTagsWithFallingConfidence) {
   // Halfway between frames 3 and 8 in time, the root lies halfway between theirs.
   const Eigen::Vector3d mid = 0.5 * (s.motion.frames[3].root_translation + s.motion.frames[8].root_translation);
   EXPECT_LT((0.4 * s.motion.frames[3].root_translation + 0.6 * s.motion.frames[8].root_translation -
-             s.motion.frames[6].root_translation).norm(), 1e-9);
+             s.motion.frames[6].root_translation)
+                .norm(),
+            1e-9);
   EXPECT_GT((mid - s.motion.frames[3].root_translation).norm(), 0.01);  // the subject walked: a real interpolation
   // Bridging a walk linearly over 5 frames (0.17 s) misses the swinging limbs by centimetres, not
   // decimetres: measured 9-17 mm mean.

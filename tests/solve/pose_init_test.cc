@@ -16,7 +16,7 @@ namespace {
 using solve_test::Scene;
 
 struct Errors {
-  double mean_center_m = 0;       // joint centres, truth vs estimate
+  double mean_center_m = 0;  // joint centres, truth vs estimate
   double max_center_m = 0;
   double max_seen_angle_deg = 0;  // global segment orientation, over segments with a tag seen
 };
@@ -37,11 +37,14 @@ Errors Compare(const Scene& scene, const hanim::Pose& truth, const solve::Initia
     e.mean_center_m += d / n;
     e.max_center_m = std::max(e.max_center_m, d);
     if (seen[j])
-      e.max_seen_angle_deg = std::max(e.max_seen_angle_deg, hanim::AngleBetween(wt[j].rotation, we[j].rotation) * 180 / M_PI);
+      e.max_seen_angle_deg =
+          std::max(e.max_seen_angle_deg, hanim::AngleBetween(wt[j].rotation, we[j].rotation) * 180 / M_PI);
   }
-  std::printf("joint centres: mean %.1f mm, max %.1f mm; seen segments' orientation: max %.2f deg; tags used %d, rejected %d; segments seen %d\n",
-              e.mean_center_m * 1e3, e.max_center_m * 1e3, e.max_seen_angle_deg, init.tags_used, init.tags_rejected,
-              init.segments_seen);
+  std::printf(
+      "joint centres: mean %.1f mm, max %.1f mm; seen segments' orientation: max %.2f deg; tags used %d, rejected %d; "
+      "segments seen %d\n",
+      e.mean_center_m * 1e3, e.max_center_m * 1e3, e.max_seen_angle_deg, init.tags_used, init.tags_rejected,
+      init.segments_seen);
   return e;
 }
 

@@ -18,9 +18,9 @@
 #include "hanim/subject.h"
 #include "solve/joint_limits.h"
 #include "solve/pose_solver.h"
-#include "tests/solve/projected_frame.h"
 #include "synth/random.h"
 #include "synth/subject_variation.h"
+#include "tests/solve/projected_frame.h"
 #include "util/cpu_time.h"
 
 namespace hanimcap::solve {
@@ -117,10 +117,11 @@ Errors Compare(const hanim::Body& body, const hanim::Pose& solved, const hanim::
 }
 
 void Print(const char* what, const PoseSolveStats& s, const Errors& e) {
-  std::printf("%s: %d sightings in %d cameras, %d iterations, %.2f ms, rms %.3f px, %d outliers; joints max %.3f mm "
-              "rms %.3f mm; angles max %.3f deg (%s) rms %.3f deg\n",
-              what, s.sightings, s.cameras, s.iterations, s.seconds * 1e3, s.rms_px, s.outliers, e.max_joint_mm,
-              e.rms_joint_mm, e.max_angle_deg, e.worst_angle_joint.c_str(), e.rms_angle_deg);
+  std::printf(
+      "%s: %d sightings in %d cameras, %d iterations, %.2f ms, rms %.3f px, %d outliers; joints max %.3f mm "
+      "rms %.3f mm; angles max %.3f deg (%s) rms %.3f deg\n",
+      what, s.sightings, s.cameras, s.iterations, s.seconds * 1e3, s.rms_px, s.outliers, e.max_joint_mm, e.rms_joint_mm,
+      e.max_angle_deg, e.worst_angle_joint.c_str(), e.rms_angle_deg);
 }
 
 constexpr double kSigmaPx = 0.3;  // about what refined corners of 20-40 px tags reach (issue 4)
@@ -275,7 +276,8 @@ TEST(PoseSolver, JointLimitPullsABackwardKneeForward) {
 
   const auto knee_flexion = [&](const PoseSolverOptions& options) {
     hanim::Pose solved;
-    const PoseSolveStats stats = PoseSolver(scene.body, scene.tags, scene.rig, options).Solve(frame, start, nullptr, &solved);
+    const PoseSolveStats stats =
+        PoseSolver(scene.body, scene.tags, scene.rig, options).Solve(frame, start, nullptr, &solved);
     EXPECT_TRUE(stats.converged);
     return EulerXZY(solved.rotations[knee])[0] / kDeg;
   };
@@ -330,10 +332,11 @@ TEST(PoseSolver, TimePerFrameWarmStarted) {
   }
   std::sort(ms.begin(), ms.end());
   std::sort(cpu_ms.begin(), cpu_ms.end());
-  std::printf("walk, 4 cameras, %zu frames warm-started: %.1f sightings and %.1f iterations per frame; ms per frame: "
-              "wall min %.2f median %.2f, CPU min %.2f median %.2f max %.2f; worst joint %.2f mm\n",
-              ms.size(), double(sightings) / ms.size(), double(iterations) / ms.size(), ms.front(), ms[ms.size() / 2],
-              cpu_ms.front(), cpu_ms[cpu_ms.size() / 2], cpu_ms.back(), worst_mm);
+  std::printf(
+      "walk, 4 cameras, %zu frames warm-started: %.1f sightings and %.1f iterations per frame; ms per frame: "
+      "wall min %.2f median %.2f, CPU min %.2f median %.2f max %.2f; worst joint %.2f mm\n",
+      ms.size(), double(sightings) / ms.size(), double(iterations) / ms.size(), ms.front(), ms[ms.size() / 2],
+      cpu_ms.front(), cpu_ms[cpu_ms.size() / 2], cpu_ms.back(), worst_mm);
   // Measured over 8 seeds: worst 1.4-2.1 mm over the 29 frames; CPU ms per frame min 1.4-2.3,
   // median 1.8-3.8 with the machine's other cores busy (load average ~10 on 2 cores).
   EXPECT_LT(worst_mm, 4.0);

@@ -122,9 +122,11 @@ TEST(FitSkeletonToPoints, RecoversThePoseFromTheInitialisation) {
     hanim::Pose fitted;
     const solve::FitStats stats = solve::FitSkeletonToPoints(scene.body, scene.tags, points, init.pose, &fitted);
     const JointErrors before = JointError(scene, truth, init.pose), after = JointError(scene, truth, fitted);
-    std::printf("%s: joint centres mean %.1f / max %.1f mm at the start, %.1f / %.1f mm fitted; %d points, residual %.2f mm, %d iterations\n",
-                motion, before.mean_m * 1e3, before.max_m * 1e3, after.mean_m * 1e3, after.max_m * 1e3, stats.points,
-                stats.rms_mm, stats.iterations);
+    std::printf(
+        "%s: joint centres mean %.1f / max %.1f mm at the start, %.1f / %.1f mm fitted; %d points, residual %.2f mm, "
+        "%d iterations\n",
+        motion, before.mean_m * 1e3, before.max_m * 1e3, after.mean_m * 1e3, after.max_m * 1e3, stats.points,
+        stats.rms_mm, stats.iterations);
     EXPECT_TRUE(stats.converged);
     EXPECT_EQ(stats.points, static_cast<int>(points.size()));
     // The residual is the triangulation's error (~1 mm RMS, above) less what the fit absorbs.

@@ -11,8 +11,8 @@ extern "C" {
 #include <apriltag/tag36h11.h>
 }
 
-#include "hanim/builtin_motions.h"
 #include "capture/gray_encoder.h"
+#include "hanim/builtin_motions.h"
 #include "synth/sensor.h"
 #include "synth/studio.h"
 #include "synth/subject_variation.h"
@@ -47,7 +47,8 @@ TEST(AprilTag, DetectsTheRenderedTags) {
   zarray_t* detections = apriltag_detector_detect(detector, &im);
 
   std::map<int, synth::TagTruth> truth;  // by id
-  for (const synth::TagTruth& t : synth::TruthAt(studio, 0, pose)) truth[studio.figure.subject.markers.tags[t.tag].id] = t;
+  for (const synth::TagTruth& t : synth::TruthAt(studio, 0, pose))
+    truth[studio.figure.subject.markers.tags[t.tag].id] = t;
   int found = 0, wrong = 0;
   double corner_error = 0;
   std::map<int, bool> detected;

@@ -58,7 +58,8 @@ std::vector<json> ReadLines(const fs::path& path) {
 
 // Angle between the board's face normal and the direction to the camera, degrees.
 double ViewAngle(const calib::RigCamera& camera, const Eigen::Isometry3d& T_world_board, const calib::Board& board) {
-  const Eigen::Vector3d to_camera = (camera.T_world_cam.translation() - T_world_board * synth::BoardCentre(board)).normalized();
+  const Eigen::Vector3d to_camera =
+      (camera.T_world_cam.translation() - T_world_board * synth::BoardCentre(board)).normalized();
   return std::acos(to_camera.dot(T_world_board.rotation().col(2))) * 180 / 3.14159265358979;
 }
 
@@ -103,8 +104,8 @@ TEST(BoardMotion, ViewsAreDiverseSharedAndEndOnTheFloor) {
       // A quarter is reached when a corner of the grid lies in the outer half of it (towards the
       // image corner), so that the views cover the image's corners, not only its middle.
       const Eigen::Vector2d e = calib::BoardExtent(board);
-      for (const Eigen::Vector3d& p : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(e.x(), 0, 0), Eigen::Vector3d(0, e.y(), 0),
-                                       Eigen::Vector3d(e.x(), e.y(), 0)}) {
+      for (const Eigen::Vector3d& p : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(e.x(), 0, 0),
+                                       Eigen::Vector3d(0, e.y(), 0), Eigen::Vector3d(e.x(), e.y(), 0)}) {
         Eigen::Vector2d uv;
         ASSERT_TRUE(calib::ProjectWorldPoint(cam, k.T_world_board * p, &uv));
         const double fx = uv.x() / cam.camera.width, fy = uv.y() / cam.camera.height;
@@ -253,7 +254,8 @@ TEST(BoardRender, DetectorFindsTheBoardAtTheTruth) {
   const synth::CameraScene scene = synth::MakeBoardScene(print, T_world_board, cam, studio.lighting, studio.materials);
   std::vector<uint8_t> gray;
   synth::Rng rng(3);
-  synth::Expose(synth::RenderScenes(views.rays[0], views.backgrounds[0], {scene}, studio.raster), synth::SensorOptions{}, rng, &gray);
+  synth::Expose(synth::RenderScenes(views.rays[0], views.backgrounds[0], {scene}, studio.raster),
+                synth::SensorOptions{}, rng, &gray);
   const cv::Mat image(480, 640, CV_8UC1, gray.data());
 
   capture::TagDetector detector;
@@ -280,9 +282,9 @@ TEST(BoardRender, DetectorFindsTheBoardAtTheTruth) {
 TEST_F(BoardSession, CliWritesASessionThatInfoReads) {
   calib::WriteRig(SmallRig(96, 72), (dir_ / "rig.yaml").string());
   const fs::path out = dir_ / "cli";
-  const test_util::CommandResult r = test_util::Hanimcap("render-board --board " + kA3 + " --rig " +
-                                                         (dir_ / "rig.yaml").string() + " --views 2 --fps 2 --seed 2 --out " +
-                                                         out.string());
+  const test_util::CommandResult r =
+      test_util::Hanimcap("render-board --board " + kA3 + " --rig " + (dir_ / "rig.yaml").string() +
+                          " --views 2 --fps 2 --seed 2 --out " + out.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("ms per image"), std::string::npos) << r.output;
   const test_util::CommandResult info = test_util::Hanimcap("info " + out.string());
@@ -291,8 +293,9 @@ TEST_F(BoardSession, CliWritesASessionThatInfoReads) {
   capture::SessionReader reader(out.string());
   EXPECT_EQ(reader.cameras().size(), 2u);
   EXPECT_TRUE(reader.damage().empty());
-  const test_util::CommandResult bad = test_util::Hanimcap("render-board --board " + kA3 + " --rig " + (dir_ / "rig.yaml").string() +
-                                                           " --views 0 --out " + (dir_ / "x").string());
+  const test_util::CommandResult bad =
+      test_util::Hanimcap("render-board --board " + kA3 + " --rig " + (dir_ / "rig.yaml").string() +
+                          " --views 0 --out " + (dir_ / "x").string());
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
 }
 

@@ -100,10 +100,12 @@ TEST(Chessboard, OpenCvFindsTheRenderedCornersAtTheTruth) {
                            Eigen::AngleAxisd(pose.tilt_y, Eigen::Vector3d::UnitY()).toRotationMatrix();
     T_cam_board.translation() = Eigen::Vector3d(0, 0, pose.depth) - T_cam_board.linear() * centre;
     const Eigen::Isometry3d T_world_board = cam.T_world_cam * T_cam_board;
-    const synth::CameraScene scene = synth::MakeBoardScene(print, T_world_board, cam, studio.lighting, studio.materials);
+    const synth::CameraScene scene =
+        synth::MakeBoardScene(print, T_world_board, cam, studio.lighting, studio.materials);
     std::vector<uint8_t> gray;
     synth::Rng rng(3);
-    synth::Expose(synth::RenderScenes(views.rays[0], views.backgrounds[0], {scene}, studio.raster), noise_free, rng, &gray);
+    synth::Expose(synth::RenderScenes(views.rays[0], views.backgrounds[0], {scene}, studio.raster), noise_free, rng,
+                  &gray);
     const cv::Mat image(480, 640, CV_8UC1, gray.data());
     std::vector<Eigen::Vector2d> truth;
     for (int i = 0; i < synth::NumInnerCorners(cb); ++i) {
@@ -120,7 +122,8 @@ TEST(Chessboard, OpenCvFindsTheRenderedCornersAtTheTruth) {
     };
     std::vector<cv::Point2f> sb, classic;
     ASSERT_TRUE(cv::findChessboardCornersSB(image, pattern, sb, cv::CALIB_CB_ACCURACY)) << "tilt " << pose.tilt_x;
-    ASSERT_TRUE(cv::findChessboardCorners(image, pattern, classic, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
+    ASSERT_TRUE(
+        cv::findChessboardCorners(image, pattern, classic, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
         << "tilt " << pose.tilt_x;
     cv::cornerSubPix(image, classic, cv::Size(5, 5), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::EPS | cv::TermCriteria::COUNT, 50, 1e-3));
@@ -134,9 +137,10 @@ TEST(Chessboard, OpenCvFindsTheRenderedCornersAtTheTruth) {
       ++n;
     }
   }
-  std::printf("chessboard corners vs truth over %d: findChessboardCornersSB mean %.4f worst %.4f px; "
-              "findChessboardCorners + cornerSubPix mean %.4f worst %.4f px\n",
-              n, sum_sb / n, worst_sb, sum_classic / n, worst_classic);
+  std::printf(
+      "chessboard corners vs truth over %d: findChessboardCornersSB mean %.4f worst %.4f px; "
+      "findChessboardCorners + cornerSubPix mean %.4f worst %.4f px\n",
+      n, sum_sb / n, worst_sb, sum_classic / n, worst_classic);
   // Measured (108 corners x 3 views, 18-24 px squares): SB mean 0.043, worst 0.240 px;
   // classic + cornerSubPix mean 0.065, worst 0.147 px (a corner of the 50-degree view). Where the
   // renderer put the squares' edges a pixel off, this would fail.
@@ -168,11 +172,13 @@ TEST_F(ChessboardSession, SamePosesAsTheAprilGridSessionAndTruthAtTheirProjectio
   o.fps = 2;
   o.timing.drop_probability = 0.05;  // drops drawn alike in both sessions
   const synth::SessionRenderSummary grid = synth::RenderBoardSession((dir_ / "grid").string(), board, rig, motion, o);
-  const synth::SessionRenderSummary chess = synth::RenderChessboardSession((dir_ / "chess").string(), cb, rig, motion, o);
+  const synth::SessionRenderSummary chess =
+      synth::RenderChessboardSession((dir_ / "chess").string(), cb, rig, motion, o);
   EXPECT_EQ(chess.frames, grid.frames);
   EXPECT_EQ(chess.images_written, grid.images_written);
   EXPECT_EQ(chess.images_dropped, grid.images_dropped);
-  for (const char* f : {"truth/board_poses.jsonl", "truth/floor.json", "truth/render.json", "truth/rig.yaml", "rig.yaml"}) {
+  for (const char* f :
+       {"truth/board_poses.jsonl", "truth/floor.json", "truth/render.json", "truth/rig.yaml", "rig.yaml"}) {
     EXPECT_EQ(synth_test::Slurp(dir_ / "grid" / f), synth_test::Slurp(dir_ / "chess" / f)) << f;
   }
   EXPECT_FALSE(fs::exists(dir_ / "chess" / "board.yaml"));
@@ -188,7 +194,8 @@ TEST_F(ChessboardSession, SamePosesAsTheAprilGridSessionAndTruthAtTheirProjectio
   int whole_views = 0;
   for (size_t l = 0; l < lines.size(); ++l) {
     const json& line = lines[l];
-    for (const char* key : {"camera", "seq", "t_true_ns", "t_ns", "dropped"}) EXPECT_EQ(line[key], tag_lines[l][key]) << key;
+    for (const char* key : {"camera", "seq", "t_true_ns", "t_ns", "dropped"})
+      EXPECT_EQ(line[key], tag_lines[l][key]) << key;
     const Eigen::Isometry3d T = FromRows(poses[line["seq"].get<int>()]["T_world_board"]);
     const calib::RigCamera& cam = rig.cameras[rig.Find(line["camera"].get<std::string>())];
     for (const json& c : line["corners"]) {

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "hanim/pose.h"
 #include "synth/sensor.h"
@@ -106,7 +106,8 @@ TEST(EdgeFit, FindsEveryTagEdgeWithinFiveHundredthsOfAPixel) {
         if (e < 0) continue;
         ++edges;
         worst = std::max(worst, e);
-        EXPECT_LT(e, 0.05) << "camera " << cam << " tag " << studio.figure.subject.markers.tags[t.tag].id << " edge " << k;
+        EXPECT_LT(e, 0.05) << "camera " << cam << " tag " << studio.figure.subject.markers.tags[t.tag].id << " edge "
+                           << k;
       }
     }
   }

@@ -77,7 +77,8 @@ TEST_F(RenderCli, RendersTwoSecondsOfWalkingWithTheStudioRig) {
 
 TEST_F(RenderCli, RawFramesAndASubjectFile) {
   // A nominal session first: its truth subject is a valid --subject for the next one.
-  const Result a = Hanimcap("render --motion hold --rig " + kMono + " --markers default --nominal-subject --seconds 0.1 --fps 10 --raw --quiet --out " +
+  const Result a = Hanimcap("render --motion hold --rig " + kMono +
+                            " --markers default --nominal-subject --seconds 0.1 --fps 10 --raw --quiet --out " +
                             (dir_ / "a").string());
   ASSERT_EQ(a.exit_code, 0) << a.output;
   EXPECT_EQ(a.output, "");
@@ -87,7 +88,8 @@ TEST_F(RenderCli, RawFramesAndASubjectFile) {
                             " --markers default --subject " + (dir_ / "a" / "truth" / "subject.yaml").string() +
                             " --quiet --out " + (dir_ / "b").string());
   ASSERT_EQ(b.exit_code, 0) << b.output;
-  EXPECT_EQ(synth_test::Slurp(dir_ / "a" / "truth" / "subject.yaml"), synth_test::Slurp(dir_ / "b" / "truth" / "subject.yaml"));
+  EXPECT_EQ(synth_test::Slurp(dir_ / "a" / "truth" / "subject.yaml"),
+            synth_test::Slurp(dir_ / "b" / "truth" / "subject.yaml"));
 }
 
 TEST_F(RenderCli, BadInputGetsOneClearLine) {

@@ -168,9 +168,10 @@ TEST_F(SessionTruth, RefusesAnExistingSessionAndMismatchedInputs) {
   const hanim::Motion motion = hanim::HoldMotion(hanim::Skeleton::Build(2), 1, 30);
   synth::SessionRenderOptions options;
   options.frames = 1;
-  EXPECT_THROW(synth::RenderSession((dir_ / "t").string(), motion, rig, hanim::DefaultMarkerSet(),
-                                    synth::NominalSubject(hanim::DefaultMarkerSet(), 1, hanim::Table::kCorrected), options),
-               std::invalid_argument);
+  EXPECT_THROW(
+      synth::RenderSession((dir_ / "t").string(), motion, rig, hanim::DefaultMarkerSet(),
+                           synth::NominalSubject(hanim::DefaultMarkerSet(), 1, hanim::Table::kCorrected), options),
+      std::invalid_argument);
 }
 
 }  // namespace

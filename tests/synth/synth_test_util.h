@@ -31,8 +31,8 @@ inline std::string Slurp(const fs::path& p) {
 }
 
 // A camera at `eye` looking at `target`, with optional radial distortion.
-inline calib::RigCamera LookingCamera(const std::string& name, int width, int height, double f, const Eigen::Vector3d& eye,
-                                      const Eigen::Vector3d& target, double k1 = 0) {
+inline calib::RigCamera LookingCamera(const std::string& name, int width, int height, double f,
+                                      const Eigen::Vector3d& eye, const Eigen::Vector3d& target, double k1 = 0) {
   calib::RigCamera c;
   c.camera.name = name;
   c.camera.width = width;

@@ -52,8 +52,9 @@ TEST(DrawSubject, MountErrorsHaveTheDocumentedSpread) {
       const hanim::TagMount& nominal = Markers().tags[i];
       const Eigen::Vector3d d = drawn.offset - nominal.offset;
       EXPECT_NEAR(d.dot(nominal.normal.normalized()), 0, 1e-12);  // along the skin
-      position2 += d.squaredNorm() / 2;  // two in-plane axes
-      tilt2 += std::pow(std::acos(std::clamp(drawn.normal.normalized().dot(nominal.normal.normalized()), -1.0, 1.0)), 2) / 2;
+      position2 += d.squaredNorm() / 2;                           // two in-plane axes
+      tilt2 +=
+          std::pow(std::acos(std::clamp(drawn.normal.normalized().dot(nominal.normal.normalized()), -1.0, 1.0)), 2) / 2;
       turn2 += std::pow(drawn.rotation - nominal.rotation, 2);
       EXPECT_GE(drawn.standoff, 0.0005);
       ++n;
@@ -68,8 +69,8 @@ TEST(DrawSubject, MountErrorsHaveTheDocumentedSpread) {
 // outside the solids of that segment (a tag the marker set puts deeper is lifted, and says so).
 TEST(BodySurface, NoTagSinksIntoItsOwnSegment) {
   for (uint64_t seed : {0, 1, 2}) {
-    const hanim::Subject subject = seed == 0 ? synth_test::DefaultSubject()
-                                             : synth::DrawSubject(Markers(), 1, hanim::Table::kCorrected, seed);
+    const hanim::Subject subject =
+        seed == 0 ? synth_test::DefaultSubject() : synth::DrawSubject(Markers(), 1, hanim::Table::kCorrected, seed);
     const synth::Figure f = synth::MakeFigure(subject);
     ASSERT_EQ(f.lifts.size(), f.tags.size());
     for (size_t t = 0; t < f.tags.size(); ++t) {

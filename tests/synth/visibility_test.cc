@@ -15,7 +15,8 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180;
 
-hanim::TagMount Tag(int id, const char* site, const Eigen::Vector3d& normal, const Eigen::Vector3d& offset = Eigen::Vector3d::Zero()) {
+hanim::TagMount Tag(int id, const char* site, const Eigen::Vector3d& normal,
+                    const Eigen::Vector3d& offset = Eigen::Vector3d::Zero()) {
   hanim::TagMount t;
   t.id = id;
   t.size = 0.06;
@@ -76,7 +77,9 @@ TEST(Visibility, BackTagsAreHiddenFromTheFront) {
 TEST(Visibility, ForearmAcrossTheChestHalfCoversATag) {
   const Scene scene = MakeScene();
   const hanim::Skeleton& s = scene.studio.figure.body.skeleton();
-  const auto visibility = [&](double flex) { return Find(synth::TruthAt(scene.studio, 0, ArmAcross(s, flex)), 0)->visibility; };
+  const auto visibility = [&](double flex) {
+    return Find(synth::TruthAt(scene.studio, 0, ArmAcross(s, flex)), 0)->visibility;
+  };
   // The pose of the sweep in which the forearm covers the tag closest to half.
   double flex = 0, best = 1;
   double lowest = 1;
@@ -93,7 +96,8 @@ TEST(Visibility, ForearmAcrossTheChestHalfCoversATag) {
   const double v = visibility(flex);
   EXPECT_GT(v, 0.2);
   EXPECT_LT(v, 0.8);
-  std::printf("forearm at %.0f deg: substernale tag visibility %.3f (lowest in the sweep %.3f)\n", flex / kDeg, v, lowest);
+  std::printf("forearm at %.0f deg: substernale tag visibility %.3f (lowest in the sweep %.3f)\n", flex / kDeg, v,
+              lowest);
 
   // The image agrees: sampled over the tag's black square, the pixels show the black square
   // (dark) where the truth says it is visible and the forearm (skin, brighter) elsewhere. Compare

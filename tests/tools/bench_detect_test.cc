@@ -98,8 +98,10 @@ TEST(BenchDetectMethods, PeersCornersComeInApriltagsOrder) {
         for (int r = 0; r < 4; ++r) {
           double worst = 0;
           for (int k = 0; k < 4; ++k) worst = std::max(worst, (d.corners[(dir * k + r) % 4] - t->corners[k]).norm());
-          if (dir == 1 && r == 0) as_given = worst;
-          else best_other = std::min(best_other, worst);
+          if (dir == 1 && r == 0)
+            as_given = worst;
+          else
+            best_other = std::min(best_other, worst);
         }
       EXPECT_LT(as_given, 2.5) << "id " << d.id;
       EXPECT_GT(best_other, 10) << "id " << d.id;
@@ -116,7 +118,8 @@ TEST_F(BenchDetectTruth, ReadsLinesAndNamesTheBadOne) {
       << R"({"camera":"cam1","seq":3,"t_true_ns":0,"t_ns":5,"dropped":false,"tags":[{"family":"tag36h11","id":5,)"
          R"("corners":[[1,2],[3,4],[5,6],[7,8]],"visibility":0.8125}]})"
       << "\n"
-      << R"({"camera":"cam0","seq":4,"t_true_ns":0,"t_ns":5,"dropped":true,"tags":[]})" << "\n";
+      << R"({"camera":"cam0","seq":4,"t_true_ns":0,"t_ns":5,"dropped":true,"tags":[]})"
+      << "\n";
   const auto truth = ReadTruthTags(path, {"cam0", "cam1"});
   ASSERT_EQ(truth.size(), 1u);
   const std::vector<TruthTag>& tags = truth.at({1, 3});
@@ -125,7 +128,9 @@ TEST_F(BenchDetectTruth, ReadsLinesAndNamesTheBadOne) {
   EXPECT_EQ(tags[0].visibility, 0.8125);
   EXPECT_EQ(tags[0].corners[3], Eigen::Vector2d(7, 8));
 
-  std::ofstream(path, std::ios::app) << R"({"camera":"cam0","seq":5,"dropped":false,"tags":[{"id":1,"corners":[[1,2]],"visibility":1}]})" << "\n";
+  std::ofstream(path, std::ios::app)
+      << R"({"camera":"cam0","seq":5,"dropped":false,"tags":[{"id":1,"corners":[[1,2]],"visibility":1}]})"
+      << "\n";
   try {
     ReadTruthTags(path, {"cam0", "cam1"});
     FAIL();

@@ -27,8 +27,8 @@ class BundledCalibration : public test_util::TempDirTest {};
 TEST_F(BundledCalibration, CalibratesWithinTheTargets) {
   const std::string session = kRecordings + "/calib3";
   const fs::path rig = dir_ / "rig.yaml", report = dir_ / "report";
-  const auto r = Hanimcap("calibrate " + session + " --board " + session + "/board.yaml --out " + rig.string() + " --report " +
-                          report.string());
+  const auto r = Hanimcap("calibrate " + session + " --board " + session + "/board.yaml --out " + rig.string() +
+                          " --report " + report.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(r.output.find("WARNING"), std::string::npos) << r.output;
   // The same cameras as the motion session's.
@@ -58,7 +58,8 @@ TEST_F(BundledCalibration, CalibratesWithinTheTargets) {
   EXPECT_LE(a["max_rotation_err_deg"].get<double>(), 0.02) << aligned.output;
 
   // The report with its plots: a coverage map per camera, charts and the top view inline.
-  for (const auto& c : got.cameras) EXPECT_TRUE(fs::exists(report / (c.camera.name + "_coverage.png"))) << c.camera.name;
+  for (const auto& c : got.cameras)
+    EXPECT_TRUE(fs::exists(report / (c.camera.name + "_coverage.png"))) << c.camera.name;
   std::ifstream in(report / "index.html");
   std::stringstream html;
   html << in.rdbuf();

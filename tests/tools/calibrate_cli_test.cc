@@ -99,8 +99,8 @@ json SummaryLine(const std::string& eval_output) {
 
 TEST_F(CalibrateCli, WritesTheRigInTheFloorsWorldAndAReport) {
   const fs::path rig_path = dir_ / "rig.yaml", report = dir_ / "report";
-  const auto r = Hanimcap("calibrate " + session().string() + " --board " + (session() / "board.yaml").string() + " --out " +
-                          rig_path.string() + " --report " + report.string());
+  const auto r = Hanimcap("calibrate " + session().string() + " --board " + (session() / "board.yaml").string() +
+                          " --out " + rig_path.string() + " --report " + report.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("cam0 (640x480, pinhole-radtan): RMS"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("fx 430."), std::string::npos) << r.output;
@@ -140,7 +140,8 @@ TEST_F(CalibrateCli, WritesTheRigInTheFloorsWorldAndAReport) {
   EXPECT_LT(s["max_position_err_mm"].get<double>(), 5.0) << e.output;
   EXPECT_LT(s["max_rotation_err_deg"].get<double>(), 0.16) << e.output;
 
-  for (const char* f : {"index.html", "cam0_coverage.png", "cam1_coverage.png"}) EXPECT_TRUE(fs::exists(report / f)) << f;
+  for (const char* f : {"index.html", "cam0_coverage.png", "cam1_coverage.png"})
+    EXPECT_TRUE(fs::exists(report / f)) << f;
   const std::string html = Slurp(report / "index.html");
   EXPECT_NE(html.find("<img src=\"cam0_coverage.png\""), std::string::npos) << "relative links";
   EXPECT_NE(html.find("<svg class=\"topview\""), std::string::npos);
@@ -171,10 +172,11 @@ TEST_F(CalibrateCli, InACamerasWorld) {
 using CalibrateCliErrors = test_util::TempDirTest;
 
 TEST_F(CalibrateCliErrors, ABadBoardFileFails) {
-  const fs::path session = dir_ / "no-session";  // the board is read first
+  const fs::path session = dir_ / "no-session";     // the board is read first
   const fs::path kalibr = dir_ / "aprilgrid.yaml";  // Kalibr's printout: apriltag 3.3 cannot decode it
   std::ofstream(kalibr) << "target_type: aprilgrid\ntagCols: 5\ntagRows: 7\ntagSize: 0.06\ntagSpacing: 0.3\n";
-  auto r = Hanimcap("calibrate " + session.string() + " --board " + kalibr.string() + " --out " + (dir_ / "r.yaml").string());
+  auto r = Hanimcap("calibrate " + session.string() + " --board " + kalibr.string() + " --out " +
+                    (dir_ / "r.yaml").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("board file " + kalibr.string()), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("border"), std::string::npos) << r.output;
@@ -201,9 +203,11 @@ TEST_F(CalibrateCliErrors, TooFewViewsOrAWrongWorldFail) {
   EXPECT_NE(r.output.find("at least 8 are needed: record more views"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "r.yaml"));
 
-  r = Hanimcap("calibrate " + sparse.string() + " --board " + kA2 + " --world cam7 --out " + (dir_ / "r.yaml").string());
+  r = Hanimcap("calibrate " + sparse.string() + " --board " + kA2 + " --world cam7 --out " +
+               (dir_ / "r.yaml").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("--world cam7: neither floor nor a camera of the session (cam0 cam1)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--world cam7: neither floor nor a camera of the session (cam0 cam1)"), std::string::npos)
+      << r.output;
 }
 
 }  // namespace

@@ -31,8 +31,7 @@ class Cli : public test_util::TempDirTest {};
 
 TEST_F(Cli, HelpOnEverySubcommand) {
   for (const char* sub : {"", "skeleton", "convert", "validate", "demo", "info", "extract", "render", "detect", "bench",
-                          "bench detect", "board", "rig", "rig convert", "render-board", "eval-rig",
-                          "calibrate"}) {
+                          "bench detect", "board", "rig", "rig convert", "render-board", "eval-rig", "calibrate"}) {
     const Result r = Hanimcap(std::string(sub) + " --help");
     EXPECT_EQ(r.exit_code, 0) << sub;
     EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub;
@@ -77,11 +76,15 @@ TEST_F(Cli, SkeletonWritesEveryFormat) {
 TEST_F(Cli, ConvertRoundTripsThroughBvhAndJson) {
   ASSERT_EQ(Hanimcap("demo --motion rom --seconds 2 --out " + dir_.string()).exit_code, 0);
   const Result r = Hanimcap("convert " + (dir_ / "rom.json").string() + " --out " + (dir_ / "a.bvh").string() +
-                         " --out " + (dir_ / "a.x3d").string());
+                            " --out " + (dir_ / "a.x3d").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  ASSERT_EQ(Hanimcap("convert " + (dir_ / "a.bvh").string() + " --order XYZ --out " + (dir_ / "b.json").string()).exit_code, 0);
+  ASSERT_EQ(
+      Hanimcap("convert " + (dir_ / "a.bvh").string() + " --order XYZ --out " + (dir_ / "b.json").string()).exit_code,
+      0);
   EXPECT_NE(Slurp(dir_ / "b.json").find("\"loa\":1"), std::string::npos);
-  EXPECT_EQ(Hanimcap("convert " + (dir_ / "a.bvh").string() + " --order XXY --out " + (dir_ / "c.json").string()).exit_code, 2);
+  EXPECT_EQ(
+      Hanimcap("convert " + (dir_ / "a.bvh").string() + " --order XXY --out " + (dir_ / "c.json").string()).exit_code,
+      2);
 }
 
 TEST_F(Cli, DemoSaysWhereItWrote) {

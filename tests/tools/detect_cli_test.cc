@@ -42,8 +42,9 @@ class DetectCli : public test_util::TempDirTest {
     }
     calib::WriteRig(rig, (dir_ / "rig.yaml").string());
     session_ = dir_ / "walk";
-    const auto r = Hanimcap("render --motion walk --rig " + (dir_ / "rig.yaml").string() +
-                            " --markers default --seconds 1 --fps 6 --drop 0 --seed 5 --quiet --out " + session_.string());
+    const auto r =
+        Hanimcap("render --motion walk --rig " + (dir_ / "rig.yaml").string() +
+                 " --markers default --seconds 1 --fps 6 --drop 0 --seed 5 --quiet --out " + session_.string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
 
@@ -64,7 +65,8 @@ TEST_F(DetectCli, WritesTagsAndOverlays) {
   capture::SessionReaderOptions ro;
   ro.decode = false;
   capture::SessionReader reader(session_.string(), ro);
-  const std::vector<capture::FrameDetections> frames = capture::ReadDetections((session_ / "tags.jsonl").string(), {"cam0", "cam1"});
+  const std::vector<capture::FrameDetections> frames =
+      capture::ReadDetections((session_ / "tags.jsonl").string(), {"cam0", "cam1"});
   const auto truth = hanimcap::ReadTruthTags((session_ / "truth" / "tags.jsonl").string(), {"cam0", "cam1"});
   hanimcap::DetectScore score;
   for (const capture::FrameDetections& f : frames) {
@@ -183,10 +185,12 @@ TEST_F(DetectCli, BenchComparesTheMethods) {
   EXPECT_NEAR(by_method["apriltag"]["bias_x_px"].get<double>(), 0.5, 0.2);
   EXPECT_NEAR(by_method["apriltag"]["bias_y_px"].get<double>(), 0.5, 0.2);
 
-  const auto t = Hanimcap("bench detect " + session_.string() + " --methods hanimcap-full,apriltag --frames 4 --table --quiet",
-                          /*with_stderr=*/false);
+  const auto t =
+      Hanimcap("bench detect " + session_.string() + " --methods hanimcap-full,apriltag --frames 4 --table --quiet",
+               /*with_stderr=*/false);
   ASSERT_EQ(t.exit_code, 0) << t.output;
-  EXPECT_NE(t.output.find("{\"bench\":\"detect\",\"method\":\"hanimcap-full\",\"frames\":4,"), std::string::npos) << t.output;
+  EXPECT_NE(t.output.find("{\"bench\":\"detect\",\"method\":\"hanimcap-full\",\"frames\":4,"), std::string::npos)
+      << t.output;
   EXPECT_NE(t.output.find("\"method\":\"apriltag\",\"frames\":4,"), std::string::npos) << t.output;
   EXPECT_NE(t.output.find("ms/frame"), std::string::npos) << "the table on stdout: " << t.output;
 }

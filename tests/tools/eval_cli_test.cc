@@ -2,8 +2,8 @@
 // scores them, and a session without truth is refused with a message that says so.
 #include <cmath>
 #include <filesystem>
-#include <numbers>
 #include <fstream>
+#include <numbers>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -35,8 +35,9 @@ class EvalCli : public test_util::TempDirTest {
     for (double& v : c.intrinsics) v /= 8;
     calib::WriteRig(rig, (dir_ / "rig.yaml").string());
     session_ = dir_ / "wave";
-    const auto r = Hanimcap("render --motion wave --rig " + (dir_ / "rig.yaml").string() +
-                            " --markers default --seconds 0.5 --fps 6 --drop 0 --seed 2 --quiet --out " + session_.string());
+    const auto r =
+        Hanimcap("render --motion wave --rig " + (dir_ / "rig.yaml").string() +
+                 " --markers default --seconds 0.5 --fps 6 --drop 0 --seed 2 --quiet --out " + session_.string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
 

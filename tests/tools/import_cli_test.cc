@@ -29,9 +29,10 @@ class ImportCli : public test_util::TempDirTest {
   void SetUp() override {
     TempDirTest::SetUp();
     original_ = dir_ / "walk";
-    const auto r = Hanimcap("render --motion walk --rig " + std::string(HANIMCAP_SOURCE_DIR) +
-                            "/calib/rigs/desk2.yaml --markers default --seconds 1 --fps 10 --drop 0 --seed 3 --quiet --out " +
-                            original_.string());
+    const auto r =
+        Hanimcap("render --motion walk --rig " + std::string(HANIMCAP_SOURCE_DIR) +
+                 "/calib/rigs/desk2.yaml --markers default --seconds 1 --fps 10 --drop 0 --seed 3 --quiet --out " +
+                 original_.string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
 
@@ -52,8 +53,9 @@ class ImportCli : public test_util::TempDirTest {
   double SolveAndScore(const fs::path& session) {
     const std::string motion = session.string() + ".json";
     const fs::path truth = original_ / "truth" / "subject.yaml";
-    auto r = Hanimcap("solve " + session.string() + " --rig " + (original_ / "rig.yaml").string() + " --markers " +
-                      (original_ / "markers.yaml").string() + " --subject " + truth.string() + " --quiet --out " + motion);
+    auto r =
+        Hanimcap("solve " + session.string() + " --rig " + (original_ / "rig.yaml").string() + " --markers " +
+                 (original_ / "markers.yaml").string() + " --subject " + truth.string() + " --quiet --out " + motion);
     EXPECT_EQ(r.exit_code, 0) << r.output;
     r = Hanimcap("eval " + original_.string() + " " + motion + " --subject " + truth.string(), false);
     EXPECT_EQ(r.exit_code, 0) << r.output;
@@ -75,11 +77,13 @@ TEST_F(ImportCli, ImportedVideosDetectAndSolveLikeTheRenderedSession) {
   auto r = Hanimcap("import " + a + " " + b + " --offset 1.5 --offset 1.5 --out " + both.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("2 cameras, 20 frames, 0.900 s (1.500 to 2.400 s)"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("cam0: " + a + " (MJPG, 1280x720, 10 fps): 10 frames, 1.500 to 2.400 s, JPEG packets passed through"),
+  EXPECT_NE(r.output.find("cam0: " + a +
+                          " (MJPG, 1280x720, 10 fps): 10 frames, 1.500 to 2.400 s, JPEG packets passed through"),
             std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find("cam1: " + b + " (mp4v, 1280x720, 10 fps): 10 frames, 1.500 to 2.400 s, decoded and re-encoded"),
-            std::string::npos)
+  EXPECT_NE(
+      r.output.find("cam1: " + b + " (mp4v, 1280x720, 10 fps): 10 frames, 1.500 to 2.400 s, decoded and re-encoded"),
+      std::string::npos)
       << r.output;
   const fs::path offset = dir_ / "offset", unshifted = dir_ / "unshifted";
   r = Hanimcap("import " + a + " " + late + " --offset 1.5 --offset 1.7 --quiet --out " + offset.string());
@@ -108,8 +112,8 @@ TEST_F(ImportCli, ImportedVideosDetectAndSolveLikeTheRenderedSession) {
   const double imported = SolveAndScore(both);
   const double with_offset = SolveAndScore(offset);
   const double without_offset = SolveAndScore(unshifted);
-  std::printf("MPJPE: original %.1f mm, imported %.1f mm, late start %.1f mm with its offset, %.1f mm without\n", original,
-              imported, with_offset, without_offset);
+  std::printf("MPJPE: original %.1f mm, imported %.1f mm, late start %.1f mm with its offset, %.1f mm without\n",
+              original, imported, with_offset, without_offset);
   EXPECT_LT(imported, original + 5);
   EXPECT_LT(with_offset, original + 20);
   EXPECT_GT(without_offset, 3 * with_offset);

@@ -113,12 +113,14 @@ TEST(LiveSolver, SolvesAsTheOfflineSolveOfTheSameFrames) {
 
   const solve::MotionError e_live = Score(subject, online.motion);
   const solve::MotionError e_offline = Score(subject, offline.solution.motion);
-  std::printf("live: %d pushed, %d skipped, %d late, %d instants (%d solved); detect %.1f ms/frame, solve %.2f ms/instant, "
-              "latency mean %.0f max %.0f ms, rms %.3f px; %.2f s wall\n",
-              st.pushed, st.skipped, st.late, st.instants, st.solved, st.detect_ms_per_frame, st.solve_ms_per_frame,
-              st.latency_ms, st.max_latency_ms, st.rms_px, live_s);
-  std::printf("MPJPE live %.3f mm, offline %.3f mm (%d and %d frames); rms live %.4f offline %.4f px\n", e_live.mpjpe_mm,
-              e_offline.mpjpe_mm, e_live.frames, e_offline.frames, online.summary.rms_px, offline.solution.summary.rms_px);
+  std::printf(
+      "live: %d pushed, %d skipped, %d late, %d instants (%d solved); detect %.1f ms/frame, solve %.2f ms/instant, "
+      "latency mean %.0f max %.0f ms, rms %.3f px; %.2f s wall\n",
+      st.pushed, st.skipped, st.late, st.instants, st.solved, st.detect_ms_per_frame, st.solve_ms_per_frame,
+      st.latency_ms, st.max_latency_ms, st.rms_px, live_s);
+  std::printf("MPJPE live %.3f mm, offline %.3f mm (%d and %d frames); rms live %.4f offline %.4f px\n",
+              e_live.mpjpe_mm, e_offline.mpjpe_mm, e_live.frames, e_offline.frames, online.summary.rms_px,
+              offline.solution.summary.rms_px);
 
   EXPECT_EQ(st.pushed, FrameCount(r));
   EXPECT_EQ(st.skipped, 0);

@@ -36,8 +36,10 @@ class OpenCvChessboard : public test_util::TempDirTest {
   void Render(calib::CameraModel model) {
     const bool fisheye = model == calib::CameraModel::kFisheyeEquidistant;
     const double x = fisheye ? 0.7 : 1.2;
-    rig_.cameras.push_back(synth_test::LookingCamera("left", 640, 480, fisheye ? 420 : 540, {-x, 1.8, 2.1}, {0, 1, 0}, -0.04));
-    rig_.cameras.push_back(synth_test::LookingCamera("right", 640, 480, fisheye ? 430 : 560, {x, 1.8, 2.1}, {0, 1, 0}, -0.04));
+    rig_.cameras.push_back(
+        synth_test::LookingCamera("left", 640, 480, fisheye ? 420 : 540, {-x, 1.8, 2.1}, {0, 1, 0}, -0.04));
+    rig_.cameras.push_back(
+        synth_test::LookingCamera("right", 640, 480, fisheye ? 430 : 560, {x, 1.8, 2.1}, {0, 1, 0}, -0.04));
     if (fisheye) {
       for (calib::RigCamera& c : rig_.cameras) {
         c.camera.model = model;
@@ -87,11 +89,12 @@ class OpenCvChessboard : public test_util::TempDirTest {
       const calib::Camera& truth = rig_.cameras[c].camera;
       EXPECT_EQ(est.name, truth.name);
       EXPECT_EQ(est.model, model);
-      std::printf("%s: %d views, rms %.3f px; fx %+.3f%% fy %+.3f%% cx %+.2f cy %+.2f px, k1 %.4f (truth %.4f) k2 %.4f "
-                  "(%.4f) %.5f %.5f\n",
-                  est.name.c_str(), r.views_used[c], r.rms_px[c], 100 * (est.fx() / truth.fx() - 1),
-                  100 * (est.fy() / truth.fy() - 1), est.cx() - truth.cx(), est.cy() - truth.cy(), est.distortion[0],
-                  truth.distortion[0], est.distortion[1], truth.distortion[1], est.distortion[2], est.distortion[3]);
+      std::printf(
+          "%s: %d views, rms %.3f px; fx %+.3f%% fy %+.3f%% cx %+.2f cy %+.2f px, k1 %.4f (truth %.4f) k2 %.4f "
+          "(%.4f) %.5f %.5f\n",
+          est.name.c_str(), r.views_used[c], r.rms_px[c], 100 * (est.fx() / truth.fx() - 1),
+          100 * (est.fy() / truth.fy() - 1), est.cx() - truth.cx(), est.cy() - truth.cy(), est.distortion[0],
+          truth.distortion[0], est.distortion[1], truth.distortion[1], est.distortion[2], est.distortion[3]);
       EXPECT_GE(r.views_used[c], 8);
       EXPECT_EQ(est.distortion[4], 0) << "k3 held at 0 (pinhole), unused (fisheye)";
       EXPECT_LT(r.rms_px[c], tol.rms_px);
@@ -113,11 +116,13 @@ class OpenCvChessboard : public test_util::TempDirTest {
       std::printf("  projection off by up to %.2f px over the image\n", worst_px);
       EXPECT_LT(worst_px, tol.projection_px);
     }
-    EXPECT_TRUE(r.rig.cameras[0].T_world_cam.isApprox(Eigen::Isometry3d::Identity())) << "the world is the left camera's frame";
+    EXPECT_TRUE(r.rig.cameras[0].T_world_cam.isApprox(Eigen::Isometry3d::Identity()))
+        << "the world is the left camera's frame";
     const Eigen::Isometry3d truth_01 = rig_.cameras[0].T_world_cam.inverse() * rig_.cameras[1].T_world_cam;
     const Eigen::Isometry3d est_01 = r.rig.cameras[1].T_world_cam;
     const double position_mm = 1e3 * (est_01.translation() - truth_01.translation()).norm();
-    const double rotation_deg = Eigen::AngleAxisd(est_01.rotation().transpose() * truth_01.rotation()).angle() * 180 / M_PI;
+    const double rotation_deg =
+        Eigen::AngleAxisd(est_01.rotation().transpose() * truth_01.rotation()).angle() * 180 / M_PI;
     std::printf("right in left's frame: position %.2f mm, rotation %.3f deg off (baseline %.0f mm)\n", position_mm,
                 rotation_deg, 1e3 * truth_01.translation().norm());
     EXPECT_LT(position_mm, tol.position_mm);
@@ -190,10 +195,12 @@ TEST_F(OpenCvChessboard, RecoversFisheyeIntrinsicsAndTheSecondCamerasPose) {
 }
 
 TEST(OpenCvChessboardArgs, RefusesAnAmbiguousBoardAndAMissingSession) {
-  EXPECT_THROW(hanimcap::CalibrateChessboardWithOpenCv("/nonexistent", {5, 7, 0.04}, calib::CameraModel::kPinholeRadtan),
-               std::invalid_argument);
-  EXPECT_THROW(hanimcap::CalibrateChessboardWithOpenCv("/nonexistent", {5, 6, 0.04}, calib::CameraModel::kPinholeRadtan),
-               capture::SessionError);
+  EXPECT_THROW(
+      hanimcap::CalibrateChessboardWithOpenCv("/nonexistent", {5, 7, 0.04}, calib::CameraModel::kPinholeRadtan),
+      std::invalid_argument);
+  EXPECT_THROW(
+      hanimcap::CalibrateChessboardWithOpenCv("/nonexistent", {5, 6, 0.04}, calib::CameraModel::kPinholeRadtan),
+      capture::SessionError);
 }
 
 }  // namespace

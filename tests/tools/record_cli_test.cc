@@ -161,9 +161,9 @@ TEST_F(RecordCli, ABusyCameraIsAnErrorBeforeAnythingIsRecorded) {
 
 TEST_F(RecordCli, LiveSolvesWhileRecordingAndWritesTheMotionBesideTheFrames) {
   const std::string out = (dir_ / "s").string();
-  const auto r = Hanimcap("live " + Fake("cam0") + " " + Fake("cam1") + " " + Fake("cam2") + " --rig " + kWalk3 +
-                          "/truth/rig.yaml --subject " + kWalk3 + "/truth/subject.yaml --out " + out +
-                          " --duration 1 --quiet");
+  const auto r =
+      Hanimcap("live " + Fake("cam0") + " " + Fake("cam1") + " " + Fake("cam2") + " --rig " + kWalk3 +
+               "/truth/rig.yaml --subject " + kWalk3 + "/truth/subject.yaml --out " + out + " --duration 1 --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   capture::SessionReader session(out);
   EXPECT_EQ(session.cameras().size(), 3u);

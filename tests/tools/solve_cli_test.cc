@@ -24,7 +24,9 @@ using test_util::Hanimcap;
 
 const std::string kSchema = std::string(HANIMCAP_SHARED_DIR) + "/spec/x3d-4.0-schema/x3d-4.0.xsd";
 
-bool HaveProgram(const std::string& name) { return std::system(("command -v " + name + " > /dev/null 2>&1").c_str()) == 0; }
+bool HaveProgram(const std::string& name) {
+  return std::system(("command -v " + name + " > /dev/null 2>&1").c_str()) == 0;
+}
 
 class SolveCli : public test_util::TempDirTest {
  protected:
@@ -32,14 +34,16 @@ class SolveCli : public test_util::TempDirTest {
   void SetUp() override {
     TempDirTest::SetUp();
     session_ = dir_ / "walk";
-    const auto r = Hanimcap("render --motion walk --rig " + std::string(HANIMCAP_SOURCE_DIR) +
-                            "/calib/rigs/studio4.yaml --markers default --seconds 0.4 --fps 15 --drop 0 --seed 3 --quiet --out " +
-                            session_.string());
+    const auto r =
+        Hanimcap("render --motion walk --rig " + std::string(HANIMCAP_SOURCE_DIR) +
+                 "/calib/rigs/studio4.yaml --markers default --seconds 0.4 --fps 15 --drop 0 --seed 3 --quiet --out " +
+                 session_.string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
 
   nlohmann::json Eval(const fs::path& motion, const fs::path& subject) {
-    const auto r = Hanimcap("eval " + session_.string() + " " + motion.string() + " --subject " + subject.string(), false);
+    const auto r =
+        Hanimcap("eval " + session_.string() + " " + motion.string() + " --subject " + subject.string(), false);
     EXPECT_EQ(r.exit_code, 0) << r.output;
     return nlohmann::json::parse(r.output);
   }
@@ -52,8 +56,8 @@ TEST_F(SolveCli, WritesLoa1AndLoa2MotionsThatValidateAndScore) {
   for (int loa : {1, 2}) {
     const fs::path stem = dir_ / ("loa" + std::to_string(loa));
     const auto r = Hanimcap("solve " + session_.string() + " --subject " + truth_subject.string() + " --loa " +
-                            std::to_string(loa) + " --out " + stem.string() + ".x3d --out " + stem.string() + ".bvh --out " +
-                            stem.string() + ".json --out " + stem.string() + ".wrl");
+                            std::to_string(loa) + " --out " + stem.string() + ".x3d --out " + stem.string() +
+                            ".bvh --out " + stem.string() + ".json --out " + stem.string() + ".wrl");
     ASSERT_EQ(r.exit_code, 0) << r.output;
     EXPECT_NE(r.output.find("6 frames from 4 cameras, LOA " + std::to_string(loa)), std::string::npos) << r.output;
 
@@ -75,14 +79,16 @@ TEST_F(SolveCli, WritesLoa1AndLoa2MotionsThatValidateAndScore) {
     // right ankle and foot 12-14 cm, which make most of the 14.8 (LOA 1) and 16.2 mm over all joints.
     const nlohmann::json e = Eval(stem.string() + ".json", truth_subject);
     EXPECT_EQ(e["frames"].get<int>(), 6);
-    for (const char* joint : {"HumanoidRoot", "vl5", "skullbase", "r_shoulder", "l_elbow", "r_wrist", "l_hip", "l_knee"})
+    for (const char* joint :
+         {"HumanoidRoot", "vl5", "skullbase", "r_shoulder", "l_elbow", "r_wrist", "l_hip", "l_knee"})
       EXPECT_LT(e["per_joint"][joint]["mpjpe_mm"].get<double>(), loa == 1 ? 1.0 : 5.0) << joint << ": " << e.dump();
     EXPECT_LT(e["mpjpe_mm"].get<double>(), 25) << e.dump();
   }
   if (!HaveProgram("xmllint") || !fs::exists(kSchema)) GTEST_SKIP() << "no xmllint or no " << kSchema;
   const fs::path log = dir_ / "xmllint.txt";
   (void)std::system(("xmllint --noout --schema '" + kSchema + "' '" + (dir_ / "loa1.x3d").string() + "' '" +
-                     (dir_ / "loa2.x3d").string() + "' > '" + log.string() + "' 2>&1").c_str());
+                     (dir_ / "loa2.x3d").string() + "' > '" + log.string() + "' 2>&1")
+                        .c_str());
   std::ifstream log_in(log);
   const std::string v((std::istreambuf_iterator<char>(log_in)), std::istreambuf_iterator<char>());
   EXPECT_NE(v.find((dir_ / "loa1.x3d").string() + " validates"), std::string::npos) << v;
@@ -119,7 +125,8 @@ TEST_F(SolveCli, SubjectCalibrationNeedsEnoughFramesAndSaysSo) {
   const hanim::Subject s = hanim::ReadSubject(subject.string());
   EXPECT_EQ(s.markers.tags.size(), 57u);
   // A second of a session that has none of the subject's frames after the first: too few.
-  r = Hanimcap("calibrate-subject " + session_.string() + " --subject-seconds 0.1 --out " + (dir_ / "s2.yaml").string());
+  r = Hanimcap("calibrate-subject " + session_.string() + " --subject-seconds 0.1 --out " +
+               (dir_ / "s2.yaml").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("frames"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "s2.yaml"));

@@ -63,7 +63,8 @@ class SolveReport : public test_util::TempDirTest {
     for (calib::RigCamera& c : rig.cameras) {
       c.camera.width /= 2;
       c.camera.height /= 2;
-      for (int k = 0; k < 4; ++k) c.camera.intrinsics[k] = k < 2 ? c.camera.intrinsics[k] / 2 : (c.camera.intrinsics[k] + 0.5) / 2 - 0.5;
+      for (int k = 0; k < 4; ++k)
+        c.camera.intrinsics[k] = k < 2 ? c.camera.intrinsics[k] / 2 : (c.camera.intrinsics[k] + 0.5) / 2 - 0.5;
     }
     const hanim::MarkerSet markers = hanim::DefaultMarkerSet();
     const hanim::Motion motion = hanim::BuiltinMotion("walk", hanim::Skeleton::Build(1), kFrames / kFps, kFps);
@@ -132,14 +133,25 @@ class SolveReport : public test_util::TempDirTest {
       }
       s.solution.frames.push_back(f);
     }
-    s.solution.summary = {.frames = kFrames, .solved = 2, .initialised = 1, .bridged = 1, .rms_px = 0.31, .solve_seconds = 0.006, .ms_per_frame = 2};
+    s.solution.summary = {.frames = kFrames,
+                          .solved = 2,
+                          .initialised = 1,
+                          .bridged = 1,
+                          .rms_px = 0.31,
+                          .solve_seconds = 0.006,
+                          .ms_per_frame = 2};
     solve::SubjectCalibration cal;
     cal.subject = subject;
     cal.scales = {{.segment = "l_thigh", .scale = 1.02, .sigma = 0.01}};
     cal.mounts = {{.tag = 0, .moved_mm = 3.2, .turned_deg = 1.5, .position_sigma_mm = 0.8}};
     cal.time_offset_s = {0, 0.0012};
     cal.time_offset_sigma_s = {0, 0.0003};
-    cal.stats = {.frames = kFrames, .sightings = 100, .rms_px_before = 0.9, .rms_px_after = 0.3, .iterations = 12, .converged = true};
+    cal.stats = {.frames = kFrames,
+                 .sightings = 100,
+                 .rms_px_before = 0.9,
+                 .rms_px_after = 0.3,
+                 .iterations = 12,
+                 .converged = true};
     s.subject_calibration = cal;
   }
   static void TearDownTestSuite() {
@@ -167,12 +179,13 @@ TEST_F(SolveReport, WritesThePageStillsVideosAndSummary) {
   size_t charts = 0;
   for (size_t p = html.find("<svg"); p != std::string::npos; p = html.find("<svg", p + 1)) ++charts;
   EXPECT_EQ(charts, 9u) << "RMS, tags, cameras, confidence, hips, knees, shoulders, elbows, root height";
-  for (const char* s : {"reprojection RMS (px)", "Flexion of the knees.", "root height (m)", "Subject calibration", "l_thigh", "1.020",
-                        "tag36h11 0", "<td>1.20</td>", "bridged"})
+  for (const char* s : {"reprojection RMS (px)", "Flexion of the knees.", "root height (m)", "Subject calibration",
+                        "l_thigh", "1.020", "tag36h11 0", "<td>1.20</td>", "bridged"})
     EXPECT_NE(html.find(s), std::string::npos) << s;
   const std::regex link(R"re((?:href|src)="([^"#]+)")re");
   std::set<std::string> linked;
-  for (auto m = std::sregex_iterator(html.begin(), html.end(), link); m != std::sregex_iterator(); ++m) linked.insert((*m)[1]);
+  for (auto m = std::sregex_iterator(html.begin(), html.end(), link); m != std::sregex_iterator(); ++m)
+    linked.insert((*m)[1]);
   EXPECT_EQ(linked.size(), size_t(2 * kFrames + 2)) << "a still per camera and instant, a video per camera";
   for (const std::string& l : linked) {
     EXPECT_FALSE(fs::path(l).is_absolute()) << l;
@@ -211,11 +224,16 @@ TEST_F(SolveReport, WritesThePageStillsVideosAndSummary) {
       const std::vector<Eigen::Vector3d> joints = hanim::JointPositions(body, world);
       std::vector<Eigen::Vector2d> uv(joints.size());
       for (size_t j = 0; j < joints.size(); ++j) ASSERT_TRUE(calib::ProjectWorldPoint(rc, joints[j], &uv[j]));
-      auto pixel = [&](const Eigen::Vector2d& p) { return image.at<cv::Vec3b>(int(std::lround(p.y())), int(std::lround(p.x()))); };
-      auto inside = [&](const Eigen::Vector2d& p) { return p.x() >= 0 && p.y() >= 20 && p.x() < image.cols - 1 && p.y() < image.rows - 1; };
+      auto pixel = [&](const Eigen::Vector2d& p) {
+        return image.at<cv::Vec3b>(int(std::lround(p.y())), int(std::lround(p.x())));
+      };
+      auto inside = [&](const Eigen::Vector2d& p) {
+        return p.x() >= 0 && p.y() >= 20 && p.x() < image.cols - 1 && p.y() < image.rows - 1;
+      };
       for (size_t j = 0; j < joints.size(); ++j) {
         if (!inside(uv[j])) continue;
-        EXPECT_TRUE(IsSkeleton(pixel(uv[j]))) << rc.camera.name << " instant " << i << " joint " << j << ": " << pixel(uv[j]);
+        EXPECT_TRUE(IsSkeleton(pixel(uv[j])))
+            << rc.camera.name << " instant " << i << " joint " << j << ": " << pixel(uv[j]);
         ++joints_checked;
       }
       const auto& joint_info = body.skeleton().joints();
@@ -229,10 +247,12 @@ TEST_F(SolveReport, WritesThePageStillsVideosAndSummary) {
           double clear = 1e9;
           for (size_t j = 0; j < joints.size(); ++j) {
             clear = std::min(clear, (p0 - uv[j]).norm() - 3);
-            if (joint_info[j].parent >= 0) clear = std::min(clear, DistanceToSegment(p0, uv[joint_info[j].parent], uv[j]) - 1);
+            if (joint_info[j].parent >= 0)
+              clear = std::min(clear, DistanceToSegment(p0, uv[joint_info[j].parent], uv[j]) - 1);
           }
           if (clear < 3 || !inside(p0)) continue;
-          EXPECT_TRUE(IsSolvedTag(pixel(p0))) << rc.camera.name << " instant " << i << " tag " << t.id << ": " << pixel(p0);
+          EXPECT_TRUE(IsSolvedTag(pixel(p0)))
+              << rc.camera.name << " instant " << i << " tag " << t.id << ": " << pixel(p0);
           ++corners_checked;
         }
       }
