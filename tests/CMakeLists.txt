@@ -16,6 +16,10 @@ function(hanimcap_test_suite name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES SKIP_RETURN_CODE 77)
 endfunction()
 
+file(GLOB UTIL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/util/*_test.cc)
+hanimcap_test_suite(util_tests SOURCES ${UTIL_TESTS} LIBS hanimcap_util)
+add_dependencies(util_tests hanimcap)
+
 file(GLOB HANIM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hanim/*_test.cc)
 hanimcap_test_suite(hanim_tests SOURCES ${HANIM_TESTS} LIBS hanimcap_hanim nlohmann_json::nlohmann_json)
 add_dependencies(hanim_tests hanimcap)

@@ -1,4 +1,5 @@
-# Small pieces every module shares: thread CPU time, file-format errors, atomic file writes, XML escaping, the YAML reader.
+# Small pieces every module shares: thread CPU time, file-format errors, option checks, atomic file
+# writes, XML escaping, the YAML reader.
 add_library(hanimcap_util cpu_time.cc format_error.cc text_file.cc xml.cc yaml_reader.cc)
 target_include_directories(hanimcap_util PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_util PUBLIC Eigen3::Eigen yaml-cpp)
