@@ -24,10 +24,6 @@ file(GLOB HANIM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hanim/*_test
 hanimcap_test_suite(hanim_tests SOURCES ${HANIM_TESTS} LIBS hanimcap_hanim nlohmann_json::nlohmann_json)
 add_dependencies(hanim_tests hanimcap)
 
-file(GLOB TOOLS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*_test.cc)
-hanimcap_test_suite(tools_tests SOURCES ${TOOLS_TESTS}
-                    LIBS hanimcap_bench hanimcap_synth opencv_videoio nlohmann_json::nlohmann_json)
-add_dependencies(tools_tests hanimcap)
 
 file(GLOB CAPTURE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/capture/*_test.cc)
 # The V4L2 test through real system calls serves a fake camera over FUSE: built only with libfuse3
@@ -64,3 +60,22 @@ if(SOLVE_TESTS)
   hanimcap_test_suite(solve_tests SOURCES ${SOLVE_TESTS} LIBS hanimcap_solve hanimcap_synth nlohmann_json::nlohmann_json)
   add_dependencies(solve_tests hanimcap)
 endif()
+
+file(GLOB PIPELINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/*_test.cc)
+hanimcap_test_suite(pipeline_tests SOURCES ${PIPELINE_TESTS} LIBS hanimcap_pipeline nlohmann_json::nlohmann_json)
+add_dependencies(pipeline_tests hanimcap)
+
+file(GLOB REPORT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/report/*_test.cc)
+hanimcap_test_suite(report_tests SOURCES ${REPORT_TESTS} LIBS hanimcap_report opencv_imgproc opencv_videoio
+                    nlohmann_json::nlohmann_json)
+add_dependencies(report_tests hanimcap)
+
+file(GLOB BENCH_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_test.cc)
+hanimcap_test_suite(bench_tests SOURCES ${BENCH_TESTS} LIBS hanimcap_bench nlohmann_json::nlohmann_json)
+add_dependencies(bench_tests hanimcap)
+
+# The command line, run as the binary.
+file(GLOB TOOLS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*_test.cc)
+hanimcap_test_suite(tools_tests SOURCES ${TOOLS_TESTS}
+                    LIBS hanimcap_bench hanimcap_synth opencv_videoio nlohmann_json::nlohmann_json)
+add_dependencies(tools_tests hanimcap)

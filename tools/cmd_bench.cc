@@ -8,14 +8,15 @@
 #include <string>
 #include <vector>
 
-#include "tools/bench_calib.h"
-#include "tools/bench_detect.h"
-#include "tools/bench_record.h"
-#include "tools/bench_solve.h"
+#include "bench/calibration_bench.h"
+#include "bench/detection_bench.h"
+#include "bench/record_bench.h"
+#include "bench/solve_bench.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
+#include "tools/terminal_observer.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 namespace {
 
 std::vector<std::string> SplitList(const std::string& list) {
@@ -29,24 +30,24 @@ std::vector<std::string> SplitList(const std::string& list) {
 
 // The table goes to stdout with --table (for a person at the terminal), else to stderr so that
 // stdout stays JSON lines.
-void PrintResults(const std::vector<DetectBenchResult>& results, bool table) {
-  for (const DetectBenchResult& r : results) std::printf("%s\n", DetectResultJson(r).c_str());
+void PrintResults(const std::vector<bench::DetectBenchResult>& results, bool table) {
+  for (const bench::DetectBenchResult& r : results) std::printf("%s\n", bench::DetectResultJson(r).c_str());
   std::fflush(stdout);
-  std::fprintf(table ? stdout : stderr, "%s", DetectResultTable(results).c_str());
+  std::fprintf(table ? stdout : stderr, "%s", bench::DetectResultTable(results).c_str());
 }
 
 void AddBenchDetectCommand(CLI::App& bench) {
   struct Args {
     std::string session;
     int frames = 0;
-    int peer_frames = DetectBenchOptions{}.peer_frames;
+    int peer_frames = bench::DetectBenchOptions{}.peer_frames;
     std::string methods;
     bool table = false;
     bool quiet = false;
   };
   auto args = std::make_shared<Args>();
   std::string names;
-  for (const std::string& n : DetectMethodNames()) names += (names.empty() ? "" : ",") + n;
+  for (const std::string& n : bench::DetectMethodNames()) names += (names.empty() ? "" : ",") + n;
   CLI::App* cmd = bench.add_subcommand(
       "detect", "Tag detectors against a rendered session's truth: recall, wrong ids, corner error, speed");
   cmd->add_option("SESSION", args->session, "A rendered session (hanimcap render), with truth/tags.jsonl")->required();
@@ -61,7 +62,7 @@ void AddBenchDetectCommand(CLI::App& bench) {
   cmd->add_flag("--table", args->table, "Print the table on stdout, after the JSON lines, instead of on stderr");
   cmd->add_flag("--quiet", args->quiet, "No progress display");
   cmd->callback([args] {
-    DetectBenchOptions options;
+    bench::DetectBenchOptions options;
     options.session = args->session;
     options.frames = args->frames;
     options.peer_frames = args->peer_frames;
@@ -69,14 +70,14 @@ void AddBenchDetectCommand(CLI::App& bench) {
     if (options.methods.empty()) throw UsageError("--methods: no method given");
     for (const std::string& m : options.methods) {
       try {
-        MakeDetectMethod(m, 0);
+        bench::MakeDetectMethod(m, 0);
       } catch (const std::invalid_argument& e) {
         throw UsageError(std::string("--methods: ") + e.what());
       }
     }
     auto progress = std::make_shared<Progress>("bench detect", args->quiet);
     options.progress = [progress](int done, int total) { progress->Update(done, total); };
-    const std::vector<DetectBenchResult> results = RunDetectBench(options);
+    const std::vector<bench::DetectBenchResult> results = bench::RunDetectBench(options);
     progress->Finish();
     PrintResults(results, args->table);
   });
@@ -84,14 +85,15 @@ void AddBenchDetectCommand(CLI::App& bench) {
 
 void AddBenchCalibCommand(CLI::App& bench) {
   struct Args {
-    CalibBenchOptions options;
+    bench::CalibBenchOptions options;
     std::string model = "pinhole-radtan";
+    bool quiet = false;
     std::string methods;
     bool all_frames = false;
     bool table = false;
   };
   auto args = std::make_shared<Args>();
-  CalibBenchOptions& o = args->options;
+  bench::CalibBenchOptions& o = args->options;
   CLI::App* cmd = bench.add_subcommand(
       "calib",
       "Calibration against a rendered session's truth, with OpenCV (chessboard) and mrcal on the same board poses");
@@ -115,41 +117,45 @@ void AddBenchCalibCommand(CLI::App& bench) {
                 "Render every frame of the carried board (30 times the frames), not only one per held pose");
   cmd->add_option("--model", args->model, "Camera model: pinhole-radtan or fisheye-equidistant")->capture_default_str();
   std::string names;
-  for (const std::string& n : CalibMethodNames()) names += (names.empty() ? "" : ",") + n;
+  for (const std::string& n : bench::CalibMethodNames()) names += (names.empty() ? "" : ",") + n;
   cmd->add_option("--methods", args->methods, "Comma-separated methods (default: all): " + names);
   cmd->add_option("--work", o.work_dir,
                   "Folder for the rendered sessions (its aprilgrid/, chessboard/ and mrcal/ are replaced)")
       ->capture_default_str();
   cmd->add_flag("--table", args->table, "Print the table on stdout, after the JSON lines, instead of on stderr");
-  cmd->add_flag("--quiet", o.quiet, "No progress display and no stage lines");
+  cmd->add_flag("--quiet", args->quiet, "No progress display and no stage lines");
   cmd->callback([args, names] {
-    CalibBenchOptions options = args->options;
+    bench::CalibBenchOptions options = args->options;
+    const TerminalObserver terminal(args->quiet);
+    options.observer = terminal.observer();
     if (!calib::ParseCameraModel(args->model, &options.model))
       throw UsageError("--model " + args->model + ": not a camera model (pinhole-radtan, fisheye-equidistant)");
     options.session.held_only = !args->all_frames;
     if (!args->methods.empty()) options.methods = SplitList(args->methods);
     if (options.methods.empty()) throw UsageError("--methods: no method given");
     for (const std::string& m : options.methods) {
-      if (std::find(CalibMethodNames().begin(), CalibMethodNames().end(), m) == CalibMethodNames().end())
+      if (std::find(bench::CalibMethodNames().begin(), bench::CalibMethodNames().end(), m) ==
+          bench::CalibMethodNames().end())
         throw UsageError("--methods: unknown method " + m + " (" + names + ")");
     }
-    const std::vector<CalibBenchResult> results = RunCalibBench(options);
-    for (const CalibBenchResult& r : results)
-      for (const std::string& line : CalibResultJson(r)) std::printf("%s\n", line.c_str());
+    const std::vector<bench::CalibBenchResult> results = bench::RunCalibBench(options);
+    for (const bench::CalibBenchResult& r : results)
+      for (const std::string& line : bench::CalibResultJson(r)) std::printf("%s\n", line.c_str());
     std::fflush(stdout);
-    std::fprintf(args->table ? stdout : stderr, "%s", CalibResultTable(results).c_str());
+    std::fprintf(args->table ? stdout : stderr, "%s", bench::CalibResultTable(results).c_str());
   });
 }
 
 void AddBenchSolveCommand(CLI::App& bench) {
   struct Args {
-    SolveBenchOptions options;
+    bench::SolveBenchOptions options;
     std::vector<std::string> camera_sets;
+    bool quiet = false;
     bool no_baseline = false;
     bool table = false;
   };
   auto args = std::make_shared<Args>();
-  SolveBenchOptions& o = args->options;
+  bench::SolveBenchOptions& o = args->options;
   CLI::App* cmd = bench.add_subcommand(
       "solve",
       "The whole pipeline against a rendered session's truth: our solver and triangulate-then-fit, per camera set");
@@ -184,9 +190,11 @@ void AddBenchSolveCommand(CLI::App& bench) {
       ->capture_default_str();
   cmd->add_flag("--reuse", o.reuse, "Keep the motion session an earlier run rendered with the same options");
   cmd->add_flag("--table", args->table, "Print the table on stdout, after the JSON lines, instead of on stderr");
-  cmd->add_flag("--quiet", o.quiet, "No progress display and no stage lines");
+  cmd->add_flag("--quiet", args->quiet, "No progress display and no stage lines");
   cmd->callback([args] {
-    SolveBenchOptions options = args->options;
+    bench::SolveBenchOptions options = args->options;
+    const TerminalObserver terminal(args->quiet);
+    options.observer = terminal.observer();
     options.baseline = !args->no_baseline;
     for (const std::string& set : args->camera_sets) {
       options.camera_sets.push_back(SplitList(set));
@@ -194,21 +202,22 @@ void AddBenchSolveCommand(CLI::App& bench) {
     }
     if (!(options.rom_seconds > 0) || options.walk_seconds < 0 || options.squat_seconds < 0)
       throw UsageError("--rom-seconds must be positive (the subject calibration's frames), the others not negative");
-    const SolveBenchReport report = RunSolveBench(options);
-    for (const std::string& line : SolveBenchJson(options, report)) std::printf("%s\n", line.c_str());
+    const bench::SolveBenchReport report = bench::RunSolveBench(options);
+    for (const std::string& line : bench::SolveBenchJson(options, report)) std::printf("%s\n", line.c_str());
     std::fflush(stdout);
-    std::fprintf(args->table ? stdout : stderr, "%s", SolveBenchTable(report).c_str());
+    std::fprintf(args->table ? stdout : stderr, "%s", bench::SolveBenchTable(report).c_str());
   });
 }
 
 void AddBenchRecordCommand(CLI::App& bench) {
   struct Args {
-    RecordBenchOptions options;
+    bench::RecordBenchOptions options;
     std::string size = "1280x720";
+    bool quiet = false;
     bool table = false;
   };
   auto args = std::make_shared<Args>();
-  RecordBenchOptions& o = args->options;
+  bench::RecordBenchOptions& o = args->options;
   CLI::App* cmd = bench.add_subcommand(
       "record", "Recording fake MJPEG cameras in real time: drops and CPU per frame, against OpenCV decode + encode");
   cmd->add_option("--cameras", o.cameras, "Fake cameras")->check(CLI::Range(1, 16))->capture_default_str();
@@ -219,14 +228,16 @@ void AddBenchRecordCommand(CLI::App& bench) {
   cmd->add_option("--work", o.work, "Folder for the recorded session (default: a temporary one, removed)");
   cmd->add_option("--peer-frames", o.peer_frames, "Frames the OpenCV peer encodes")->capture_default_str();
   cmd->add_flag("--table", args->table, "Print the table on stdout, after the JSON lines, instead of on stderr");
-  cmd->add_flag("--quiet", o.quiet, "No status line");
+  cmd->add_flag("--quiet", args->quiet, "No status line");
   cmd->callback([args] {
-    RecordBenchOptions options = args->options;
+    bench::RecordBenchOptions options = args->options;
+    const TerminalObserver terminal(args->quiet);
+    options.observer = terminal.observer();
     ParseFrameSize(args->size, &options.width, &options.height);
-    const std::vector<RecordBenchResult> results = RunRecordBench(options);
-    for (const RecordBenchResult& r : results) std::printf("%s\n", RecordResultJson(r).c_str());
+    const std::vector<bench::RecordBenchResult> results = bench::RunRecordBench(options);
+    for (const bench::RecordBenchResult& r : results) std::printf("%s\n", bench::RecordResultJson(r).c_str());
     std::fflush(stdout);
-    std::fprintf(args->table ? stdout : stderr, "%s", RecordResultTable(results).c_str());
+    std::fprintf(args->table ? stdout : stderr, "%s", bench::RecordResultTable(results).c_str());
   });
 }
 
@@ -241,4 +252,4 @@ void AddBenchCommand(CLI::App& app) {
   AddBenchRecordCommand(*bench);
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

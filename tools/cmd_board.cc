@@ -10,7 +10,7 @@
 #include "tools/commands.h"
 #include "util/text_file.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 
 void AddBoardCommand(CLI::App& app) {
   struct Args {
@@ -49,4 +49,4 @@ void AddBoardCommand(CLI::App& app) {
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

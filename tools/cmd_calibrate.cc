@@ -21,11 +21,12 @@
 #include <fmt/format.h>
 
 #include "calib/rig.h"
-#include "tools/calibration_report.h"
+#include "pipeline/session_calibration.h"
+#include "report/calibration_report.h"
 #include "tools/commands.h"
-#include "tools/session_calibration.h"
+#include "tools/terminal_observer.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 namespace {
 
 constexpr double kRadToDeg = 180 / 3.14159265358979323846;
@@ -50,15 +51,16 @@ std::string WithStd(double value, double std, int decimals) {
                             : fmt::format("{:.{}f} +- undetermined", value, decimals);
 }
 
-void PrintSummary(const CalibrationReport& r, const calib::Rig& rig, const BoardDetection& d,
-                  const std::string& report_dir) {
+void PrintSummary(const pipeline::SessionCalibration& r, const std::string& rig_file, const std::string& report_dir) {
+  const calib::Rig& rig = r.rig;
+  const pipeline::BoardDetection& d = r.detection;
   std::printf("hanimcap calibrate: %s: %d frames from %zu cameras, %zu board views, %d undecodable frames\n",
               r.session.c_str(), d.stats.frames, r.camera_names.size(), d.views.size(), d.stats.undecodable);
   for (size_t c = 0; c < r.intrinsics.size(); ++c) {
     const calib::IntrinsicsResult& in = *r.intrinsics[c];
     std::printf("%s (%dx%d, %s): RMS %.3f px, %zu of %d board views used, %d of %d corners rejected as outliers\n",
                 in.camera.name.c_str(), in.camera.width, in.camera.height, calib::CameraModelName(in.camera.model),
-                in.rms_px, in.used_views.size(), r.board_views[c], in.num_outliers, in.num_corners);
+                in.rms_px, in.used_views.size(), r.detection.views_per_camera[c], in.num_outliers, in.num_corners);
     // The values written: the rig's (refined in the bundle adjustment, unless --no-refine-intrinsics).
     const auto written = std::find_if(rig.cameras.begin(), rig.cameras.end(),
                                       [&](const calib::RigCamera& rc) { return rc.camera.name == in.camera.name; });
@@ -77,7 +79,7 @@ void PrintSummary(const CalibrationReport& r, const calib::Rig& rig, const Board
                 calib::IntrinsicsOptions{}.uncertainty_distance_m, in.max_projection_std_px);
     for (const std::string& a : in.advice) std::printf("  advice: %s\n", a.c_str());
   }
-  const calib::RigCalibrationResult& rc = r.rig;
+  const calib::RigCalibrationResult& rc = r.rig_calibration;
   std::printf("rig: world %s, %d instants (%d on the floor), %d views, RMS %.3f px, %s\n",
               r.world == "floor" ? "= the floor board" : ("= camera " + r.world).c_str(), rc.num_instants,
               rc.num_floor_instants, rc.num_views, rc.rms_px, rc.converged ? "converged" : "NOT converged");
@@ -90,7 +92,7 @@ void PrintSummary(const CalibrationReport& r, const calib::Rig& rig, const Board
     }
     std::printf("%s\n", line.c_str());
   }
-  std::printf("wrote %s (%zu of %zu cameras)%s\n", r.rig_file.c_str(), rig.cameras.size(), r.camera_names.size(),
+  std::printf("wrote %s (%zu of %zu cameras)%s\n", rig_file.c_str(), rig.cameras.size(), r.camera_names.size(),
               report_dir.empty() ? "" : (" and " + report_dir + "/index.html").c_str());
 }
 
@@ -101,26 +103,23 @@ void Run(const Args& args) {
   if (args.k3 && model != calib::CameraModel::kPinholeRadtan)
     throw UsageError("--k3 is for the pinhole-radtan model (the fisheye model always has its 4 coefficients)");
 
-  SessionCalibrationOptions options;
+  pipeline::SessionCalibrationOptions options;
   options.intrinsics.model = model;
   options.intrinsics.fit_k3 = args.k3;
   options.world = args.world;
   options.floor_seconds = args.floor_seconds;
   options.refine_intrinsics = args.refine_intrinsics;
-  options.quiet = args.quiet;
-  SessionCalibration result = CalibrateSession(args.session, args.board, options);
-  CalibrationReport& report = result.report;
-  report.rig_file = args.out;
-  const calib::Rig& rig = result.rig;
-  const BoardDetection& d = result.detection;
-  calib::WriteRig(rig, args.out);
+  const TerminalObserver terminal(args.quiet);
+  options.observer = terminal.observer();
+  const pipeline::SessionCalibration result = pipeline::CalibrateSession(args.session, args.board, options);
+  calib::WriteRig(result.rig, args.out);
   if (!args.report.empty()) {
-    if (!args.quiet) std::fprintf(stderr, "calibrate: report %s/index.html\n", args.report.c_str());
-    WriteCalibrationReport(report, args.report);
+    options.observer.Stage("calibrate: report " + args.report + "/index.html");
+    report::WriteCalibrationReport(result, args.out, args.report);
   }
-  if (!args.quiet) PrintSummary(report, rig, d, args.report);
+  if (!args.quiet) PrintSummary(result, args.out, args.report);
   std::fflush(stdout);  // the warnings come last, also when stdout is a pipe
-  for (const std::string& w : report.warnings) Warn(w);
+  for (const std::string& w : result.warnings) Warn(w);
 }
 
 }  // namespace
@@ -153,4 +152,4 @@ void AddCalibrateCommand(CLI::App& app) {
   cmd->callback([args] { Run(*args); });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

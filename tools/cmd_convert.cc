@@ -4,10 +4,10 @@
 
 #include "hanim/body.h"
 #include "hanim/rotation.h"
+#include "pipeline/motion_files.h"
 #include "tools/commands.h"
-#include "tools/motion_io.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 
 void AddConvertCommand(CLI::App& app) {
   struct Args {
@@ -23,19 +23,19 @@ void AddConvertCommand(CLI::App& app) {
   cmd->add_option("--order", args->order, "BVH rotation channel order, e.g. ZXY, XYZ, ZYZ")->capture_default_str();
   cmd->add_option("--hanim", args->edition, "Joint names for BVH: 1.1 or 2.0")->check(CLI::IsMember({"1.1", "2.0"}));
   cmd->callback([args] {
-    MotionWriteOptions options;
+    pipeline::MotionWriteOptions options;
     const auto order = hanim::ParseEulerOrder(args->order);
     if (!order) throw UsageError("--order: '" + args->order + "' is not an Euler axis order such as ZXY");
     options.bvh_order = *order;
-    options.naming = ParseNaming(args->edition);
-    const hanim::Motion motion = ReadMotionFile(args->in);
+    options.naming = pipeline::ParseNaming(args->edition);
+    const hanim::Motion motion = pipeline::ReadMotionFile(args->in);
     const hanim::Body body(hanim::Skeleton::Build(motion.loa, motion.table));
     hanim::CheckMotion(motion, body.skeleton());
     for (const std::string& out : args->outs) {
-      WriteMotionFile(out, body, &motion, options);
+      pipeline::WriteMotionFile(out, body, &motion, options);
       std::printf("wrote %s (%d frames, LOA %d)\n", out.c_str(), motion.num_frames(), motion.loa);
     }
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

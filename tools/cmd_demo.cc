@@ -5,10 +5,10 @@
 
 #include "hanim/body.h"
 #include "hanim/builtin_motions.h"
+#include "pipeline/motion_files.h"
 #include "tools/commands.h"
-#include "tools/motion_io.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 
 void AddDemoCommand(CLI::App& app) {
   struct Args {
@@ -33,13 +33,13 @@ void AddDemoCommand(CLI::App& app) {
   cmd->callback([args] {
     const hanim::Body body(hanim::Skeleton::Build(args->loa));
     const hanim::Motion motion = hanim::BuiltinMotion(args->motion, body.skeleton(), args->seconds, args->fps);
-    MotionWriteOptions options;
+    pipeline::MotionWriteOptions options;
     options.scene.info = {"authorName=hanimcap demo", "motion=" + args->motion};
     const std::filesystem::path dir(args->out);
     const std::string stem = "hanim-loa" + std::to_string(args->loa);
-    WriteMotionFile((dir / (stem + ".x3d")).string(), body, nullptr, options);
+    pipeline::WriteMotionFile((dir / (stem + ".x3d")).string(), body, nullptr, options);
     for (const char* ext : {".x3d", ".wrl", ".bvh", ".json"}) {
-      WriteMotionFile((dir / (args->motion + ext)).string(), body, &motion, options);
+      pipeline::WriteMotionFile((dir / (args->motion + ext)).string(), body, &motion, options);
     }
     std::printf("hanimcap demo: the default H-Anim humanoid (LOA %d, %d joints) and a %.1f s '%s' animation\n",
                 args->loa, body.num_joints(), motion.DurationSeconds(), args->motion.c_str());
@@ -51,4 +51,4 @@ void AddDemoCommand(CLI::App& app) {
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

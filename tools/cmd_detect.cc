@@ -18,7 +18,7 @@
 #include "tools/progress.h"
 #include "util/text_file.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 namespace {
 
 namespace fs = std::filesystem;
@@ -191,4 +191,4 @@ void AddDetectCommand(CLI::App& app) {
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -6,10 +6,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "tools/capture_devices.h"
+#include "pipeline/capture_devices.h"
 #include "tools/commands.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 namespace {
 
 struct Args {
@@ -71,7 +71,7 @@ void Run(const Args& args) {
   int failed = 0;
   for (const std::string& device : devices) {
     try {
-      const capture::DeviceDescription d = DescribeCaptureDevice(device);
+      const capture::DeviceDescription d = pipeline::DescribeCaptureDevice(device);
       if (args.json)
         all.push_back(ToJson(d));
       else
@@ -96,4 +96,4 @@ void AddDevicesCommand(CLI::App& app) {
   cmd->callback([args] { Run(*args); });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -14,7 +14,7 @@
 #include "solve/metrics.h"
 #include "tools/commands.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 namespace {
 
 namespace fs = std::filesystem;
@@ -81,4 +81,4 @@ void AddEvalCommand(CLI::App& app) {
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -11,7 +11,7 @@
 #include "calib/rig_eval.h"
 #include "tools/commands.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 
 void AddEvalRigCommand(CLI::App& app) {
   struct Args {
@@ -64,4 +64,4 @@ void AddEvalRigCommand(CLI::App& app) {
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

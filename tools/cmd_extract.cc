@@ -9,7 +9,7 @@
 #include "capture/session_reader.h"
 #include "tools/commands.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 namespace {
 
 // "A-B" (inclusive) or "A": frame indices, not sequence numbers.
@@ -100,4 +100,4 @@ void AddExtractCommand(CLI::App& app) {
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -15,7 +15,7 @@
 #include "tools/commands.h"
 #include "tools/progress.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 
 void AddImportCommand(CLI::App& app) {
   struct Args {
@@ -115,4 +115,4 @@ void AddImportCommand(CLI::App& app) {
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

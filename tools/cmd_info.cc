@@ -9,7 +9,7 @@
 #include "capture/session_stats.h"
 #include "tools/commands.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 namespace {
 
 constexpr size_t kGapsShown = 10;  // in the text; --json lists all of them
@@ -171,4 +171,4 @@ void AddInfoCommand(CLI::App& app) {
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -1,7 +1,7 @@
 // hanimcap record DEV... --out SESSION: several webcams (or fake cameras) into a session, one
 // thread per camera, MJPEG frames written as the cameras sent them; Ctrl-C stops cleanly. And
 // hanimcap live DEV... --rig --markers --out SESSION: the same recording, solved while it runs
-// (tools/live_solve.h), with a preview window where there is a display, the motion written into
+// (pipeline/live_session.h), with a preview window where there is a display, the motion written into
 // SESSION/live/.
 #include <signal.h>
 #include <stdlib.h>
@@ -12,20 +12,15 @@
 #include <vector>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <opencv2/highgui.hpp>
-#include <opencv2/imgproc.hpp>
 
-#include "hanim/body.h"
-#include "hanim/markers.h"
-#include "hanim/subject.h"
+#include "pipeline/live_session.h"
+#include "pipeline/record_session.h"
+#include "report/live_preview.h"
 #include "tools/commands.h"
-#include "tools/live_solve.h"
-#include "tools/motion_io.h"
-#include "tools/record_session.h"
-#include "util/text_file.h"
+#include "tools/terminal_observer.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 namespace {
 
 std::atomic<bool> g_stop{false};
@@ -48,15 +43,15 @@ struct Args {
   bool quiet = false;
 };
 
-void PrintCamera(const CameraRecording& c) {
+void PrintCamera(const pipeline::CameraRecording& c) {
   const capture::V4L2Granted& g = c.granted;
   std::fprintf(stderr, "%s: %s (%s) %s %dx%d at %.4g fps, %d buffers\n", c.name.c_str(), c.device.c_str(),
                g.card.c_str(), capture::PixelFormatName(g.format), g.width, g.height, g.fps, g.buffers);
   for (const std::string& note : g.notes) std::fprintf(stderr, "  note: %s\n", note.c_str());
 }
 
-RecordOptions MakeRecordOptions(const Args& args) {
-  RecordOptions o;
+pipeline::RecordOptions MakeRecordOptions(const Args& args) {
+  pipeline::RecordOptions o;
   o.devices = args.devices;
   o.names = args.names;
   o.out = args.out;
@@ -68,7 +63,6 @@ RecordOptions MakeRecordOptions(const Args& args) {
   o.camera.mocap_controls = !args.no_mocap_controls;
   o.duration_s = args.duration;
   o.stop = &g_stop;
-  o.quiet = args.quiet;
   return o;
 }
 
@@ -83,8 +77,8 @@ void CatchStopSignals() {
 }
 
 // Prints what each camera did; throws when the recording fell short.
-void Report(const RecordResult& r, const std::string& out) {
-  for (const CameraRecording& c : r.cameras) {
+void Report(const pipeline::RecordResult& r, const std::string& out) {
+  for (const pipeline::CameraRecording& c : r.cameras) {
     PrintCamera(c);
     std::fprintf(
         stderr, "  %llu frames written, %llu dropped, %llu error frames, %llu truncated, %.3f ms CPU per frame%s%s\n",
@@ -107,11 +101,13 @@ void Report(const RecordResult& r, const std::string& out) {
 }
 
 void Record(const Args& args) {
-  const RecordOptions o = MakeRecordOptions(args);
+  pipeline::RecordOptions o = MakeRecordOptions(args);
   CatchStopSignals();
   if (!args.quiet)
     std::fprintf(stderr, "recording %zu cameras into %s (Ctrl-C stops)\n", args.devices.size(), args.out.c_str());
-  Report(RecordSession(o), args.out);
+  const TerminalObserver terminal(args.quiet);
+  o.observer = terminal.observer();
+  Report(pipeline::RecordSession(o), args.out);
 }
 
 struct LiveArgs {
@@ -124,94 +120,40 @@ struct LiveArgs {
 
 bool HaveDisplay() { return getenv("DISPLAY") || getenv("WAYLAND_DISPLAY"); }
 
-// The cameras' previews side by side, two rows for more than three, at most 1600 px wide.
-cv::Mat Mosaic(const std::vector<cv::Mat>& images) {
-  if (images.empty()) return {};
-  const int columns = images.size() > 3 ? static_cast<int>((images.size() + 1) / 2) : static_cast<int>(images.size());
-  const int rows = static_cast<int>((images.size() + columns - 1) / columns);
-  const int w = std::min(640, 1600 / columns);
-  const int h = images[0].rows * w / std::max(1, images[0].cols);
-  cv::Mat out(rows * h, columns * w, CV_8UC3, cv::Scalar(30, 30, 30));
-  for (size_t i = 0; i < images.size(); ++i) {
-    cv::Mat tile;
-    cv::resize(images[i], tile, cv::Size(w, h), 0, 0, cv::INTER_AREA);
-    if (tile.channels() == 1) cv::cvtColor(tile, tile, cv::COLOR_GRAY2BGR);
-    tile.copyTo(out(cv::Rect(static_cast<int>(i % columns) * w, static_cast<int>(i / columns) * h, w, h)));
-  }
-  return out;
-}
-
 void Live(const LiveArgs& args) {
-  RecordOptions o = MakeRecordOptions(args.capture);
-  o.created_by = "hanimcap 0.1.0 live";
-  // Everything the solve needs is read before a camera is opened: a bad file costs no recording.
-  const calib::Rig rig = calib::ReadRig(args.rig);
-  hanim::Subject subject;
-  if (args.subject.empty()) {
-    subject.name = "nominal";
-    subject.markers = hanim::ReadMarkerSet(args.markers);
-  } else {
-    subject = hanim::ReadSubject(args.subject);
-    if (!args.markers.empty()) subject.markers = hanim::ReadMarkerSet(args.markers);
-  }
-  if (subject.markers.tags.empty()) throw UsageError("live: give --markers (or a --subject wearing a marker set)");
+  pipeline::LiveSessionOptions o;
+  o.record = MakeRecordOptions(args.capture);
+  o.record.created_by = "hanimcap 0.1.0 live";
   o.rig_file = args.rig;
   o.markers_file = args.markers;
-
-  std::unique_ptr<LiveSolver> solver;
-  o.on_open = [&](const std::vector<capture::CameraInfo>& cameras) {
-    solver = std::make_unique<LiveSolver>(rig, subject, cameras);
-  };
-  o.on_frame = [&](int camera, const capture::Frame& frame) { solver->Push(camera, frame); };
-  o.status = [&] {
-    const LiveStats s = solver->stats();
-    return fmt::format("solved {}/{} latency {:.0f} ms skipped {}", s.solved, s.instants, s.latency_ms, s.skipped);
-  };
+  o.subject_file = args.subject;
   const bool preview = !args.no_preview && HaveDisplay();
   if (preview) {
     cv::namedWindow("hanimcap live", cv::WINDOW_AUTOSIZE);  // the mosaic at its own size (at most 1600 px wide)
-    o.on_tick = [&] {
-      if (!solver) return;
-      cv::imshow("hanimcap live", Mosaic(solver->Preview()));
+    o.on_tick = [](const pipeline::LiveSolver& solver) {
+      cv::imshow("hanimcap live", report::PreviewMosaic(report::DrawLivePreview(solver)));
       const int key = cv::waitKey(1);
       if (key == 'q' || key == 27) g_stop = true;  // q or Esc, as Ctrl-C
     };
   }
   CatchStopSignals();
-  if (!args.capture.quiet)
-    std::fprintf(stderr, "live: %zu cameras into %s (%s)\n", o.devices.size(), o.out.c_str(),
-                 preview ? "q in the preview or Ctrl-C stops" : "Ctrl-C stops");
-  const RecordResult recorded = RecordSession(o);
+  o.on_ready = [&] {
+    if (!args.capture.quiet)
+      std::fprintf(stderr, "live: %zu cameras into %s (%s)\n", o.record.devices.size(), o.record.out.c_str(),
+                   preview ? "q in the preview or Ctrl-C stops" : "Ctrl-C stops");
+  };
+  const TerminalObserver terminal(args.capture.quiet);
+  o.record.observer = terminal.observer();
+  const pipeline::LiveSession live = pipeline::RecordLiveSession(o);
   if (preview) cv::destroyAllWindows();
-  const solve::MotionSolution solution = solver->Finish();
-  const LiveStats s = solver->stats();
-
-  // The motion beside the frames it came from; `hanimcap solve SESSION` can solve them again
-  // offline (with hindsight: bridging, smoothing, subject calibration).
-  const std::string dir = o.out + "/live";
-  const hanim::Body body = hanim::MakeBody(subject);
-  MotionWriteOptions write;
-  for (const char* name : {"motion.json", "motion.bvh", "motion.x3d"})
-    WriteMotionFile(dir + "/" + name, body, &solution.motion, write);
-  const nlohmann::json stats = {{"instants", s.instants},
-                                {"solved", s.solved},
-                                {"pushed", s.pushed},
-                                {"skipped", s.skipped},
-                                {"late", s.late},
-                                {"undecodable", s.undecodable},
-                                {"latency_ms", s.latency_ms},
-                                {"max_latency_ms", s.max_latency_ms},
-                                {"detect_ms_per_frame", s.detect_ms_per_frame},
-                                {"solve_ms_per_frame", s.solve_ms_per_frame},
-                                {"rms_px", s.rms_px}};
-  util::WriteTextFileAtomically(dir + "/stats.json", stats.dump(2) + "\n");
+  const pipeline::LiveStats& s = live.stats;
   if (!args.capture.quiet)
     std::fprintf(
         stderr,
         "live: %d instants, %d solved (%d frames skipped by the solver, every frame recorded); latency %.0f ms "
         "mean, %.0f ms max; reprojection RMS %.2f px; motion in %s/motion.{json,bvh,x3d}\n",
-        s.instants, s.solved, s.skipped, s.latency_ms, s.max_latency_ms, s.rms_px, dir.c_str());
-  Report(recorded, o.out);
+        s.instants, s.solved, s.skipped, s.latency_ms, s.max_latency_ms, s.rms_px, live.motion_dir.c_str());
+  Report(live.recorded, o.record.out);
 }
 
 void AddCaptureOptions(CLI::App* cmd, Args* args) {
@@ -250,4 +192,4 @@ void AddLiveCommand(CLI::App& app) {
   cmd->callback([args] { Live(*args); });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -13,13 +13,13 @@
 #include "hanim/markers.h"
 #include "hanim/skeleton.h"
 #include "hanim/subject.h"
+#include "pipeline/motion_files.h"
 #include "synth/session_render.h"
 #include "synth/subject_variation.h"
 #include "tools/commands.h"
-#include "tools/motion_io.h"
 #include "tools/progress.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 namespace {
 
 constexpr double kBuiltinSeconds = 4;  // a built-in motion's length when --seconds is not given
@@ -119,7 +119,7 @@ void AddRenderCommand(CLI::App& app) {
     double fps = args->fps;
     int frames = 0;
     if (std::filesystem::is_regular_file(args->motion)) {
-      motion = ReadMotionFile(args->motion);
+      motion = pipeline::ReadMotionFile(args->motion);
       if (fps <= 0) fps = motion.fps;
       const double seconds = args->seconds > 0 ? args->seconds : motion.DurationSeconds() + 1 / fps;
       frames = std::max(1, static_cast<int>(std::floor(seconds * fps + 1e-9)));
@@ -169,4 +169,4 @@ void AddRenderCommand(CLI::App& app) {
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -7,19 +7,19 @@
 
 #include "calib/board.h"
 #include "calib/rig.h"
+#include "pipeline/board_session.h"
 #include "synth/board_motion.h"
 #include "synth/board_render.h"
-#include "tools/board_session.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 
 void AddRenderBoardCommand(CLI::App& app) {
   struct Args {
     std::string board;
     std::string rig;
-    BoardSessionSettings settings;
+    pipeline::BoardSessionSettings settings;
     bool quiet = false;
     std::string out;
   };
@@ -54,9 +54,9 @@ void AddRenderBoardCommand(CLI::App& app) {
   cmd->callback([args] {
     const calib::Board board = calib::ReadBoard(args->board);
     const calib::Rig rig = calib::ReadRig(args->rig);
-    const synth::BoardMotion motion = PlanBoardSession(board, rig, args->settings);
+    const synth::BoardMotion motion = pipeline::PlanBoardSession(board, rig, args->settings);
     synth::SessionRenderOptions options =
-        BoardSessionRenderOptions(args->settings, motion, "hanimcap 0.1.0 render-board");
+        pipeline::BoardSessionRenderOptions(args->settings, motion, "hanimcap 0.1.0 render-board");
     auto progress = std::make_shared<Progress>("render-board", args->quiet);
     options.progress = [progress](int done, int total) { progress->Update(done, total); };
 
@@ -71,4 +71,4 @@ void AddRenderBoardCommand(CLI::App& app) {
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -8,7 +8,7 @@
 #include "tools/commands.h"
 #include "util/text_file.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 
 void AddRigCommand(CLI::App& app) {
   struct Args {
@@ -40,4 +40,4 @@ void AddRigCommand(CLI::App& app) {
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -3,10 +3,10 @@
 #include <memory>
 
 #include "hanim/body.h"
+#include "pipeline/motion_files.h"
 #include "tools/commands.h"
-#include "tools/motion_io.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 
 void AddSkeletonCommand(CLI::App& app) {
   struct Args {
@@ -28,12 +28,12 @@ void AddSkeletonCommand(CLI::App& app) {
     hanim::Table table;
     hanim::ParseTable(args->table, &table);
     const hanim::Body body(hanim::Skeleton::Build(args->loa, table));
-    MotionWriteOptions options;
-    options.naming = ParseNaming(args->edition);
-    WriteMotionFile(args->out, body, nullptr, options);
+    pipeline::MotionWriteOptions options;
+    options.naming = pipeline::ParseNaming(args->edition);
+    pipeline::WriteMotionFile(args->out, body, nullptr, options);
     std::printf("wrote %s (LOA %d, %d joints, %zu sites, height %.3f m)\n", args->out.c_str(), args->loa,
                 body.num_joints(), body.skeleton().sites().size(), body.Height());
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -10,12 +10,13 @@
 #include <fmt/format.h>
 
 #include "hanim/subject.h"
+#include "pipeline/motion_files.h"
+#include "pipeline/session_solve.h"
+#include "report/solve_report.h"
 #include "tools/commands.h"
-#include "tools/motion_io.h"
-#include "tools/session_solve.h"
-#include "tools/solve_report.h"
+#include "tools/terminal_observer.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 namespace {
 
 namespace fs = std::filesystem;
@@ -27,10 +28,10 @@ struct InputArgs {
   std::string subject;
   int loa = 1;
   std::vector<std::string> cameras;
-  double subject_seconds = SessionSolveOptions{}.subject_seconds;
+  double subject_seconds = pipeline::SessionSolveOptions{}.subject_seconds;
   bool time_offsets = false;
   bool no_time_interpolation = false;
-  double quad_decimate = SessionSolveOptions{}.quad_decimate;
+  double quad_decimate = pipeline::SessionSolveOptions{}.quad_decimate;
   double min_tag_side = solve::SubjectCalibrationOptions{}.min_tag_side_px;
   bool quiet = false;
 };
@@ -62,10 +63,10 @@ void AddInputOptions(CLI::App* cmd, InputArgs* a) {
   cmd->add_flag("--quiet", a->quiet, "No progress display and no summary");
 }
 
-SessionSolveOptions MakeOptions(const InputArgs& a) {
+pipeline::SessionSolveOptions MakeOptions(const InputArgs& a) {
   if (a.loa != 1 && a.loa != 2) throw UsageError("--loa " + std::to_string(a.loa) + ": hanimcap solves LOA 1 or 2");
   if (!(a.subject_seconds > 0)) throw UsageError("--subject-seconds must be positive");
-  SessionSolveOptions o;
+  pipeline::SessionSolveOptions o;
   o.rig_file = a.rig;
   o.markers_file = a.markers;
   o.subject_file = a.subject;
@@ -76,7 +77,6 @@ SessionSolveOptions MakeOptions(const InputArgs& a) {
   o.subject_calibration.min_tag_side_px = a.min_tag_side;
   o.quad_decimate = a.quad_decimate;
   o.interpolate_to_instant = !a.no_time_interpolation;
-  o.quiet = a.quiet;
   return o;
 }
 
@@ -95,7 +95,7 @@ void PrintSubjectCalibration(const solve::SubjectCalibration& c) {
   }
 }
 
-void PrintSummary(const std::string& session, const SessionSolve& s) {
+void PrintSummary(const std::string& session, const pipeline::SessionSolve& s) {
   const solve::MotionSolveSummary& m = s.solution.summary;
   std::printf("hanimcap solve: %s: %d frames from %zu camera%s, LOA %d (%d joints)\n", session.c_str(), m.frames,
               s.rig.cameras.size(), s.rig.cameras.size() == 1 ? "" : "s", s.solution.motion.loa,
@@ -131,25 +131,27 @@ void AddSolveCommand(CLI::App& app) {
   cmd->add_flag("--smooth", args->smooth, "A smoothing pass over the whole motion after the per-frame solve");
   cmd->add_option("--hanim", args->hanim, "Joint names in the files: 1.1 or 2.0 (default: per format)");
   cmd->callback([args] {
-    SessionSolveOptions options = MakeOptions(args->in);
+    pipeline::SessionSolveOptions options = MakeOptions(args->in);
     options.calibrate_subject = args->calibrate_subject;
     options.motion.smoothing.enabled = args->smooth;
-    MotionWriteOptions write;
-    write.naming = ParseNaming(args->hanim);
+    pipeline::MotionWriteOptions write;
+    write.naming = pipeline::ParseNaming(args->hanim);
     for (const std::string& out : args->outs) {
       const std::string ext = fs::path(out).extension().string();
       if (ext != ".x3d" && ext != ".wrl" && ext != ".bvh" && ext != ".json")
         throw UsageError("--out " + out + ": the motion is written as .x3d, .wrl, .bvh or .json");
     }
-    const SessionSolve s = SolveSession(args->in.session, options);
+    const TerminalObserver terminal(args->in.quiet);
+    options.observer = terminal.observer();
+    const pipeline::SessionSolve s = pipeline::SolveSession(args->in.session, options);
     const hanim::Body body = hanim::MakeBody(s.subject);
     write.scene.info = {"authorName=hanimcap solve", "session=" + fs::path(args->in.session).filename().string()};
-    for (const std::string& out : args->outs) WriteMotionFile(out, body, &s.solution.motion, write);
+    for (const std::string& out : args->outs) pipeline::WriteMotionFile(out, body, &s.solution.motion, write);
     if (!args->subject_out.empty()) hanim::WriteSubject(s.subject, args->subject_out);
     if (!args->report.empty()) {
-      SolveReportOptions report;
-      report.quiet = args->in.quiet;
-      WriteSolveReport(args->report, args->in.session, s, report);
+      report::SolveReportOptions report;
+      report.observer = options.observer;
+      report::WriteSolveReport(args->report, args->in.session, s, report);
     }
     if (args->in.quiet) return;
     PrintSummary(args->in.session, s);
@@ -172,10 +174,12 @@ void AddCalibrateSubjectCommand(CLI::App& app) {
   AddInputOptions(cmd, &args->in);
   cmd->add_option("--out", args->out, "Subject file to write (subject.yaml)")->required();
   cmd->callback([args] {
-    SessionSolveOptions options = MakeOptions(args->in);
+    pipeline::SessionSolveOptions options = MakeOptions(args->in);
     options.calibrate_subject = true;
     options.solve_motion = false;
-    const SessionSolve s = SolveSession(args->in.session, options);
+    const TerminalObserver terminal(args->in.quiet);
+    options.observer = terminal.observer();
+    const pipeline::SessionSolve s = pipeline::SolveSession(args->in.session, options);
     hanim::WriteSubject(s.subject, args->out);
     if (args->in.quiet) return;
     std::printf("hanimcap calibrate-subject: %s\n", args->in.session.c_str());
@@ -184,4 +188,4 @@ void AddCalibrateSubjectCommand(CLI::App& app) {
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -7,7 +7,7 @@
 #include "hanim/validate.h"
 #include "tools/commands.h"
 
-namespace hanimcap {
+namespace hanimcap::cli {
 
 void AddValidateCommand(CLI::App& app) {
   struct Args {
@@ -41,4 +41,4 @@ void AddValidateCommand(CLI::App& app) {
   });
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -7,7 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
-namespace hanimcap {
+namespace hanimcap::cli {
 
 // A mistake in how the command was called (exit code 2), as opposed to a failure while running
 // it (exit code 1).
@@ -46,4 +46,4 @@ void AddDevicesCommand(CLI::App& app);
 void AddRecordCommand(CLI::App& app);
 void AddLiveCommand(CLI::App& app);
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -6,33 +6,34 @@
 
 #include <CLI/CLI.hpp>
 
+#include "pipeline/option_error.h"
 #include "tools/commands.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"hanimcap: motion capture from webcams and AprilTags to H-Anim (X3D, VRML, BVH)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "hanimcap 0.1.0");
-  hanimcap::AddSkeletonCommand(app);
-  hanimcap::AddConvertCommand(app);
-  hanimcap::AddValidateCommand(app);
-  hanimcap::AddDemoCommand(app);
-  hanimcap::AddInfoCommand(app);
-  hanimcap::AddImportCommand(app);
-  hanimcap::AddExtractCommand(app);
-  hanimcap::AddRenderCommand(app);
-  hanimcap::AddRenderBoardCommand(app);
-  hanimcap::AddBoardCommand(app);
-  hanimcap::AddRigCommand(app);
-  hanimcap::AddDetectCommand(app);
-  hanimcap::AddCalibrateCommand(app);
-  hanimcap::AddEvalRigCommand(app);
-  hanimcap::AddCalibrateSubjectCommand(app);
-  hanimcap::AddSolveCommand(app);
-  hanimcap::AddEvalCommand(app);
-  hanimcap::AddDevicesCommand(app);
-  hanimcap::AddRecordCommand(app);
-  hanimcap::AddLiveCommand(app);
-  hanimcap::AddBenchCommand(app);
+  hanimcap::cli::AddSkeletonCommand(app);
+  hanimcap::cli::AddConvertCommand(app);
+  hanimcap::cli::AddValidateCommand(app);
+  hanimcap::cli::AddDemoCommand(app);
+  hanimcap::cli::AddInfoCommand(app);
+  hanimcap::cli::AddImportCommand(app);
+  hanimcap::cli::AddExtractCommand(app);
+  hanimcap::cli::AddRenderCommand(app);
+  hanimcap::cli::AddRenderBoardCommand(app);
+  hanimcap::cli::AddBoardCommand(app);
+  hanimcap::cli::AddRigCommand(app);
+  hanimcap::cli::AddDetectCommand(app);
+  hanimcap::cli::AddCalibrateCommand(app);
+  hanimcap::cli::AddEvalRigCommand(app);
+  hanimcap::cli::AddCalibrateSubjectCommand(app);
+  hanimcap::cli::AddSolveCommand(app);
+  hanimcap::cli::AddEvalCommand(app);
+  hanimcap::cli::AddDevicesCommand(app);
+  hanimcap::cli::AddRecordCommand(app);
+  hanimcap::cli::AddLiveCommand(app);
+  hanimcap::cli::AddBenchCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -40,7 +41,10 @@ int main(int argc, char** argv) {
     if (e.get_exit_code() == 0) return app.exit(e);
     std::fprintf(stderr, "hanimcap: %s\nRun with --help for usage.\n", e.what());
     return 2;
-  } catch (const hanimcap::UsageError& e) {
+  } catch (const hanimcap::cli::UsageError& e) {
+    std::fprintf(stderr, "hanimcap: %s\nRun with --help for usage.\n", e.what());
+    return 2;
+  } catch (const hanimcap::pipeline::OptionError& e) {  // an option that does not fit the input
     std::fprintf(stderr, "hanimcap: %s\nRun with --help for usage.\n", e.what());
     return 2;
   } catch (const std::exception& e) {

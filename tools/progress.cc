@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <utility>
 
-namespace hanimcap {
+namespace hanimcap::cli {
 
 Progress::Progress(std::string label, bool quiet)
     : label_(std::move(label)), enabled_(!quiet && ::isatty(STDERR_FILENO)) {}
@@ -47,4 +47,4 @@ void Progress::Finish() {
   open_ = false;
 }
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -5,7 +5,7 @@
 #include <chrono>
 #include <string>
 
-namespace hanimcap {
+namespace hanimcap::cli {
 
 class Progress {
  public:
@@ -34,4 +34,4 @@ class Progress {
   std::chrono::steady_clock::time_point first_, last_draw_;
 };
 
-}  // namespace hanimcap
+}  // namespace hanimcap::cli

@@ -12,11 +12,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "bench/detection_bench.h"
 #include "calib/rig.h"
 #include "capture/session_reader.h"
 #include "capture/tag_observation.h"
 #include "tests/test_util.h"
-#include "tools/bench_detect.h"
 
 namespace hanimcap {
 
@@ -67,17 +67,17 @@ TEST_F(DetectCli, WritesTagsAndOverlays) {
   capture::SessionReader reader(session_.string(), ro);
   const std::vector<capture::FrameDetections> frames =
       capture::ReadDetections((session_ / "tags.jsonl").string(), {"cam0", "cam1"});
-  const auto truth = hanimcap::ReadTruthTags((session_ / "truth" / "tags.jsonl").string(), {"cam0", "cam1"});
-  hanimcap::DetectScore score;
+  const auto truth = bench::ReadTruthTags((session_ / "truth" / "tags.jsonl").string(), {"cam0", "cam1"});
+  bench::DetectScore score;
   for (const capture::FrameDetections& f : frames) {
     const std::optional<capture::Frame> next = reader.Next();
     ASSERT_TRUE(next);
     EXPECT_EQ(f.camera, next->camera);
     EXPECT_EQ(f.seq, next->seq);
     EXPECT_TRUE(f.decoded);
-    std::vector<hanimcap::DetectedTag> reported;
+    std::vector<bench::DetectedTag> reported;
     for (const capture::TagObservation& t : f.tags) reported.push_back({t.id, t.corners});
-    hanimcap::ScoreFrame(truth.at({f.camera, f.seq}), reported, &score);
+    bench::ScoreFrame(truth.at({f.camera, f.seq}), reported, &score);
   }
   EXPECT_FALSE(reader.Next());
   ASSERT_EQ(frames.size(), 12u);

@@ -1,0 +1,106 @@
+// hanimcap bench detect: tag detectors compared on a rendered session against its truth
+// (SESSION/truth/tags.jsonl, docs/SYNTH.md) — ours, tracked and untracked, and the detectors a
+// user could take instead: plain apriltag 3.3 and OpenCV's aruco module reading tag36h11.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+
+namespace hanimcap::bench {
+
+// The figures' definitions (DESIGN.md's bench contract).
+inline constexpr double kVisibleMinVisibility = 0.9;  // a tag counts as visible from this much...
+inline constexpr double kVisibleMinSidePx = 16;       // ...and this shortest side on
+inline constexpr double kMatchPx = 3;  // a reported tag whose corners are further from the truth is wrong
+
+struct TruthTag {
+  int id = 0;
+  std::array<Eigen::Vector2d, 4> corners;  // OpenCV convention, apriltag order
+  double visibility = 0;
+};
+
+// SESSION/truth/tags.jsonl by (camera index, seq); dropped frames are left out. Throws
+// util::FormatError naming the line and field.
+std::map<std::pair<int, uint64_t>, std::vector<TruthTag>> ReadTruthTags(const std::string& path,
+                                                                        const std::vector<std::string>& cameras);
+
+struct DetectedTag {
+  int id = 0;
+  std::array<Eigen::Vector2d, 4> corners;  // as the method reports them, in apriltag's order
+};
+
+struct DetectScore {
+  int frames = 0;
+  int visible = 0;  // truth tags with visibility >= 0.9 and shortest side >= 16 px
+  int found = 0;    // of those, reported with their id and all corners within kMatchPx
+  // The visible tags with nothing of their black square hidden (visibility 1: all its samples
+  // seen), and of those the ones found: a tag partly covered by a limb or another tag's card often
+  // has a corner hidden, which a detector cannot find and should not guess.
+  int visible_whole = 0;
+  int found_whole = 0;
+  int wrong_ids = 0;  // reports of a tag not in view (visibility 0 or absent) or > kMatchPx off,
+                      // and second reports of one tag
+  int corners = 0;    // corner errors summed below: 4 per found visible tag
+  Eigen::Vector2d error_sum = Eigen::Vector2d::Zero();  // reported minus true, px
+  double error_sq_sum = 0;
+  double seconds = 0;  // in the method's detection calls only
+
+  double recall() const { return visible > 0 ? double(found) / visible : 0; }
+  double recall_whole() const { return visible_whole > 0 ? double(found_whole) / visible_whole : 0; }
+  double corner_rms_px() const;
+  Eigen::Vector2d bias_px() const;  // mean (dx, dy)
+  double ms_per_frame() const { return frames > 0 ? 1e3 * seconds / frames : 0; }
+};
+
+// Scores one frame's reports against its truth (every tag in front of the camera).
+void ScoreFrame(const std::vector<TruthTag>& truth, const std::vector<DetectedTag>& reported, DetectScore* score);
+
+// A detector under test, called with each decoded frame of the cameras it sees; a stateful one
+// (tracking) gets each camera's frames consecutively and in order.
+using DetectMethod = std::function<std::vector<DetectedTag>(int camera, uint64_t seq, const cv::Mat& gray)>;
+
+// "hanimcap-tracked", "hanimcap-full", "apriltag", "opencv-aruco-subpix", "opencv-aruco-apriltag".
+const std::vector<std::string>& DetectMethodNames();
+// Methods other than hanimcap's, which run on a subset of frames (--peer-frames): one of them costs
+// about 165 ms per 1280x720 frame.
+bool IsPeerMethod(const std::string& name);
+// Throws std::invalid_argument naming the methods for an unknown name. tag36h11 only (the family
+// OpenCV's aruco reads).
+DetectMethod MakeDetectMethod(const std::string& name, int cameras);
+
+// aruco reports a marker's corners from the top left of its own bit image; apriltag's corner k is
+// aruco's corner kArucoCorner[k] (measured against rendered truth in tests/tools/bench_detect_test.cc).
+inline constexpr std::array<int, 4> kArucoCorner = {1, 0, 3, 2};
+
+struct DetectBenchOptions {
+  std::string session;
+  int frames = 0;        // the first this many frames of the session (all cameras, session order); 0: all
+  int peer_frames = 40;  // peers see this many of those, spread evenly; 0: all
+  std::vector<std::string> methods = DetectMethodNames();
+  std::function<void(int done, int total)> progress;
+};
+
+struct DetectBenchResult {
+  std::string method;
+  DetectScore score;
+};
+
+// Decodes each frame once and gives it to every method, timing only their detection calls, on one
+// thread (OpenCV's own threads included). Throws std::runtime_error for a session without truth.
+std::vector<DetectBenchResult> RunDetectBench(const DetectBenchOptions& options);
+
+// One JSON object, no newline: {"bench":"detect","method":...,"frames":N,"visible":N,"recall":...,
+// "visible_whole":N,"recall_whole":...,"wrong_ids":N,"corner_rms_px":...,"corner_bias_px":...,"bias_x_px":...,"bias_y_px":...,"ms_per_frame":...}
+std::string DetectResultJson(const DetectBenchResult& result);
+// The same figures as a table for people.
+std::string DetectResultTable(const std::vector<DetectBenchResult>& results);
+
+}  // namespace hanimcap::bench
