@@ -20,7 +20,7 @@ extern char** environ;
 
 namespace hanimcap::bench {
 
-// tools/mrcal_peer.py, compiled in (tools/CMakeLists.txt) so that the binary needs no source tree.
+// bench/mrcal_peer.py, compiled in (bench/CMakeLists.txt) so that the binary needs no source tree.
 extern const char kMrcalPeerScript[];
 
 namespace {
@@ -91,70 +91,77 @@ MrcalGrid MrcalGridFor(const calib::Board& board) {
                               ", so its corners lie on no regular grid that mrcal can carry");
 }
 
-PeerCalibration CalibrateWithMrcal(const calib::Board& board, const std::vector<calib::BoardView>& views,
-                                   const std::vector<calib::Camera>& cameras, calib::CameraModel model,
-                                   const std::string& work_dir) {
-  const auto start = std::chrono::steady_clock::now();
-  PeerCalibration out;
-  out.method = "mrcal";
-  if (model == calib::CameraModel::kFisheyeEquidistant) {
-    out.error =
-        "mrcal has no equidistant fisheye model (mrcal 2.2's lens models: pinhole, OpenCV 4/5/8/12, "
-        "stereographic, lon-lat, lat-lon, CAHVOR(E), splined stereographic)";
-    return out;
-  }
-  if (!std::filesystem::exists(kPython)) {
-    out.error = kNotInstalled;
-    return out;
-  }
-  const MrcalGrid grid = MrcalGridFor(board);
+namespace {
 
-  // mrcal numbers the cameras it solves 0..N-1 and the instants 0..F-1; camera 0 is its reference.
-  // Its seeding solves a PnP per view, which needs 4 points.
-  std::vector<const calib::BoardView*> ordered;
-  std::vector<int> views_of(cameras.size(), 0);
+// Why mrcal cannot calibrate this model here, or "" when it can.
+std::string WhyNotMrcal(calib::CameraModel model) {
+  if (model == calib::CameraModel::kFisheyeEquidistant)
+    return "mrcal has no equidistant fisheye model (mrcal 2.2's lens models: pinhole, OpenCV 4/5/8/12, "
+           "stereographic, lon-lat, lat-lon, CAHVOR(E), splined stereographic)";
+  if (!std::filesystem::exists(kPython)) return kNotInstalled;
+  return "";
+}
+
+// The views as mrcal numbers them: the cameras it solves 0..N-1 (camera 0 its reference) and the
+// instants 0..F-1, views of fewer than 4 corners left out (its seeding solves a PnP per view).
+struct MrcalViews {
+  std::vector<const calib::BoardView*> ordered;  // by (seq, camera)
+  std::vector<int> views_of;                     // per camera of ours
   std::map<uint64_t, int> frame_of_seq;
+  std::vector<int> solved;       // our camera index of mrcal's camera i
+  std::vector<int> mrcal_index;  // per camera of ours, -1: not solved
+};
+
+MrcalViews NumberViews(const std::vector<calib::BoardView>& views, size_t num_cameras) {
+  MrcalViews m;
+  m.views_of.assign(num_cameras, 0);
   for (const calib::BoardView& v : views) {
-    if (v.camera < 0 || v.camera >= static_cast<int>(cameras.size())) {
+    if (v.camera < 0 || v.camera >= static_cast<int>(num_cameras)) {
       throw std::invalid_argument("CalibrateWithMrcal: a view (seq " + std::to_string(v.seq) + ") names camera " +
-                                  std::to_string(v.camera) + " of " + std::to_string(cameras.size()));
+                                  std::to_string(v.camera) + " of " + std::to_string(num_cameras));
     }
     if (v.corners.size() < 4) continue;
-    ordered.push_back(&v);
-    ++views_of[v.camera];
-    frame_of_seq.emplace(v.seq, 0);
+    m.ordered.push_back(&v);
+    ++m.views_of[v.camera];
+    m.frame_of_seq.emplace(v.seq, 0);
   }
   int frames = 0;
-  for (auto& [seq, frame] : frame_of_seq) frame = frames++;
-  std::vector<int> solved;  // our camera index of mrcal's camera i
-  std::vector<int> mrcal_index(cameras.size(), -1);
-  for (size_t c = 0; c < cameras.size(); ++c) {
-    if (views_of[c] == 0) continue;
-    mrcal_index[c] = static_cast<int>(solved.size());
-    solved.push_back(static_cast<int>(c));
+  for (auto& [seq, frame] : m.frame_of_seq) frame = frames++;
+  m.mrcal_index.assign(num_cameras, -1);
+  for (size_t c = 0; c < num_cameras; ++c) {
+    if (m.views_of[c] == 0) continue;
+    m.mrcal_index[c] = static_cast<int>(m.solved.size());
+    m.solved.push_back(static_cast<int>(c));
   }
-  if (solved.empty()) {
-    out.error = "no board views to calibrate from";
-    return out;
-  }
-
-  std::sort(ordered.begin(), ordered.end(), [&](const calib::BoardView* a, const calib::BoardView* b) {
+  std::sort(m.ordered.begin(), m.ordered.end(), [&](const calib::BoardView* a, const calib::BoardView* b) {
     return std::pair(a->seq, a->camera) < std::pair(b->seq, b->camera);
   });
+  return m;
+}
 
-  // Weights relative to the median corner's, so that mrcal's nominal pixel noise stays that of a
-  // typical corner (its regularisation is scaled against it).
+// Each corner's weight, relative to the median corner's, so that mrcal's nominal pixel noise stays
+// that of a typical corner (its regularisation is scaled against it); in the views' corner order.
+std::vector<double> CornerWeights(const MrcalViews& m) {
   std::vector<double> sigmas;
-  for (const calib::BoardView* v : ordered) {
+  for (const calib::BoardView* v : m.ordered) {
     for (const calib::BoardCorner& c : v->corners) sigmas.push_back(Sigma(c, *v));
   }
   std::vector<double> sorted = sigmas;
   std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
   const double median_sigma = sorted.empty() ? 1 : sorted[sorted.size() / 2];
+  std::vector<double> weights;
+  for (double sigma : sigmas) weights.push_back(median_sigma / sigma);
+  return weights;
+}
 
+// The problem mrcal_peer.py reads: the lens model, the grid, the cameras and every corner as a
+// grid point.
+nlohmann::json MrcalInput(const calib::Board& board, const MrcalGrid& grid, const MrcalViews& m,
+                          const std::vector<calib::Camera>& cameras) {
+  const std::vector<double> weights = CornerWeights(m);
   nlohmann::json observations = nlohmann::json::array();
   size_t corner_index = 0;
-  for (const calib::BoardView* v : ordered) {
+  for (const calib::BoardView* v : m.ordered) {
     nlohmann::json points = nlohmann::json::array();
     for (const calib::BoardCorner& c : v->corners) {
       int row = 0, col = 0;
@@ -167,24 +174,27 @@ PeerCalibration CalibrateWithMrcal(const calib::Board& board, const std::vector<
                                     std::to_string(v->seq) + ", tag " + std::to_string(c.tag_id) + " corner " +
                                     std::to_string(c.corner) + ": its board point is not this board's");
       }
-      points.push_back({ix, iy, c.pixel.x(), c.pixel.y(), median_sigma / sigmas[corner_index++]});
+      points.push_back({ix, iy, c.pixel.x(), c.pixel.y(), weights[corner_index++]});
     }
     observations.push_back(
-        {{"frame", frame_of_seq.at(v->seq)}, {"camera", mrcal_index[v->camera]}, {"points", points}});
+        {{"frame", m.frame_of_seq.at(v->seq)}, {"camera", m.mrcal_index[v->camera]}, {"points", points}});
   }
   nlohmann::json spec;
   spec["lensmodel"] = "LENSMODEL_OPENCV4";  // k1 k2 p1 p2, OpenCV's; our k3 stays 0
   spec["grid"] = {{"width_n", grid.width_n}, {"height_n", grid.height_n}, {"spacing", grid.spacing}};
   spec["cameras"] = nlohmann::json::array();
-  for (int c : solved) {
+  for (int c : m.solved) {
     spec["cameras"].push_back({{"name", cameras[c].name},
                                {"width", cameras[c].width},
                                {"height", cameras[c].height},
                                {"focal", cameras[c].fx()}});
   }
   spec["observations"] = std::move(observations);
+  return spec;
+}
 
-  const std::filesystem::path dir(work_dir);
+// Runs mrcal_peer.py on `spec` in `dir`. Returns the result file, or "" with *error saying why not.
+std::string RunMrcal(const std::filesystem::path& dir, const nlohmann::json& spec, std::string* error) {
   std::filesystem::create_directories(dir);
   const std::string script = (dir / "mrcal_peer.py").string(), input = (dir / "mrcal_input.json").string();
   const std::string log = (dir / "mrcal.log").string(), result_path = (dir / "result.json").string();
@@ -193,29 +203,32 @@ PeerCalibration CalibrateWithMrcal(const calib::Board& board, const std::vector<
   std::filesystem::remove(result_path);
   std::filesystem::remove(dir / "error.txt");
   const int status = RunPython({script, input, dir.string()}, log);
-  const auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
   if (status == kScriptNoMrcal || status == -1) {
-    out.error = kNotInstalled;
-    return out;
+    *error = kNotInstalled;
+    return "";
   }
   if (status != 0 || !std::filesystem::exists(result_path)) {
     const std::string error_path = (dir / "error.txt").string();
     const bool has_message = std::filesystem::exists(error_path);
-    out.error = "mrcal failed (exit status " + std::to_string(status) + ", log " + log +
-                "): " + Tail(util::ReadTextFile(has_message ? error_path : log));
-    out.seconds = seconds();
-    return out;
+    *error = "mrcal failed (exit status " + std::to_string(status) + ", log " + log +
+             "): " + Tail(util::ReadTextFile(has_message ? error_path : log));
+    return "";
   }
+  return result_path;
+}
 
+// The rig mrcal calibrated, in its camera 0's frame, with each camera's RMS and views.
+void ReadMrcalRig(const std::string& result_path, const std::vector<calib::Camera>& cameras, const MrcalViews& m,
+                  PeerCalibration* out) {
   const nlohmann::json result = nlohmann::json::parse(util::ReadTextFile(result_path));
-  out.rig.created_by = "mrcal (python3-mrcal), driven by hanimcap bench";
-  out.rig.description = "mrcal LENSMODEL_OPENCV4 from hanimcap's AprilGrid corners; world = camera " +
-                        cameras[solved[0]].name + "'s frame";
-  out.rig.rms_px = result.at("rms_px").get<double>();
-  for (size_t i = 0; i < solved.size(); ++i) {
+  out->rig.created_by = "mrcal (python3-mrcal), driven by hanimcap bench";
+  out->rig.description = "mrcal LENSMODEL_OPENCV4 from hanimcap's AprilGrid corners; world = camera " +
+                         cameras[m.solved[0]].name + "'s frame";
+  out->rig.rms_px = result.at("rms_px").get<double>();
+  for (size_t i = 0; i < m.solved.size(); ++i) {
     const nlohmann::json& r = result.at("cameras").at(i);
     calib::RigCamera rc;
-    rc.camera = cameras[solved[i]];
+    rc.camera = cameras[m.solved[i]];
     rc.camera.model = calib::CameraModel::kPinholeRadtan;
     const std::vector<double> k = r.at("intrinsics").get<std::vector<double>>();
     const std::vector<double> R = r.at("R_ref_cam").get<std::vector<double>>();
@@ -229,11 +242,32 @@ PeerCalibration CalibrateWithMrcal(const calib::Board& board, const std::vector<
     rc.T_world_cam.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(R.data());
     rc.T_world_cam.translation() = Eigen::Vector3d(t[0], t[1], t[2]);
     rc.rms_px = r.at("rms_px").get<double>();
-    out.rig.cameras.push_back(rc);
-    out.rms_px.push_back(*rc.rms_px);
-    out.views_used.push_back(views_of[solved[i]]);
+    out->rig.cameras.push_back(rc);
+    out->rms_px.push_back(*rc.rms_px);
+    out->views_used.push_back(m.views_of[m.solved[i]]);
   }
-  out.seconds = seconds();
+}
+
+}  // namespace
+
+PeerCalibration CalibrateWithMrcal(const calib::Board& board, const std::vector<calib::BoardView>& views,
+                                   const std::vector<calib::Camera>& cameras, calib::CameraModel model,
+                                   const std::string& work_dir) {
+  const auto start = std::chrono::steady_clock::now();
+  PeerCalibration out;
+  out.method = "mrcal";
+  out.error = WhyNotMrcal(model);
+  if (!out.error.empty()) return out;
+  const MrcalGrid grid = MrcalGridFor(board);
+  const MrcalViews m = NumberViews(views, cameras.size());
+  if (m.solved.empty()) {
+    out.error = "no board views to calibrate from";
+    return out;
+  }
+  const std::string result_path = RunMrcal(work_dir, MrcalInput(board, grid, m, cameras), &out.error);
+  if (!result_path.empty()) ReadMrcalRig(result_path, cameras, m, &out);
+  if (out.error != kNotInstalled)
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 

@@ -176,23 +176,34 @@ bool FindChessboard(const cv::Mat& gray, const synth::Chessboard& chessboard, st
   return true;
 }
 
-PeerCalibration CalibrateChessboardWithOpenCv(const std::string& session_dir, const synth::Chessboard& chessboard,
-                                              calib::CameraModel model, const std::function<void(int, int)>& progress,
-                                              const OpenCvChessboardOptions& options) {
+namespace {
+
+// What the calibration learns per camera, and why a camera was left out.
+struct ChessboardRig {
+  std::vector<std::vector<View>> views;  // per camera, the frames it found the board in
+  std::vector<Intrinsics> intrinsics;
+  std::vector<bool> calibrated;
+  std::vector<std::string> left_out;
+  std::vector<std::vector<Matches>> shared;  // [a][b]: the frames both saw the board in
+  std::vector<Eigen::Isometry3d> T_world_cam;
+  std::vector<bool> in_tree;  // chained to camera 0
+};
+
+// Refuses a chessboard whose corner order would have two readings.
+void CheckChessboard(const synth::Chessboard& chessboard) {
   if (chessboard.squares_x < 3 || chessboard.squares_y < 3 || (chessboard.squares_x + chessboard.squares_y) % 2 == 0) {
     throw std::invalid_argument(
         "the OpenCV chessboard peer needs a chessboard of at least 3 squares a side, one count odd and "
         "one even (so that its corner order has one reading); it has " +
         std::to_string(chessboard.squares_x) + " x " + std::to_string(chessboard.squares_y));
   }
-  const auto start = std::chrono::steady_clock::now();
-  PeerCalibration out;
-  out.method = "opencv-chessboard";
-  capture::SessionReader reader(session_dir);
-  const std::vector<capture::CameraInfo>& cameras = reader.cameras();
-  const int num_cameras = static_cast<int>(cameras.size());
+}
 
-  // Every frame of every camera.
+// The board found in every frame of every camera.
+std::vector<std::vector<View>> FindBoardInEveryFrame(capture::SessionReader& reader,
+                                                     const synth::Chessboard& chessboard,
+                                                     const std::function<void(int, int)>& progress) {
+  const int num_cameras = static_cast<int>(reader.cameras().size());
   int total = 0, done = 0;
   for (int c = 0; c < num_cameras; ++c) total += static_cast<int>(reader.num_frames(c));
   std::vector<std::vector<View>> views(num_cameras);
@@ -208,55 +219,86 @@ PeerCalibration CalibrateChessboardWithOpenCv(const std::string& session_dir, co
       if (progress) progress(++done, total);
     }
   }
+  return views;
+}
 
+std::vector<cv::Point3f> BoardPoints(const synth::Chessboard& chessboard) {
   std::vector<cv::Point3f> board;
   for (int i = 0; i < synth::NumInnerCorners(chessboard); ++i) {
     const Eigen::Vector3d p = synth::ChessboardCorner(chessboard, i);
     board.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
   }
-  std::vector<Intrinsics> intrinsics(num_cameras);
-  std::vector<std::string> left_out;
-  std::vector<bool> calibrated(num_cameras, false);
-  for (int c = 0; c < num_cameras; ++c) {
-    if (static_cast<int>(views[c].size()) < options.min_views) {
-      left_out.push_back(cameras[c].name + " (the board found in " + std::to_string(views[c].size()) + " frames, " +
-                         std::to_string(options.min_views) + " needed)");
+  return board;
+}
+
+// calibrateCamera per camera that found the board often enough.
+void CalibrateEachCamera(const std::vector<capture::CameraInfo>& cameras, const std::vector<cv::Point3f>& board,
+                         calib::CameraModel model, const OpenCvChessboardOptions& options, ChessboardRig* r) {
+  const size_t n = cameras.size();
+  r->intrinsics.resize(n);
+  r->calibrated.assign(n, false);
+  for (size_t c = 0; c < n; ++c) {
+    if (static_cast<int>(r->views[c].size()) < options.min_views) {
+      r->left_out.push_back(cameras[c].name + " (the board found in " + std::to_string(r->views[c].size()) +
+                            " frames, " + std::to_string(options.min_views) + " needed)");
       continue;
     }
     try {
-      intrinsics[c] =
-          CalibrateIntrinsics(views[c], board, cv::Size(cameras[c].width, cameras[c].height), model, options);
-      calibrated[c] = true;
+      r->intrinsics[c] =
+          CalibrateIntrinsics(r->views[c], board, cv::Size(cameras[c].width, cameras[c].height), model, options);
+      r->calibrated[c] = true;
     } catch (const cv::Exception& e) {
-      left_out.push_back(cameras[c].name + " (calibration failed: " + e.what() + ")");
+      r->left_out.push_back(cameras[c].name + " (calibration failed: " + e.what() + ")");
     }
   }
-  if (num_cameras == 0 || !calibrated[0]) {
-    out.error = num_cameras == 0
-                    ? "the session has no cameras"
-                    : "camera " + cameras[0].name + ", whose frame is the world, could not be calibrated: " +
-                          (left_out.empty() ? std::string() : left_out.front());
-    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return out;
-  }
+}
 
-  // A maximum spanning tree from camera 0 over the pairs' shared frames (Prim's).
-  std::vector<std::vector<Matches>> shared(num_cameras, std::vector<Matches>(num_cameras));
+// stereoCalibrate of camera c against its parent p, the intrinsics fixed: p2 = R p1 + T, the
+// parent's frame into the child's.
+void StereoCalibratePair(int p, int c, const std::vector<capture::CameraInfo>& cameras,
+                         const std::vector<cv::Point3f>& board, calib::CameraModel model,
+                         const OpenCvChessboardOptions& options, const ChessboardRig& r, cv::Mat* R, cv::Mat* T) {
+  const Matches& matches = r.shared[p][c];
+  ObjectPoints object;
+  ImagePoints image_p, image_c;
+  for (size_t k : Spread(matches.size(), options.max_views)) {
+    object.push_back(board);
+    image_p.push_back(r.views[p][matches[k].first].corners);
+    image_c.push_back(r.views[c][matches[k].second].corners);
+  }
+  const cv::Size size(cameras[c].width, cameras[c].height);
+  const Intrinsics &ip = r.intrinsics[p], &ic = r.intrinsics[c];
+  if (model == calib::CameraModel::kPinholeRadtan) {
+    cv::Mat E, F;
+    cv::stereoCalibrate(object, image_p, image_c, ip.K, ip.D, ic.K, ic.D, size, *R, *T, E, F, cv::CALIB_FIX_INTRINSIC);
+  } else {
+    cv::fisheye::stereoCalibrate(object, image_p, image_c, ip.K, ip.D, ic.K, ic.D, size, *R, *T,
+                                 cv::fisheye::CALIB_FIX_INTRINSIC);
+  }
+}
+
+// The cameras' poses along a maximum spanning tree from camera 0 over the pairs' shared frames
+// (Prim's), each child posed against its parent by stereoCalibrate.
+void ChainCameras(const std::vector<capture::CameraInfo>& cameras, const std::vector<cv::Point3f>& board,
+                  calib::CameraModel model, const OpenCvChessboardOptions& options, ChessboardRig* r) {
+  const int num_cameras = static_cast<int>(cameras.size());
+  r->shared.assign(num_cameras, std::vector<Matches>(num_cameras));
   for (int a = 0; a < num_cameras; ++a) {
     for (int b = 0; b < num_cameras; ++b) {
-      if (a != b && calibrated[a] && calibrated[b]) shared[a][b] = SharedViews(views[a], views[b], cameras[a].fps);
+      if (a != b && r->calibrated[a] && r->calibrated[b])
+        r->shared[a][b] = SharedViews(r->views[a], r->views[b], cameras[a].fps);
     }
   }
-  std::vector<Eigen::Isometry3d> T_world_cam(num_cameras, Eigen::Isometry3d::Identity());
-  std::vector<bool> in_tree(num_cameras, false);
-  in_tree[0] = true;
+  r->T_world_cam.assign(num_cameras, Eigen::Isometry3d::Identity());
+  r->in_tree.assign(num_cameras, false);
+  r->in_tree[0] = true;
   for (;;) {
     int best_parent = -1, best_child = -1;
     size_t best_count = 0;
     for (int p = 0; p < num_cameras; ++p) {
       for (int c = 0; c < num_cameras; ++c) {
-        if (!in_tree[p] || in_tree[c] || !calibrated[c]) continue;
-        const size_t n = shared[p][c].size();
+        if (!r->in_tree[p] || r->in_tree[c] || !r->calibrated[c]) continue;
+        const size_t n = r->shared[p][c].size();
         if (n >= static_cast<size_t>(options.min_shared_views) && n > best_count) {
           best_count = n;
           best_parent = p;
@@ -266,60 +308,77 @@ PeerCalibration CalibrateChessboardWithOpenCv(const std::string& session_dir, co
     }
     if (best_child < 0) break;
     const int p = best_parent, c = best_child;
-    const Matches& matches = shared[p][c];
-    ObjectPoints object;
-    ImagePoints image_p, image_c;
-    for (size_t k : Spread(matches.size(), options.max_views)) {
-      object.push_back(board);
-      image_p.push_back(views[p][matches[k].first].corners);
-      image_c.push_back(views[c][matches[k].second].corners);
-    }
-    // p2 = R p1 + T: the parent's frame into the child's.
     cv::Mat R, T;
-    const cv::Size size(cameras[c].width, cameras[c].height);
     try {
-      if (model == calib::CameraModel::kPinholeRadtan) {
-        cv::Mat E, F;
-        cv::stereoCalibrate(object, image_p, image_c, intrinsics[p].K, intrinsics[p].D, intrinsics[c].K,
-                            intrinsics[c].D, size, R, T, E, F, cv::CALIB_FIX_INTRINSIC);
-      } else {
-        cv::fisheye::stereoCalibrate(object, image_p, image_c, intrinsics[p].K, intrinsics[p].D, intrinsics[c].K,
-                                     intrinsics[c].D, size, R, T, cv::fisheye::CALIB_FIX_INTRINSIC);
-      }
+      StereoCalibratePair(p, c, cameras, board, model, options, *r, &R, &T);
     } catch (const cv::Exception& e) {
-      left_out.push_back(cameras[c].name + " (stereoCalibrate with " + cameras[p].name + " failed: " + e.what() + ")");
-      calibrated[c] = false;
+      r->left_out.push_back(cameras[c].name + " (stereoCalibrate with " + cameras[p].name + " failed: " + e.what() +
+                            ")");
+      r->calibrated[c] = false;
       continue;
     }
-    T_world_cam[c] = T_world_cam[p] * ToIsometry(R, T).inverse();
-    in_tree[c] = true;
+    r->T_world_cam[c] = r->T_world_cam[p] * ToIsometry(R, T).inverse();
+    r->in_tree[c] = true;
   }
+}
 
+// The rig of the cameras chained to camera 0; the others named, with why, in its description.
+void AssembleRig(const std::vector<capture::CameraInfo>& cameras, calib::CameraModel model,
+                 const OpenCvChessboardOptions& options, ChessboardRig* r, PeerCalibration* out) {
+  const int num_cameras = static_cast<int>(cameras.size());
   for (int c = 0; c < num_cameras; ++c) {
-    if (calibrated[c] && !in_tree[c]) {
+    if (r->calibrated[c] && !r->in_tree[c]) {
       size_t most = 0;
       for (int p = 0; p < num_cameras; ++p) {
-        if (in_tree[p]) most = std::max(most, shared[p][c].size());
+        if (r->in_tree[p]) most = std::max(most, r->shared[p][c].size());
       }
-      left_out.push_back(cameras[c].name + " (shares too few frames with the cameras chained to " + cameras[0].name +
-                         ": " + std::to_string(most) + ", " + std::to_string(options.min_shared_views) + " needed)");
+      r->left_out.push_back(cameras[c].name + " (shares too few frames with the cameras chained to " + cameras[0].name +
+                            ": " + std::to_string(most) + ", " + std::to_string(options.min_shared_views) + " needed)");
     }
-    if (!in_tree[c]) continue;
+    if (!r->in_tree[c]) continue;
     calib::RigCamera rc;
-    rc.camera = ToCamera(cameras[c], model, intrinsics[c]);
-    rc.T_world_cam = T_world_cam[c];
-    rc.rms_px = intrinsics[c].rms;
-    out.rig.cameras.push_back(rc);
-    out.rms_px.push_back(intrinsics[c].rms);
-    out.views_used.push_back(intrinsics[c].views);
+    rc.camera = ToCamera(cameras[c], model, r->intrinsics[c]);
+    rc.T_world_cam = r->T_world_cam[c];
+    rc.rms_px = r->intrinsics[c].rms;
+    out->rig.cameras.push_back(rc);
+    out->rms_px.push_back(r->intrinsics[c].rms);
+    out->views_used.push_back(r->intrinsics[c].views);
   }
-  out.rig.created_by = "OpenCV " CV_VERSION " calibrateCamera / stereoCalibrate (hanimcap bench calib)";
-  out.rig.description = "world: the frame of camera " + cameras[0].name;
-  if (!left_out.empty()) {
-    out.rig.description += "; left out:";
-    for (const std::string& s : left_out) out.rig.description += " " + s + ";";
+  out->rig.created_by = "OpenCV " CV_VERSION " calibrateCamera / stereoCalibrate (hanimcap bench calib)";
+  out->rig.description = "world: the frame of camera " + cameras[0].name;
+  if (!r->left_out.empty()) {
+    out->rig.description += "; left out:";
+    for (const std::string& s : r->left_out) out->rig.description += " " + s + ";";
   }
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+PeerCalibration CalibrateChessboardWithOpenCv(const std::string& session_dir, const synth::Chessboard& chessboard,
+                                              calib::CameraModel model, const std::function<void(int, int)>& progress,
+                                              const OpenCvChessboardOptions& options) {
+  CheckChessboard(chessboard);
+  const auto start = std::chrono::steady_clock::now();
+  const auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+  PeerCalibration out;
+  out.method = "opencv-chessboard";
+  capture::SessionReader reader(session_dir);
+  const std::vector<capture::CameraInfo>& cameras = reader.cameras();
+  ChessboardRig r;
+  r.views = FindBoardInEveryFrame(reader, chessboard, progress);
+  const std::vector<cv::Point3f> board = BoardPoints(chessboard);
+  CalibrateEachCamera(cameras, board, model, options, &r);
+  if (cameras.empty() || !r.calibrated[0]) {
+    out.error = cameras.empty()
+                    ? "the session has no cameras"
+                    : "camera " + cameras[0].name + ", whose frame is the world, could not be calibrated: " +
+                          (r.left_out.empty() ? std::string() : r.left_out.front());
+    out.seconds = seconds();
+    return out;
+  }
+  ChainCameras(cameras, board, model, options, &r);
+  AssembleRig(cameras, model, options, &r, &out);
+  out.seconds = seconds();
   return out;
 }
 

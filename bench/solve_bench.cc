@@ -104,6 +104,85 @@ void ScoreSubject(const hanim::Subject& truth, const solve::SubjectCalibration& 
 
 std::string Join(const std::vector<std::string>& v) { return fmt::format("{}", fmt::join(v, ",")); }
 
+// The session's truth: the subject, its motion and body.
+struct Truth {
+  std::string subject_file;
+  hanim::Subject subject;
+  hanim::Motion motion;
+  hanim::Body body;
+};
+
+hanim::Motion ReadTruthMotion(const std::string& session) {
+  std::ifstream in(fs::path(session) / "truth" / "motion.json");
+  return hanim::ReadMotionJson(in, session + "/truth/motion.json");
+}
+
+Truth ReadTruth(const std::string& session) {
+  const std::string subject_file = (fs::path(session) / "truth" / "subject.yaml").string();
+  const hanim::Subject subject = hanim::ReadSubject(subject_file);
+  return {subject_file, subject, ReadTruthMotion(session), hanim::MakeBody(subject)};
+}
+
+// The camera sets asked for, or all of the rig's cameras, the first two and the first one.
+std::vector<std::vector<std::string>> CameraSets(const SolveBenchOptions& o, const calib::Rig& rig) {
+  if (!o.camera_sets.empty()) return o.camera_sets;
+  std::vector<std::string> all;
+  for (const calib::RigCamera& c : rig.cameras) all.push_back(c.camera.name);
+  std::vector<std::vector<std::string>> sets = {all};
+  if (all.size() > 2) sets.push_back({all[0], all[1]});
+  if (all.size() > 1) sets.push_back({all[0]});
+  return sets;
+}
+
+SolveBenchResult Scored(const std::string& method, const std::vector<std::string>& cameras, const Truth& truth,
+                        const pipeline::SessionSolve& solved) {
+  SolveBenchResult r;
+  r.method = method;
+  r.cameras = cameras;
+  r.error = solve::EvaluateMotion(truth.body, truth.motion, hanim::MakeBody(solved.subject), solved.solution.motion);
+  r.summary = solved.solution.summary;
+  return r;
+}
+
+// One camera set: our solve (calibrating the subject unless the true one is asked for) and, with two
+// cameras or more, triangulate-then-fit with the subject ours found, so that the comparison is of
+// the two methods alone.
+void SolveCameraSet(const SolveBenchOptions& o, const std::string& session, const std::string& rig_file,
+                    size_t rig_cameras, const pipeline::SessionDetections& detections, const Truth& truth,
+                    const std::vector<std::string>& cameras, SolveBenchReport* report) {
+  pipeline::SessionSolveOptions s;
+  s.rig_file = rig_file;
+  s.markers_file = o.markers_file;
+  s.cameras = cameras;
+  s.observer = o.observer;
+  s.subject_seconds = o.rom_seconds;
+  s.motion.smoothing.enabled = o.smooth;
+  if (o.true_subject) {
+    s.subject_file = truth.subject_file;
+    s.markers_file.clear();
+  } else {
+    s.calibrate_subject = true;
+  }
+  Stage(o.observer, "solving with " + Join(cameras));
+  const pipeline::SessionSolve ours = pipeline::SolveDetections(session, detections, s);
+  SolveBenchResult r = Scored("hanimcap", cameras, truth, ours);
+  if (ours.subject_calibration) ScoreSubject(truth.subject, *ours.subject_calibration, &r);
+  if (cameras.size() == rig_cameras) report->pipeline.solve_s = ours.solution.summary.solve_seconds;
+  report->results.push_back(r);
+  if (!o.baseline || cameras.size() < 2) return;
+  const std::string subject_file =
+      (fs::path(o.work_dir) / ("subject-" + std::to_string(cameras.size()) + "cams.yaml")).string();
+  hanim::WriteSubject(ours.subject, subject_file);
+  pipeline::SessionSolveOptions b = s;
+  b.calibrate_subject = false;
+  b.subject_file = subject_file;
+  b.markers_file.clear();
+  b.motion.smoothing.enabled = false;
+  b.motion.method = solve::SolveMethod::kTriangulateThenFit;
+  Stage(o.observer, "triangulate-then-fit with " + Join(cameras));
+  report->results.push_back(Scored("triangulate", cameras, truth, pipeline::SolveDetections(session, detections, b)));
+}
+
 }  // namespace
 
 SolveBenchReport RunSolveBench(const SolveBenchOptions& o) {
@@ -117,75 +196,16 @@ SolveBenchReport RunSolveBench(const SolveBenchOptions& o) {
   const calib::Rig rig = BenchRig(o, truth_rig, &report.pipeline);
   const std::string rig_file = (work / "rig.yaml").string();
   calib::WriteRig(rig, rig_file);
-
-  const hanim::Subject truth_subject = hanim::ReadSubject((fs::path(session) / "truth" / "subject.yaml").string());
-  hanim::Motion truth_motion;
-  {
-    std::ifstream in(fs::path(session) / "truth" / "motion.json");
-    truth_motion = hanim::ReadMotionJson(in, session + "/truth/motion.json");
-  }
-  const hanim::Body truth_body = hanim::MakeBody(truth_subject);
+  const Truth truth = ReadTruth(session);
 
   Stage(o.observer, "detecting the subject's tags");
   const pipeline::SessionDetections detections =
       pipeline::DetectSessionTags(session, markers.tags.front().family, o.quad_decimate, o.observer);
   report.pipeline.images = detections.stats.frames;
   report.pipeline.detect_s = detections.seconds;
-  report.pipeline.duration_s = truth_motion.DurationSeconds() + 1 / o.fps;
-
-  std::vector<std::vector<std::string>> sets = o.camera_sets;
-  if (sets.empty()) {
-    std::vector<std::string> all;
-    for (const calib::RigCamera& c : rig.cameras) all.push_back(c.camera.name);
-    sets = {all};
-    if (all.size() > 2) sets.push_back({all[0], all[1]});
-    if (all.size() > 1) sets.push_back({all[0]});
-  }
-  const std::string true_subject_file = (fs::path(session) / "truth" / "subject.yaml").string();
-  for (const std::vector<std::string>& cameras : sets) {
-    pipeline::SessionSolveOptions s;
-    s.rig_file = rig_file;
-    s.markers_file = o.markers_file;
-    s.cameras = cameras;
-    s.observer = o.observer;
-    s.subject_seconds = o.rom_seconds;
-    s.motion.smoothing.enabled = o.smooth;
-    if (o.true_subject) {
-      s.subject_file = true_subject_file;
-      s.markers_file.clear();
-    } else {
-      s.calibrate_subject = true;
-    }
-    Stage(o.observer, "solving with " + Join(cameras));
-    const auto scored = [&](const std::string& method, const pipeline::SessionSolve& solved) {
-      SolveBenchResult r;
-      r.method = method;
-      r.cameras = cameras;
-      r.error =
-          solve::EvaluateMotion(truth_body, truth_motion, hanim::MakeBody(solved.subject), solved.solution.motion);
-      r.summary = solved.solution.summary;
-      return r;
-    };
-    const pipeline::SessionSolve ours = pipeline::SolveDetections(session, detections, s);
-    SolveBenchResult r = scored("hanimcap", ours);
-    if (ours.subject_calibration) ScoreSubject(truth_subject, *ours.subject_calibration, &r);
-    if (cameras.size() == rig.cameras.size()) report.pipeline.solve_s = ours.solution.summary.solve_seconds;
-    report.results.push_back(r);
-
-    if (o.baseline && cameras.size() >= 2) {
-      // The same subject, so that the comparison is of the two methods alone.
-      const std::string subject_file = (work / ("subject-" + std::to_string(cameras.size()) + "cams.yaml")).string();
-      hanim::WriteSubject(ours.subject, subject_file);
-      pipeline::SessionSolveOptions b = s;
-      b.calibrate_subject = false;
-      b.subject_file = subject_file;
-      b.markers_file.clear();
-      b.motion.smoothing.enabled = false;
-      b.motion.method = solve::SolveMethod::kTriangulateThenFit;
-      Stage(o.observer, "triangulate-then-fit with " + Join(cameras));
-      report.results.push_back(scored("triangulate", pipeline::SolveDetections(session, detections, b)));
-    }
-  }
+  report.pipeline.duration_s = truth.motion.DurationSeconds() + 1 / o.fps;
+  for (const std::vector<std::string>& cameras : CameraSets(o, rig))
+    SolveCameraSet(o, session, rig_file, rig.cameras.size(), detections, truth, cameras, &report);
   const double busy = report.pipeline.detect_s + report.pipeline.solve_s;
   report.pipeline.realtime_factor = busy > 0 ? report.pipeline.duration_s / busy : 0;
   return report;

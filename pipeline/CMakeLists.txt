@@ -10,7 +10,9 @@ add_library(hanimcap_pipeline
   motion_files.cc
   record_session.cc
   session_calibration.cc
-  session_solve.cc)
+  session_solve.cc
+  tag_detection.cc
+  video_import.cc)
 target_include_directories(hanimcap_pipeline PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_pipeline
   PUBLIC hanimcap_util hanimcap_hanim hanimcap_capture hanimcap_calib hanimcap_solve hanimcap_synth opencv_core

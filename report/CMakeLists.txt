@@ -2,6 +2,7 @@
 # charts, overlay stills and videos) and the live preview, drawn from the pipelines' results.
 add_library(hanimcap_report
   calibration_report.cc
+  detection_overlay.cc
   live_preview.cc
   pose_overlay.cc
   solve_report.cc

@@ -12,17 +12,12 @@ namespace {
 
 // Distinct from the gray camera image and from each other (BGR).
 const cv::Scalar kDetectedBgr(0, 200, 0);
+const cv::Scalar kTrackedBgr(255, 190, 0);
 const cv::Scalar kTagBgr(255, 0, 255);
 const cv::Scalar kSkeletonBgr(0, 230, 255);
 
 double Scale(const cv::Mat& image) { return std::max(0.4, image.cols / 1600.0); }
 int LineWidth(const cv::Mat& image) { return std::max(1, static_cast<int>(std::lround(1.5 * Scale(image)))); }
-
-// cv drawing takes integer points; 4 fractional bits keep the corners sub-pixel.
-constexpr int kShift = 4;
-cv::Point Fixed(const Eigen::Vector2d& uv) {
-  return {static_cast<int>(std::lround(uv.x() * (1 << kShift))), static_cast<int>(std::lround(uv.y() * (1 << kShift)))};
-}
 
 // A projection that lands near the image (far-off points would overflow the fixed-point drawing).
 bool Project(const calib::RigCamera& cam, const Eigen::Vector3d& p, Eigen::Vector2d* uv) {
@@ -31,6 +26,11 @@ bool Project(const calib::RigCamera& cam, const Eigen::Vector3d& p, Eigen::Vecto
 }
 
 }  // namespace
+
+cv::Point FixedPoint(const Eigen::Vector2d& uv) {
+  return {static_cast<int>(std::lround(uv.x() * (1 << kFixedPointShift))),
+          static_cast<int>(std::lround(uv.y() * (1 << kFixedPointShift)))};
+}
 
 cv::Mat OverlayCanvas(const cv::Mat& gray, int width, int height) {
   cv::Mat image;
@@ -45,8 +45,8 @@ void DrawDetectedTags(const std::vector<capture::TagObservation>& tags, cv::Mat*
   const int line = LineWidth(*image);
   for (const capture::TagObservation& tag : tags) {
     std::vector<cv::Point> quad;
-    for (const Eigen::Vector2d& uv : tag.corners) quad.push_back(Fixed(uv));
-    cv::polylines(*image, quad, true, kDetectedBgr, line, cv::LINE_AA, kShift);
+    for (const Eigen::Vector2d& uv : tag.corners) quad.push_back(FixedPoint(uv));
+    cv::polylines(*image, quad, true, tag.tracked ? kTrackedBgr : kDetectedBgr, line, cv::LINE_AA, kFixedPointShift);
   }
 }
 
@@ -65,24 +65,27 @@ void DrawSolvedPose(const calib::RigCamera& cam, const hanim::Body& body, const 
     for (const Eigen::Vector3d& p : corners) {
       Eigen::Vector2d uv;
       if (!Project(cam, p, &uv)) break;
-      quad.push_back(Fixed(uv));
+      quad.push_back(FixedPoint(uv));
     }
     if (quad.size() != 4) continue;
-    cv::polylines(*image, quad, true, kTagBgr, line, cv::LINE_AA, kShift);
-    cv::circle(*image, quad[0], (line + 1) << kShift, kTagBgr, cv::FILLED, cv::LINE_AA, kShift);  // p0: the tag's turn
+    cv::polylines(*image, quad, true, kTagBgr, line, cv::LINE_AA, kFixedPointShift);
+    cv::circle(*image, quad[0], (line + 1) << kFixedPointShift, kTagBgr, cv::FILLED, cv::LINE_AA,
+               kFixedPointShift);  // p0: the tag's turn
   }
   const std::vector<Eigen::Vector3d> positions = hanim::JointPositions(body, world);
   const auto& joints = body.skeleton().joints();
   std::vector<std::optional<cv::Point>> centres(joints.size());
   for (size_t j = 0; j < joints.size(); ++j) {
     Eigen::Vector2d uv;
-    if (Project(cam, positions[j], &uv)) centres[j] = Fixed(uv);
+    if (Project(cam, positions[j], &uv)) centres[j] = FixedPoint(uv);
   }
   for (size_t j = 0; j < joints.size(); ++j)
     if (joints[j].parent >= 0 && centres[j] && centres[joints[j].parent])
-      cv::line(*image, *centres[joints[j].parent], *centres[j], kSkeletonBgr, line + 1, cv::LINE_AA, kShift);
+      cv::line(*image, *centres[joints[j].parent], *centres[j], kSkeletonBgr, line + 1, cv::LINE_AA, kFixedPointShift);
   for (const auto& p : centres)
-    if (p) cv::circle(*image, *p, (2 * line + 1) << kShift, kSkeletonBgr, cv::FILLED, cv::LINE_AA, kShift);
+    if (p)
+      cv::circle(*image, *p, (2 * line + 1) << kFixedPointShift, kSkeletonBgr, cv::FILLED, cv::LINE_AA,
+                 kFixedPointShift);
 }
 
 std::string SolvedFrameLabel(int instant, double t_s, const solve::SolvedFrame& f) {

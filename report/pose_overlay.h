@@ -1,5 +1,6 @@
 // A solve drawn over a camera image, as the solve report's stills and videos and the live preview
-// show it: the detector's tag corners green, the solved tags reprojected magenta (those facing the
+// show it, and the detector's tags as `hanimcap detect --overlay` shows them: the detected tags green
+// (blue where tracked from the frame before), the solved tags reprojected magenta (those facing the
 // camera, a dot at each one's first corner), the skeleton yellow on top, a label line at the top.
 // Line widths and the label's size follow the image width.
 #pragma once
@@ -18,10 +19,16 @@
 
 namespace hanimcap::report {
 
+// cv drawing takes integer points; kFixedPointShift fractional bits keep the corners sub-pixel.
+inline constexpr int kFixedPointShift = 4;
+cv::Point FixedPoint(const Eigen::Vector2d& uv);
+
 // The camera image in colour, to draw on; dark gray of `width` x `height` when `gray` is empty (a
 // frame that did not decode).
 cv::Mat OverlayCanvas(const cv::Mat& gray, int width, int height);
 
+// The detector's tags: each quad green, blue where it was tracked from the frame before rather than
+// found by a search.
 void DrawDetectedTags(const std::vector<capture::TagObservation>& tags, cv::Mat* image);
 
 // `tags` = hanim::PlaceTags(body, markers).

@@ -536,7 +536,8 @@ std::string Page(const Context& c, const std::string& session, const std::vector
   h << Charts(c) << calibration;
   h << "<section id=\"overlays\"><h2>Overlays</h2><p class=\"legend\">Camera images with <span "
        "style=\"color:#00c800\">the "
-       "detected tags</span>, <span style=\"color:#ff00ff\">the solved tags reprojected</span> (those facing the "
+       "detected tags</span> (<span style=\"color:#00beff\">blue</span> where tracked from the frame before), <span "
+       "style=\"color:#ff00ff\">the solved tags reprojected</span> (those facing the "
        "camera; the dot "
        "marks each tag's first corner) and <span style=\"color:#c8a000\">the skeleton</span>. Click an image for full "
        "size.</p>";

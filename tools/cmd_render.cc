@@ -31,33 +31,102 @@ std::string Join(const std::vector<std::string>& names) {
   return out;
 }
 
-}  // namespace
+struct RenderArgs {
+  std::string motion;
+  std::string rig;
+  std::string markers;
+  std::string subject;
+  bool nominal_subject = false;
+  uint64_t seed = 1;
+  double noise = synth::SensorOptions{}.read_noise;
+  double shot_noise = synth::SensorOptions{}.shot_noise_gain;
+  int jpeg_quality = 90;
+  bool raw = false;
+  int blur = 1;
+  double exposure_ms = 10;
+  double fps = 0;
+  double seconds = 0;
+  double drop = synth::TimingOptions{}.drop_probability;
+  bool free_running = false;
+  double margin = synth::TagPrintOptions{}.margin_cells;
+  bool quiet = false;
+  std::string out;
+};
 
-void AddRenderCommand(CLI::App& app) {
-  struct Args {
-    std::string motion;
-    std::string rig;
-    std::string markers;
-    std::string subject;
-    bool nominal_subject = false;
-    uint64_t seed = 1;
-    double noise = synth::SensorOptions{}.read_noise;
-    double shot_noise = synth::SensorOptions{}.shot_noise_gain;
-    int jpeg_quality = 90;
-    bool raw = false;
-    int blur = 1;
-    double exposure_ms = 10;
-    double fps = 0;
-    double seconds = 0;
-    double drop = synth::TimingOptions{}.drop_probability;
-    bool free_running = false;
-    double margin = synth::TagPrintOptions{}.margin_cells;
-    bool quiet = false;
-    std::string out;
-  };
-  auto args = std::make_shared<Args>();
-  CLI::App* cmd =
-      app.add_subcommand("render", "Render a synthetic session: a tagged humanoid seen by a rig, with ground truth");
+// The motion: a file if there is one by that name, else a built-in motion (made for the given
+// subject's skeleton, LOA 1 otherwise); *fps and *frames as the arguments or the motion say.
+hanim::Motion RenderedMotion(const RenderArgs& args, const std::optional<hanim::Subject>& given, double* fps,
+                             int* frames) {
+  hanim::Motion motion;
+  *fps = args.fps;
+  if (std::filesystem::is_regular_file(args.motion)) {
+    motion = pipeline::ReadMotionFile(args.motion);
+    if (*fps <= 0) *fps = motion.fps;
+    const double seconds = args.seconds > 0 ? args.seconds : motion.DurationSeconds() + 1 / *fps;
+    *frames = std::max(1, static_cast<int>(std::floor(seconds * *fps + 1e-9)));
+    return motion;
+  }
+  const std::vector<std::string> names = hanim::BuiltinMotionNames();
+  if (std::find(names.begin(), names.end(), args.motion) == names.end()) {
+    throw UsageError("--motion " + args.motion + ": no such file, and not a built-in motion (" + Join(names) + ")");
+  }
+  if (*fps <= 0) *fps = kBuiltinFps;
+  const double seconds = args.seconds > 0 ? args.seconds : kBuiltinSeconds;
+  const hanim::Skeleton skeleton = given ? hanim::Skeleton::Build(given->loa, given->table) : hanim::Skeleton::Build(1);
+  motion = hanim::BuiltinMotion(args.motion, skeleton, seconds, *fps);
+  *frames = motion.num_frames();
+  return motion;
+}
+
+void Render(const RenderArgs& args) {
+  if (!args.subject.empty() && args.nominal_subject)
+    throw UsageError("--subject and --nominal-subject exclude each other");
+
+  const calib::Rig rig = calib::ReadRig(args.rig);
+  const hanim::MarkerSet markers =
+      args.markers == "default" ? hanim::DefaultMarkerSet() : hanim::ReadMarkerSet(args.markers);
+  std::optional<hanim::Subject> given;
+  if (!args.subject.empty()) {
+    given = hanim::ReadSubject(args.subject);
+    if (given->markers.tags.empty()) given->markers = markers;  // a subject file may carry scales only
+  }
+
+  double fps = 0;
+  int frames = 0;
+  const hanim::Motion motion = RenderedMotion(args, given, &fps, &frames);
+
+  const hanim::Subject subject = given ? *given
+                                 : args.nominal_subject
+                                     ? synth::NominalSubject(markers, motion.loa, motion.table)
+                                     : synth::DrawSubject(markers, motion.loa, motion.table, args.seed);
+
+  synth::SessionRenderOptions options;
+  options.seed = args.seed;
+  options.fps = fps;
+  options.frames = frames;
+  options.format = args.raw ? capture::PixelFormat::kGray8 : capture::PixelFormat::kMjpeg;
+  options.jpeg_quality = args.jpeg_quality;
+  options.blur_samples = args.blur;
+  options.exposure = std::min(args.exposure_ms * 1e-3, 1 / fps);
+  options.sensor.read_noise = args.noise;
+  options.sensor.shot_noise_gain = args.shot_noise;
+  options.timing.drop_probability = args.drop;
+  if (args.free_running) options.timing.exposure_phase_max = 1 / options.fps;
+  options.studio.print.margin_cells = args.margin;
+  options.created_by = "hanimcap 0.1.0 render";
+  auto progress = std::make_shared<Progress>("render", args.quiet);
+  options.progress = [progress](int done, int total) { progress->Update(done, total); };
+
+  const synth::SessionRenderSummary s = synth::RenderSession(args.out, motion, rig, markers, subject, options);
+  if (!args.quiet) {
+    std::printf(
+        "hanimcap render: %s: %d frames x %d camera%s at %g fps, %d images written, %d dropped; %.1f ms per image\n",
+        args.out.c_str(), s.frames, s.cameras, s.cameras == 1 ? "" : "s", fps, s.images_written, s.images_dropped,
+        s.ms_per_image);
+  }
+}
+
+void AddRenderOptions(CLI::App* cmd, RenderArgs* args) {
   cmd->add_option("--motion", args->motion,
                   "Motion: a .bvh or .json file, or a built-in motion (" + Join(hanim::BuiltinMotionNames()) + ")")
       ->required();
@@ -100,73 +169,16 @@ void AddRenderCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "No progress display and no summary");
   cmd->add_option("--out", args->out, "New session folder")->required();
-  cmd->callback([args] {
-    if (!args->subject.empty() && args->nominal_subject)
-      throw UsageError("--subject and --nominal-subject exclude each other");
+}
 
-    const calib::Rig rig = calib::ReadRig(args->rig);
-    const hanim::MarkerSet markers =
-        args->markers == "default" ? hanim::DefaultMarkerSet() : hanim::ReadMarkerSet(args->markers);
-    std::optional<hanim::Subject> given;
-    if (!args->subject.empty()) {
-      given = hanim::ReadSubject(args->subject);
-      if (given->markers.tags.empty()) given->markers = markers;  // a subject file may carry scales only
-    }
+}  // namespace
 
-    // The motion: a file if there is one by that name, else a built-in motion (made for the given
-    // subject's skeleton, LOA 1 otherwise).
-    hanim::Motion motion;
-    double fps = args->fps;
-    int frames = 0;
-    if (std::filesystem::is_regular_file(args->motion)) {
-      motion = pipeline::ReadMotionFile(args->motion);
-      if (fps <= 0) fps = motion.fps;
-      const double seconds = args->seconds > 0 ? args->seconds : motion.DurationSeconds() + 1 / fps;
-      frames = std::max(1, static_cast<int>(std::floor(seconds * fps + 1e-9)));
-    } else {
-      const std::vector<std::string> names = hanim::BuiltinMotionNames();
-      if (std::find(names.begin(), names.end(), args->motion) == names.end()) {
-        throw UsageError("--motion " + args->motion + ": no such file, and not a built-in motion (" + Join(names) +
-                         ")");
-      }
-      if (fps <= 0) fps = kBuiltinFps;
-      const double seconds = args->seconds > 0 ? args->seconds : kBuiltinSeconds;
-      const hanim::Skeleton skeleton =
-          given ? hanim::Skeleton::Build(given->loa, given->table) : hanim::Skeleton::Build(1);
-      motion = hanim::BuiltinMotion(args->motion, skeleton, seconds, fps);
-      frames = motion.num_frames();
-    }
-
-    const hanim::Subject subject = given ? *given
-                                   : args->nominal_subject
-                                       ? synth::NominalSubject(markers, motion.loa, motion.table)
-                                       : synth::DrawSubject(markers, motion.loa, motion.table, args->seed);
-
-    synth::SessionRenderOptions options;
-    options.seed = args->seed;
-    options.fps = fps;
-    options.frames = frames;
-    options.format = args->raw ? capture::PixelFormat::kGray8 : capture::PixelFormat::kMjpeg;
-    options.jpeg_quality = args->jpeg_quality;
-    options.blur_samples = args->blur;
-    options.exposure = std::min(args->exposure_ms * 1e-3, 1 / fps);
-    options.sensor.read_noise = args->noise;
-    options.sensor.shot_noise_gain = args->shot_noise;
-    options.timing.drop_probability = args->drop;
-    if (args->free_running) options.timing.exposure_phase_max = 1 / options.fps;
-    options.studio.print.margin_cells = args->margin;
-    options.created_by = "hanimcap 0.1.0 render";
-    auto progress = std::make_shared<Progress>("render", args->quiet);
-    options.progress = [progress](int done, int total) { progress->Update(done, total); };
-
-    const synth::SessionRenderSummary s = synth::RenderSession(args->out, motion, rig, markers, subject, options);
-    if (!args->quiet) {
-      std::printf(
-          "hanimcap render: %s: %d frames x %d camera%s at %g fps, %d images written, %d dropped; %.1f ms per image\n",
-          args->out.c_str(), s.frames, s.cameras, s.cameras == 1 ? "" : "s", fps, s.images_written, s.images_dropped,
-          s.ms_per_image);
-    }
-  });
+void AddRenderCommand(CLI::App& app) {
+  auto args = std::make_shared<RenderArgs>();
+  CLI::App* cmd =
+      app.add_subcommand("render", "Render a synthetic session: a tagged humanoid seen by a rig, with ground truth");
+  AddRenderOptions(cmd, args.get());
+  cmd->callback([args] { Render(*args); });
 }
 
 }  // namespace hanimcap::cli

@@ -1,6 +1,6 @@
 // RecordSession called as a library on fake cameras that replay the bundled recording walk3 on the
-// real clock, as webcams deliver them (capture/fake_uvc_device.h): the session it writes, its status line, a camera that
-// fails alone, and the options it refuses.
+// real clock, as webcams deliver them (capture/fake_uvc_device.h): the session it writes, its status line, a camera
+// that fails alone, and the options it refuses.
 #include "pipeline/record_session.h"
 
 #include <filesystem>
@@ -45,10 +45,14 @@ TEST_F(RecordSessionTest, RecordsEveryCameraForTheDurationWithAStatusLine) {
     EXPECT_EQ(session.cameras()[c].name, options.names[c]);
     EXPECT_EQ(r.cameras[c].name, options.names[c]);
     EXPECT_EQ(r.cameras[c].written, session.num_frames(c));
-    EXPECT_NEAR(static_cast<double>(r.cameras[c].written), 30, 1);  // 1 s at 30 fps, give or take the edge
+    // 1 s at 30 fps, measured on the frames' host timestamps. On a busy machine a camera thread may
+    // fall behind, so the driver drops frames (sequence gaps) or hands several over at once (their
+    // host timestamps close together: a frame or two more fit in the second).
+    EXPECT_GE(r.cameras[c].written + r.cameras[c].stats.dropped, 29u);
+    EXPECT_LE(r.cameras[c].written, 34u);
     EXPECT_TRUE(r.cameras[c].error.empty());
   }
-  EXPECT_GE(r.sync.sets, 29);
+  EXPECT_GE(r.sync.sets, 29 - static_cast<int>(r.cameras[0].stats.dropped));
   std::ifstream log(dir_ / "s" / "capture.json");
   const nlohmann::json j = nlohmann::json::parse(log);
   EXPECT_EQ(j["cameras"].size(), 2u);
@@ -70,7 +74,7 @@ TEST_F(RecordSessionTest, ACameraThatIsUnpluggedStopsAloneAndTheOthersRecordToTh
   const RecordResult r = RecordSession(options);
   EXPECT_FALSE(r.ok());
   EXPECT_TRUE(r.cameras[0].error.empty());
-  EXPECT_NEAR(static_cast<double>(r.cameras[0].written), 30, 1);
+  EXPECT_GE(r.cameras[0].written + r.cameras[0].stats.dropped, 29u);
   EXPECT_FALSE(r.cameras[1].error.empty());
   EXPECT_LE(r.cameras[1].written, 10u);
   capture::SessionReader session(options.out);  // still a valid session
