@@ -15,6 +15,7 @@
 #include "pipeline/session_calibration.h"
 #include "synth/board_render.h"
 #include "synth/chessboard_render.h"
+#include "util/version.h"
 
 namespace hanimcap::bench {
 namespace {
@@ -76,7 +77,7 @@ std::vector<CalibBenchResult> RunCalibBench(const CalibBenchOptions& options) {
   fs::create_directories(work);
   const synth::BoardMotion motion = pipeline::PlanBoardSession(board, truth, options.session);
   const synth::SessionRenderOptions render_options =
-      pipeline::BoardSessionRenderOptions(options.session, motion, "hanimcap 0.1.0 bench calib");
+      pipeline::BoardSessionRenderOptions(options.session, motion, util::CreatedBy("bench calib"));
 
   // Ours always runs: mrcal is given our detections.
   const fs::path aprilgrid = work / "aprilgrid";

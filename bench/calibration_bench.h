@@ -27,8 +27,8 @@ struct CalibBenchOptions {
   // The sessions are rendered into work_dir/aprilgrid and work_dir/chessboard (replacing earlier
   // ones), mrcal's files go to work_dir/mrcal.
   std::string work_dir = "out/bench/calib";
-  // The scenario: 40 views per camera, noise 2 DN, MJPEG q90; one frame per held pose (the
-  // sessions are the frames a recorder keeps; rendering every frame of the carried board would take
+  // The benchmark's scenario: 40 views per camera, noise 2 DN, MJPEG q90; one frame per held pose
+  // (the sessions are the frames a recorder keeps; rendering every frame of the carried board would take
   // 30 times as long and add only views that calibration's view selection drops).
   pipeline::BoardSessionSettings session = [] {
     pipeline::BoardSessionSettings s;

@@ -14,6 +14,7 @@
 #include "capture/session_reader.h"
 #include "pipeline/record_session.h"
 #include "util/cpu_time.h"
+#include "util/version.h"
 
 namespace hanimcap::bench {
 namespace {
@@ -83,7 +84,7 @@ std::vector<RecordBenchResult> RunRecordBench(const RecordBenchOptions& options)
   o.camera.fps = options.fps;
   o.duration_s = options.seconds;
   o.observer = options.observer;
-  o.created_by = "hanimcap 0.1.0 bench record";
+  o.created_by = util::CreatedBy("bench record");
   const pipeline::RecordResult recorded = pipeline::RecordSession(o);
   if (!recorded.ok()) {
     std::string why = recorded.writer_error;

@@ -16,6 +16,7 @@
 #include "hanim/subject.h"
 #include "pipeline/session_solve.h"
 #include "synth/session_render.h"
+#include "util/version.h"
 
 namespace hanimcap::bench {
 namespace {
@@ -48,7 +49,7 @@ void RenderMotionSession(const SolveBenchOptions& o, const std::string& folder, 
   render.frames = motion.num_frames();
   render.jpeg_quality = o.jpeg_quality;
   render.sensor.read_noise = o.noise;
-  render.created_by = "hanimcap 0.1.0 bench solve";
+  render.created_by = util::CreatedBy("bench solve");
   RenderBenchSession("bench solve", "motion", folder, o.observer, render, [&](const synth::SessionRenderOptions& r) {
     return synth::RenderSession(folder, motion, truth, markers, subject, r);
   });

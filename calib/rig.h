@@ -35,7 +35,7 @@ struct RigCamera {
 struct Rig {
   std::vector<RigCamera> cameras;
   // Metadata, written only when set.
-  std::string created_by;        // e.g. "hanimcap calibrate 0.1.0"
+  std::string created_by;        // e.g. "hanimcap 0.1.0 calibrate" (util::CreatedBy)
   std::string description;       // free text: what the rig is, what its world frame is
   std::optional<double> rms_px;  // overall RMS reprojection error of the calibration
 

@@ -32,7 +32,7 @@ struct SessionCamera {
 
 struct SessionManifest {
   int version = kSessionVersion;
-  std::string created_by;  // what produced it, e.g. "hanimcap 0.1.0 render"
+  std::string created_by;  // what produced it, e.g. "hanimcap 0.1.0 render" (util::CreatedBy)
   std::string created;     // UTC, ISO 8601 ("2024-12-14T21:20:00Z")
   std::vector<SessionCamera> cameras;
   std::string rig;  // optional, relative paths; empty when absent

@@ -16,6 +16,7 @@
 #include "capture/frame_sync.h"
 #include "capture/v4l2_camera.h"
 #include "pipeline/observer.h"
+#include "util/version.h"
 
 namespace hanimcap::pipeline {
 
@@ -41,7 +42,7 @@ struct RecordOptions {
   // Copied into the session and named in session.json, so that it solves again offline; optional.
   std::string rig_file;
   std::string markers_file;
-  std::string created_by = "hanimcap 0.1.0 record";
+  std::string created_by = util::CreatedBy("record");
   Observer observer;  // the status line ("rec")
 
   // Throws std::invalid_argument for no device, a name count that is not the device count, no out

@@ -17,6 +17,7 @@
 #include "capture/session_reader.h"
 #include "pipeline/option_error.h"
 #include "util/option_check.h"
+#include "util/version.h"
 
 namespace hanimcap::pipeline {
 namespace {
@@ -294,7 +295,7 @@ void WarnAboutLeftOutCameras(const capture::SessionReader& reader, const std::ve
 calib::Rig WrittenRig(const capture::SessionReader& reader, const SessionCalibration& calibration,
                       bool refine_intrinsics) {
   calib::Rig rig = calibration.rig_calibration.rig;
-  rig.created_by = "hanimcap calibrate 0.1.0";
+  rig.created_by = util::CreatedBy("calibrate");
   for (calib::RigCamera& rc : rig.cameras) {
     const calib::IntrinsicsResult& in = *calibration.intrinsics[reader.FindCamera(rc.camera.name)];
     if (!refine_intrinsics) {

@@ -9,6 +9,7 @@
 
 #include "capture/video_file_source.h"
 #include "pipeline/observer.h"
+#include "util/version.h"
 
 namespace hanimcap::pipeline {
 
@@ -17,7 +18,7 @@ struct VideoImportOptions {
   std::vector<std::string> names;   // per file; empty: cam0, cam1, ...
   std::vector<double> offsets_s;    // per file, added to its timestamps; empty: none
   std::string out;                  // the session folder to create
-  std::string created_by = "hanimcap 0.1.0 import";
+  std::string created_by = util::CreatedBy("import");
   Observer observer;  // progress ("import")
 };
 

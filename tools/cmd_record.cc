@@ -19,6 +19,7 @@
 #include "report/live_preview.h"
 #include "tools/commands.h"
 #include "tools/terminal_observer.h"
+#include "util/version.h"
 
 namespace hanimcap::cli {
 namespace {
@@ -123,7 +124,7 @@ bool HaveDisplay() { return getenv("DISPLAY") || getenv("WAYLAND_DISPLAY"); }
 void Live(const LiveArgs& args) {
   pipeline::LiveSessionOptions o;
   o.record = MakeRecordOptions(args.capture);
-  o.record.created_by = "hanimcap 0.1.0 live";
+  o.record.created_by = util::CreatedBy("live");
   o.rig_file = args.rig;
   o.markers_file = args.markers;
   o.subject_file = args.subject;

@@ -18,6 +18,7 @@
 #include "synth/subject_variation.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
+#include "util/version.h"
 
 namespace hanimcap::cli {
 namespace {
@@ -113,7 +114,7 @@ void Render(const RenderArgs& args) {
   options.timing.drop_probability = args.drop;
   if (args.free_running) options.timing.exposure_phase_max = 1 / options.fps;
   options.studio.print.margin_cells = args.margin;
-  options.created_by = "hanimcap 0.1.0 render";
+  options.created_by = util::CreatedBy("render");
   auto progress = std::make_shared<Progress>("render", args.quiet);
   options.progress = [progress](int done, int total) { progress->Update(done, total); };
 

@@ -12,6 +12,7 @@
 #include "synth/board_render.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
+#include "util/version.h"
 
 namespace hanimcap::cli {
 
@@ -56,7 +57,7 @@ void AddRenderBoardCommand(CLI::App& app) {
     const calib::Rig rig = calib::ReadRig(args->rig);
     const synth::BoardMotion motion = pipeline::PlanBoardSession(board, rig, args->settings);
     synth::SessionRenderOptions options =
-        pipeline::BoardSessionRenderOptions(args->settings, motion, "hanimcap 0.1.0 render-board");
+        pipeline::BoardSessionRenderOptions(args->settings, motion, util::CreatedBy("render-board"));
     auto progress = std::make_shared<Progress>("render-board", args->quiet);
     options.progress = [progress](int done, int total) { progress->Update(done, total); };
 

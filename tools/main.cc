@@ -8,11 +8,12 @@
 
 #include "pipeline/option_error.h"
 #include "tools/commands.h"
+#include "util/version.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"hanimcap: motion capture from webcams and AprilTags to H-Anim (X3D, VRML, BVH)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "hanimcap 0.1.0");
+  app.set_version_flag("--version", hanimcap::util::CreatedBy(""));
   hanimcap::cli::AddSkeletonCommand(app);
   hanimcap::cli::AddConvertCommand(app);
   hanimcap::cli::AddValidateCommand(app);

@@ -50,7 +50,7 @@ TEST(CalibrateSession, CalibratesTheBundledBoardSessionInTheFloorsWorld) {
     EXPECT_LT(in->rms_px, 0.1) << in->camera.name;  // the render's corner noise: 0.076-0.094 px measured
   }
   ASSERT_EQ(c.rig.cameras.size(), 3u);
-  EXPECT_EQ(c.rig.created_by, "hanimcap calibrate 0.1.0");
+  EXPECT_EQ(c.rig.created_by, "hanimcap 0.1.0 calibrate");
   for (const calib::RigCamera& rc : c.rig.cameras) EXPECT_TRUE(rc.intrinsics_std.has_value()) << rc.camera.name;
   EXPECT_TRUE(c.rig_calibration.converged);
   EXPECT_EQ(c.rig_calibration.num_floor_instants, 1);

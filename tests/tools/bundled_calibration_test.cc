@@ -1,5 +1,6 @@
 // The bundled calibration session, tests/recordings/calib3 (scripts/make-recordings.sh), calibrates
-// within issue 5's targets: what the README's pipeline starts from. The same 3 cameras recorded the
+// within the calibration targets (focal 0.05 %, principal point 0.3 px, projection 0.1 px, camera
+// 1 mm and 0.02 deg, floor 0.1 deg): what the README's pipeline starts from. The same 3 cameras recorded the
 // bundled motion session tests/recordings/walk3.
 #include <filesystem>
 #include <fstream>
@@ -42,12 +43,12 @@ TEST_F(BundledCalibration, CalibratesWithinTheTargets) {
   const auto floor = Hanimcap("eval-rig " + session + "/rig.yaml " + rig.string());
   ASSERT_EQ(floor.exit_code, 0) << floor.output;
   const json f = json::parse(floor.output.substr(floor.output.rfind("{\"summary\"")));
-  // Issue 5's targets. Measured (seed 1): floor tilt 0.026 deg.
+  // The floor within 0.1 deg (measured 0.026 deg).
   EXPECT_LT(f["floor_tilt_deg"].get<double>(), 0.1) << floor.output;
   EXPECT_LT(f["heading_err_deg"].get<double>(), 0.1) << floor.output;
 
-  // The rig's own geometry, after a rigid alignment on the camera centres. Issue 5's targets;
-  // measured (seed 1): see docs/BENCHMARKS.md, "The bundled calibration".
+  // The rig's own geometry, after a rigid alignment on the camera centres (measured:
+  // docs/BENCHMARKS.md, "The bundled calibration").
   const auto aligned = Hanimcap("eval-rig " + session + "/rig.yaml " + rig.string() + " --align");
   ASSERT_EQ(aligned.exit_code, 0) << aligned.output;
   const json a = json::parse(aligned.output.substr(aligned.output.rfind("{\"summary\"")));

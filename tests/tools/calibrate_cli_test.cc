@@ -121,7 +121,7 @@ TEST_F(CalibrateCli, WritesTheRigInTheFloorsWorldAndAReport) {
     // The sensor's noise and JPEG give corners of about 0.1 px (measured 0.10 and 0.12 px).
     EXPECT_LT(*c.rms_px, 0.2);
   }
-  EXPECT_EQ(rig.created_by, "hanimcap calibrate 0.1.0");
+  EXPECT_EQ(rig.created_by, "hanimcap 0.1.0 calibrate");
 
   // Measured (seed 3), worst camera, the intrinsics refined in the bundle adjustment: focal 4.3e-4,
   // principal point 0.31 px, position 1.94 mm, rotation 0.059 deg (with them held: 1.6e-4, 0.39 px,
