@@ -16,7 +16,7 @@
 
 namespace hanimcap::bench {
 
-// The figures' definitions (DESIGN.md's bench contract).
+// The figures' definitions (docs/ARCHITECTURE.md's bench contract).
 inline constexpr double kVisibleMinVisibility = 0.9;  // a tag counts as visible from this much...
 inline constexpr double kVisibleMinSidePx = 16;       // ...and this shortest side on
 inline constexpr double kMatchPx = 3;  // a reported tag whose corners are further from the truth is wrong
@@ -77,7 +77,7 @@ bool IsPeerMethod(const std::string& name);
 DetectMethod MakeDetectMethod(const std::string& name, int cameras);
 
 // aruco reports a marker's corners from the top left of its own bit image; apriltag's corner k is
-// aruco's corner kArucoCorner[k] (measured against rendered truth in tests/tools/bench_detect_test.cc).
+// aruco's corner kArucoCorner[k] (measured against rendered truth in tests/bench/detection_bench_test.cc).
 inline constexpr std::array<int, 4> kArucoCorner = {1, 0, 3, 2};
 
 struct DetectBenchOptions {

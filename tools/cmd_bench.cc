@@ -1,4 +1,4 @@
-// hanimcap bench KIND ...: accuracy and speed figures as JSON lines on stdout (DESIGN.md's bench
+// hanimcap bench KIND ...: accuracy and speed figures as JSON lines on stdout (docs/ARCHITECTURE.md's bench
 // contract), a table for people on stderr. One sub-command per kind: detect, calib, solve, record.
 #include <algorithm>
 #include <cstdio>

@@ -1,5 +1,5 @@
 // "frames done/total, rate, ETA" on one line of the terminal, rewritten in place: what every long
-// hanimcap command shows while it works (DESIGN.md: on a terminal only, never when piped or quiet).
+// hanimcap command shows while it works (docs/ARCHITECTURE.md: on a terminal only, never when piped or quiet).
 #pragma once
 
 #include <chrono>

@@ -20,7 +20,7 @@ namespace {
 
 constexpr double kSigmaPx = 0.1;
 
-// Spacing 1/4 makes mrcal's grid 5 points per tag (tools/mrcal_peer.h), so the solve is fast;
+// Spacing 1/4 makes mrcal's grid 5 points per tag (bench/mrcal_peer.h), so the solve is fast;
 // MrcalGrid's own test covers the shipped boards' 0.3.
 calib::Board TestBoard() {
   calib::Board b;

@@ -257,7 +257,7 @@ TEST_F(EvalRigCli, PrintsOneJsonLinePerCameraAndASummary) {
   std::vector<nlohmann::json> json;
   while (std::getline(lines, line)) text.push_back(line), json.push_back(nlohmann::json::parse(line));
   ASSERT_EQ(json.size(), 4u);
-  // The keys in DESIGN.md's order, then the projection's.
+  // The keys in docs/ARCHITECTURE.md's order, then the projection's.
   auto keys = [](const std::string& line) {
     const nlohmann::ordered_json parsed = nlohmann::ordered_json::parse(line);
     std::vector<std::string> names;

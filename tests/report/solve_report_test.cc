@@ -1,4 +1,4 @@
-// The solve report (tools/solve_report.h) of a hand-made solve of a tiny rendered session: the true
+// The solve report (report/solve_report.h) of a hand-made solve of a tiny rendered session: the true
 // motion as the solution and the true tag corners as the detections, so that where the overlays must
 // draw is known exactly.
 #include "report/solve_report.h"
