@@ -23,6 +23,7 @@
 #include "report/pose_overlay.h"
 #include "report/svg_chart.h"
 #include "solve/joint_limits.h"
+#include "util/option_check.h"
 #include "util/text_file.h"
 #include "util/xml.h"
 
@@ -565,8 +566,15 @@ std::string Page(const Context& c, const std::string& session, const std::vector
 
 }  // namespace
 
+void SolveReportOptions::Check() const {
+  util::CheckOption(overlay_frames >= 0, "SolveReportOptions::overlay_frames", overlay_frames, "must be 0 or more");
+  util::CheckOption(video_max_width >= 2, "SolveReportOptions::video_max_width", video_max_width,
+                    "must be at least 2 px");
+}
+
 void WriteSolveReport(const std::string& dir, const std::string& session, const pipeline::SessionSolve& solve,
                       const SolveReportOptions& options) {
+  options.Check();
   CheckSolution(solve);
   std::error_code ec;
   fs::create_directories(fs::path(dir) / "overlays", ec);

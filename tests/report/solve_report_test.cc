@@ -302,6 +302,20 @@ TEST_F(SolveReport, NamesAFolderThatCannotBeCreated) {
   }
 }
 
-}  // namespace
+TEST(SolveReportOptions, ANegativeStillCountOrATinyVideoIsRefused) {
+  SolveReportOptions options;
+  EXPECT_NO_THROW(options.Check());
+  options.overlay_frames = -1;
+  try {
+    options.Check();
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "SolveReportOptions::overlay_frames = -1: must be 0 or more");
+  }
+  options.overlay_frames = 0;
+  options.video_max_width = 1;
+  EXPECT_THROW(options.Check(), std::invalid_argument);
+}
 
+}  // namespace
 }  // namespace hanimcap::report
