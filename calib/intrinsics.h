@@ -16,6 +16,7 @@
 #include "calib/board.h"
 #include "calib/board_view.h"
 #include "calib/camera.h"
+#include "calib/coverage_map.h"  // WriteCoverageMap, which callers of CalibrateIntrinsics draw
 
 namespace hanimcap::calib {
 
@@ -122,11 +123,5 @@ struct IntrinsicsResult {
 // options.min_corners_per_view corners and a pose; std::runtime_error when the fit fails.
 IntrinsicsResult CalibrateIntrinsics(const Board& board, const std::vector<BoardView>& views, int width, int height,
                                      const IntrinsicsOptions& options = {});
-
-// A picture of the calibration for a person: the image area with every used corner (a dot), its
-// residual magnified (a line, green below 2 x the RMS, orange below 4 x, red beyond; outliers as
-// red crosses), the cells no corner fell into shaded, and a caption with the figures. Throws
-// std::runtime_error when the PNG cannot be written.
-void WriteCoverageMap(const IntrinsicsResult& result, int width, int height, const std::string& png_path);
 
 }  // namespace hanimcap::calib
