@@ -13,6 +13,7 @@ add_library(hanimcap_calib
   board_view.cc
   board_print.cc
   intrinsics.cc
+  intrinsics_advice.cc
   coverage_map.cc
   rig_calibration.cc
   rig_eval.cc)

@@ -2,7 +2,8 @@
 // estimate, then a Ceres refinement of the intrinsics, the distortion and every used view's board
 // pose, weighted by the detector's corner covariances, with a robust loss and outlier rejection;
 // and what a person needs to judge it (standard deviations, per-view errors, image coverage,
-// projection uncertainty, advice). Rig calibration calls it for each camera's initial intrinsics.
+// projection uncertainty, advice from calib/intrinsics_advice.h; calib/coverage_map.h draws it).
+// Rig calibration calls it for each camera's initial intrinsics.
 #pragma once
 
 #include <array>
