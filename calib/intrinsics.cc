@@ -184,6 +184,19 @@ double ViewRms(const Camera& camera, const BoardView& view, const Pose& pose) {
   return std::sqrt(sum / view.corners.size());
 }
 
+// The views' board points and pixels as OpenCV's calibration functions take them, one list per view.
+void CvPoints(const std::vector<const BoardView*>& views, std::vector<std::vector<cv::Point3f>>* object,
+              std::vector<std::vector<cv::Point2f>>* image) {
+  for (const BoardView* v : views) {
+    object->emplace_back();
+    image->emplace_back();
+    for (const BoardCorner& c : v->corners) {
+      object->back().emplace_back(c.board_point.x(), c.board_point.y(), c.board_point.z());
+      image->back().emplace_back(c.pixel.x(), c.pixel.y());
+    }
+  }
+}
+
 // The first camera, only good enough for poses that selection can compare and for the initial
 // estimate to start from. Pinhole: cv::initCameraMatrix2D (from the views' homographies), no
 // distortion. Fisheye: the homographies do not hold, and cv::fisheye::calibrate, tried here, came
@@ -198,14 +211,7 @@ Camera FirstGuess(CameraModel model, const std::vector<const BoardView*>& views,
   if (model == CameraModel::kPinholeRadtan) {
     std::vector<std::vector<cv::Point3f>> object;
     std::vector<std::vector<cv::Point2f>> image;
-    for (const BoardView* v : views) {
-      object.emplace_back();
-      image.emplace_back();
-      for (const BoardCorner& c : v->corners) {
-        object.back().emplace_back(c.board_point.x(), c.board_point.y(), c.board_point.z());
-        image.back().emplace_back(c.pixel.x(), c.pixel.y());
-      }
-    }
+    CvPoints(views, &object, &image);
     const cv::Mat K = cv::initCameraMatrix2D(object, image, cv::Size(width, height), 1.0);
     camera.intrinsics = {K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2), K.at<double>(1, 2)};
     return camera;
@@ -402,42 +408,54 @@ Eigen::Matrix<double, 2, Eigen::Dynamic> ProjectionJacobian(const Fit& fit, cons
   return J;
 }
 
-}  // namespace
-
-IntrinsicsResult CalibrateIntrinsics(const Board& board, const std::vector<BoardView>& views, int width, int height,
-                                     const IntrinsicsOptions& options) {
+// The input checks that do not depend on the views.
+void CheckInput(const Board& board, int width, int height, const IntrinsicsOptions& options) {
   CheckDecodable(board);
   if (width <= 0 || height <= 0) {
     throw std::invalid_argument(
         fmt::format("CalibrateIntrinsics: image size {}x{}: width and height must be positive", width, height));
   }
-  const int num_cells = options.coverage_cols * options.coverage_rows;
   if (options.coverage_cols <= 0 || options.coverage_rows <= 0) {
     throw std::invalid_argument("CalibrateIntrinsics: coverage_cols and coverage_rows must be positive");
   }
-  const cv::Size size(width, height);
+}
 
-  // A first camera matrix (pinhole, no distortion) from the views' homographies; it only has to be
-  // good enough for the poses that selection compares.
+// The error for too few usable views, `n` of them.
+std::invalid_argument TooFewViews(int n, size_t num_views, const IntrinsicsOptions& options) {
+  return std::invalid_argument(fmt::format(
+      "CalibrateIntrinsics: only {} of {} views have at least {} board corners and a board pose; at least {} are "
+      "needed: record more views of the board (hold it at different places in the image, distances and tilts, "
+      "fully visible)",
+      n, num_views, options.min_corners_per_view, options.min_views));
+}
+
+// The indices of the views with enough corners for a pose; throws when there are too few.
+std::vector<int> UsableViews(const std::vector<BoardView>& views, const IntrinsicsOptions& options) {
   std::vector<int> usable;
   for (size_t i = 0; i < views.size(); ++i) {
     if (static_cast<int>(views[i].corners.size()) >= std::max(options.min_corners_per_view, 4)) {
       usable.push_back(static_cast<int>(i));
     }
   }
-  auto too_few = [&](int n) {
-    return std::invalid_argument(fmt::format(
-        "CalibrateIntrinsics: only {} of {} views have at least {} board corners and a board pose; at least {} are "
-        "needed: record more views of the board (hold it at different places in the image, distances and tilts, "
-        "fully visible)",
-        n, views.size(), options.min_corners_per_view, options.min_views));
-  };
-  if (static_cast<int>(usable.size()) < std::max(options.min_views, 1)) throw too_few(static_cast<int>(usable.size()));
-  std::vector<const BoardView*> sample;  // at most 50, spread over the recording
+  if (static_cast<int>(usable.size()) < std::max(options.min_views, 1)) {
+    throw TooFewViews(static_cast<int>(usable.size()), views.size(), options);
+  }
+  return usable;
+}
+
+// At most 50 of the usable views, spread over the recording, for the first guess.
+std::vector<const BoardView*> SpreadSample(const std::vector<BoardView>& views, const std::vector<int>& usable) {
+  std::vector<const BoardView*> sample;
   const size_t step = std::max<size_t>(1, usable.size() / 50);
   for (size_t i = 0; i < usable.size(); i += step) sample.push_back(&views[usable[i]]);
-  const Camera first_guess = FirstGuess(options.model, sample, width, height);
+  return sample;
+}
 
+// The usable views that have a pose in front of the first guess, described for selection; throws
+// when there are too few.
+std::vector<Candidate> PosedCandidates(const Board& board, const std::vector<BoardView>& views,
+                                       const std::vector<int>& usable, const Camera& first_guess,
+                                       const IntrinsicsOptions& options) {
   std::vector<Candidate> candidates;
   const Eigen::Vector2d extent = BoardExtent(board);
   const Eigen::Vector3d board_centre(extent.x() / 2, extent.y() / 2, 0);
@@ -456,7 +474,8 @@ IntrinsicsResult CalibrateIntrinsics(const Board& board, const std::vector<Board
     c.centroid.setZero();
     for (const BoardCorner& k : view.corners) {
       c.centroid += k.pixel;
-      c.cells.push_back(CellOf(k.pixel, width, height, options.coverage_cols, options.coverage_rows));
+      c.cells.push_back(
+          CellOf(k.pixel, first_guess.width, first_guess.height, options.coverage_cols, options.coverage_rows));
     }
     c.centroid /= static_cast<double>(view.corners.size());
     std::sort(c.cells.begin(), c.cells.end());
@@ -464,138 +483,208 @@ IntrinsicsResult CalibrateIntrinsics(const Board& board, const std::vector<Board
     candidates.push_back(std::move(c));
   }
   if (static_cast<int>(candidates.size()) < std::max(options.min_views, 1)) {
-    throw too_few(static_cast<int>(candidates.size()));
+    throw TooFewViews(static_cast<int>(candidates.size()), views.size(), options);
   }
+  return candidates;
+}
+
+// The views the fit uses, in the order chosen.
+struct UsedViews {
+  std::vector<const BoardView*> views;
+  std::vector<int> input_index;  // into CalibrateIntrinsics' views
+  std::vector<Pose> first_pose;  // for the first guess
+};
+
+// Up to options.max_views of the candidates, chosen for coverage and diversity (SelectViews).
+UsedViews ChooseViews(const std::vector<BoardView>& views, const std::vector<Candidate>& candidates, int width,
+                      int height, const IntrinsicsOptions& options) {
   const std::vector<int> chosen =
-      SelectViews(candidates, options.max_views, num_cells, std::hypot(double(width), double(height)));
+      SelectViews(candidates, options.max_views, options.coverage_cols * options.coverage_rows,
+                  std::hypot(double(width), double(height)));
+  UsedViews used;
+  for (int c : chosen) {
+    used.views.push_back(&views[candidates[c].index]);
+    used.input_index.push_back(candidates[c].index);
+    used.first_pose.push_back(candidates[c].pose);
+  }
+  return used;
+}
 
-  std::vector<const BoardView*> used;
-  for (int c : chosen) used.push_back(&views[candidates[c].index]);
+// Pinhole: OpenCV's own calibration (k3 fixed as in the fit) of the first `num_init` views, which
+// are the most diverse; it solves its normal equations by SVD over all the views' poses, so it is
+// kept to a subset. Sets the camera's intrinsics and distortion and those views' poses.
+void StartFromOpenCv(const UsedViews& used, size_t num_init, const IntrinsicsOptions& options, Camera* start,
+                     std::vector<Pose>* poses) {
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> image;
+  CvPoints(std::vector<const BoardView*>(used.views.begin(), used.views.begin() + num_init), &object, &image);
+  cv::Mat K, D;
+  std::vector<cv::Mat> rvecs, tvecs;
+  cv::calibrateCamera(object, image, cv::Size(start->width, start->height), K, D, rvecs, tvecs,
+                      options.fit_k3 ? 0 : cv::CALIB_FIX_K3);
+  start->intrinsics = {K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2), K.at<double>(1, 2)};
+  for (int i = 0; i < 5; ++i) start->distortion[i] = D.at<double>(i);
+  for (size_t v = 0; v < num_init; ++v) (*poses)[v] = PoseFromCv(rvecs[v], tvecs[v]);
+}
 
-  // The initial estimate. Pinhole: OpenCV's own calibration (k3 fixed as in the fit) of the first
-  // chosen views, which are the most diverse; it solves its normal equations by SVD over all the
-  // views' poses, so it is kept to a subset, and the other views get their poses by PnP. Fisheye:
-  // the first guess with no distortion (see FirstGuess), which Ceres refines.
+// The initial estimate. Pinhole: OpenCV's calibration of the first chosen views (StartFromOpenCv),
+// the other views' poses by PnP. Fisheye: the first guess with no distortion (see FirstGuess),
+// which Ceres refines. No corner is an outlier yet.
+Fit InitialFit(const UsedViews& used, const Camera& first_guess, const IntrinsicsOptions& options) {
   Camera start = first_guess;
   Fit fit;
   fit.model = options.model;
-  fit.poses.resize(used.size());
+  fit.poses.resize(used.views.size());
   constexpr size_t kInitViews = 15;
-  const size_t num_init = options.model == CameraModel::kPinholeRadtan ? std::min(used.size(), kInitViews) : 0;
-  if (num_init > 0) {
-    std::vector<std::vector<cv::Point3f>> object;
-    std::vector<std::vector<cv::Point2f>> image;
-    for (size_t v = 0; v < num_init; ++v) {
-      object.emplace_back();
-      image.emplace_back();
-      for (const BoardCorner& c : used[v]->corners) {
-        object.back().emplace_back(c.board_point.x(), c.board_point.y(), c.board_point.z());
-        image.back().emplace_back(c.pixel.x(), c.pixel.y());
-      }
-    }
-    cv::Mat K, D;
-    std::vector<cv::Mat> rvecs, tvecs;
-    cv::calibrateCamera(object, image, size, K, D, rvecs, tvecs, options.fit_k3 ? 0 : cv::CALIB_FIX_K3);
-    start.intrinsics = {K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2), K.at<double>(1, 2)};
-    for (int i = 0; i < 5; ++i) start.distortion[i] = D.at<double>(i);
-    for (size_t v = 0; v < num_init; ++v) fit.poses[v] = PoseFromCv(rvecs[v], tvecs[v]);
-  }
+  const size_t num_init = options.model == CameraModel::kPinholeRadtan ? std::min(used.views.size(), kInitViews) : 0;
+  if (num_init > 0) StartFromOpenCv(used, num_init, options, &start, &fit.poses);
   fit.intrinsics = start.intrinsics;
   fit.distortion = start.distortion;
-  for (size_t v = num_init; v < used.size(); ++v) {
+  for (size_t v = num_init; v < used.views.size(); ++v) {
     // A view whose corners the start camera cannot undistort keeps its first pose.
-    fit.poses[v] = ViewPose(start, *used[v]).value_or(candidates[chosen[v]].pose);
+    fit.poses[v] = ViewPose(start, *used.views[v]).value_or(used.first_pose[v]);
   }
-  for (const BoardView* v : used) fit.outlier.emplace_back(v->corners.size(), false);
+  for (const BoardView* v : used.views) fit.outlier.emplace_back(v->corners.size(), false);
+  return fit;
+}
 
-  IntrinsicsProblem problem(used, options);
+// Robust fits, each followed by outlier rejection, until the outliers stop changing or after
+// options.max_outlier_passes.
+void RefineRejectingOutliers(const IntrinsicsProblem& problem, const IntrinsicsOptions& options, Fit* fit) {
   // Corners the start cannot project (behind a first pose) wait outside until a fit brings them in.
-  problem.UpdateOutliers(&fit, std::numeric_limits<double>::infinity());
+  problem.UpdateOutliers(fit, std::numeric_limits<double>::infinity());
   for (int pass = 0; pass < options.max_outlier_passes; ++pass) {
-    problem.Solve(&fit, options.loss_scale * problem.Stats(fit).robust_sigma, nullptr);
-    if (!problem.UpdateOutliers(&fit, options.outlier_sigma)) break;
+    problem.Solve(fit, options.loss_scale * problem.Stats(*fit).robust_sigma, nullptr);
+    if (!problem.UpdateOutliers(fit, options.outlier_sigma)) break;
   }
-  Eigen::MatrixXd covariance;
-  const bool have_covariance = problem.Solve(&fit, 0, &covariance);
-  const ResidualStats stats = problem.Stats(fit);
+}
 
-  IntrinsicsResult result;
-  result.camera.model = options.model;
-  result.camera.width = width;
-  result.camera.height = height;
-  result.camera.intrinsics = fit.intrinsics;
-  result.camera.distortion = fit.distortion;
-  result.num_usable_views = static_cast<int>(candidates.size());
+// The calibrated camera, from the final fit.
+Camera SolvedCamera(const Fit& fit, int width, int height) {
+  Camera camera;
+  camera.model = fit.model;
+  camera.width = width;
+  camera.height = height;
+  camera.intrinsics = fit.intrinsics;
+  camera.distortion = fit.distortion;
+  return camera;
+}
+
+// The residual variance (chi^2 per degree of freedom), by which the covariance is scaled.
+double ResidualVariance(const ResidualStats& stats, int num_used_views, const IntrinsicsOptions& options) {
   const int num_free = 4 + NumDistortionParams(options.model) -
-                       (options.model == CameraModel::kPinholeRadtan && !options.fit_k3 ? 1 : 0) +
-                       6 * static_cast<int>(used.size());
+                       (options.model == CameraModel::kPinholeRadtan && !options.fit_k3 ? 1 : 0) + 6 * num_used_views;
   const int dof = 2 * stats.num_inliers - num_free;
-  const double variance = dof > 0 ? stats.chi2 / dof : std::numeric_limits<double>::infinity();
-  result.residual_sigma = std::sqrt(variance);
-  if (have_covariance) covariance *= variance;
+  return dof > 0 ? stats.chi2 / dof : std::numeric_limits<double>::infinity();
+}
+
+// The intrinsics' and distortion's standard deviations from the scaled covariance; infinity
+// without one, 0 for the fisheye's unused fifth distortion entry.
+void SetStandardDeviations(const Eigen::MatrixXd* covariance, CameraModel model, IntrinsicsResult* result) {
   for (int i = 0; i < 9; ++i) {
     const double s =
-        have_covariance ? std::sqrt(std::max(0.0, covariance(i, i))) : std::numeric_limits<double>::infinity();
+        covariance ? std::sqrt(std::max(0.0, (*covariance)(i, i))) : std::numeric_limits<double>::infinity();
     if (i < 4) {
-      result.intrinsics_std[i] = s;
+      result->intrinsics_std[i] = s;
     } else {
-      result.distortion_std[i - 4] = s;
+      result->distortion_std[i - 4] = s;
     }
   }
-  if (have_covariance && options.model == CameraModel::kFisheyeEquidistant) result.distortion_std[4] = 0;
+  if (covariance && model == CameraModel::kFisheyeEquidistant) result->distortion_std[4] = 0;
+}
 
-  result.coverage_cols = options.coverage_cols;
-  result.coverage_rows = options.coverage_rows;
-  result.coverage.assign(num_cells, 0);
+// Per used view its pose, tilt, residuals and RMS; the coverage grid of the inlier corners; the
+// counts and the overall RMS.
+void SetViewStatistics(const IntrinsicsProblem& problem, const Fit& fit, const UsedViews& used, int num_inliers,
+                       const IntrinsicsOptions& options, IntrinsicsResult* result) {
+  const int width = result->camera.width;
+  const int height = result->camera.height;
+  result->coverage_cols = options.coverage_cols;
+  result->coverage_rows = options.coverage_rows;
+  result->coverage.assign(options.coverage_cols * options.coverage_rows, 0);
   double sum_squared = 0;
-  for (size_t v = 0; v < used.size(); ++v) {
+  for (size_t v = 0; v < used.views.size(); ++v) {
     IntrinsicsViewStats s;
-    s.input_index = candidates[chosen[v]].index;
-    s.seq = used[v]->seq;
+    s.input_index = used.input_index[v];
+    s.seq = used.views[v]->seq;
     s.T_cam_board = PoseToIsometry(fit.poses[v]);
     s.tilt_deg = TiltDeg(s.T_cam_board.linear().col(2));
-    s.num_corners = static_cast<int>(used[v]->corners.size());
+    s.num_corners = static_cast<int>(used.views[v]->corners.size());
     s.outlier = fit.outlier[v];
     double view_squared = 0;
     for (int k = 0; k < s.num_corners; ++k) {
       Eigen::Vector2d e;
       problem.Whitened(fit, static_cast<int>(v), k, &e);
-      s.pixels.push_back(used[v]->corners[k].pixel);
+      s.pixels.push_back(used.views[v]->corners[k].pixel);
       s.residuals.push_back(e);
       if (s.outlier[k]) {
         ++s.num_outliers;
         continue;
       }
       view_squared += e.squaredNorm();
-      ++result.coverage[CellOf(s.pixels.back(), width, height, options.coverage_cols, options.coverage_rows)];
+      ++result->coverage[CellOf(s.pixels.back(), width, height, options.coverage_cols, options.coverage_rows)];
     }
     const int inliers = s.num_corners - s.num_outliers;
     s.rms_px = inliers ? std::sqrt(view_squared / inliers) : 0;
     sum_squared += view_squared;
-    result.num_corners += s.num_corners;
-    result.num_outliers += s.num_outliers;
-    result.used_views.push_back(s.input_index);
-    result.views.push_back(std::move(s));
+    result->num_corners += s.num_corners;
+    result->num_outliers += s.num_outliers;
+    result->used_views.push_back(s.input_index);
+    result->views.push_back(std::move(s));
   }
-  result.rms_px = stats.num_inliers ? std::sqrt(sum_squared / stats.num_inliers) : 0;
+  result->rms_px = num_inliers ? std::sqrt(sum_squared / num_inliers) : 0;
+}
 
-  if (have_covariance) {
-    const double xs[3] = {0, (width - 1) / 2.0, width - 1.0};
-    const double ys[3] = {0, (height - 1) / 2.0, height - 1.0};
-    // Centre first, then the edge middles, then the corners.
-    const int order[9][2] = {{1, 1}, {1, 0}, {0, 1}, {2, 1}, {1, 2}, {0, 0}, {2, 0}, {0, 2}, {2, 2}};
-    for (const auto& o : order) {
-      const Eigen::Vector2d pixel(xs[o[0]], ys[o[1]]);
-      Eigen::Vector3d ray;
-      if (!UnprojectPixel(result.camera, pixel, &ray)) continue;
-      const auto J = ProjectionJacobian(fit, options.uncertainty_distance_m * ray.normalized());
-      const Eigen::Matrix2d cov_q = J * covariance * J.transpose();
-      const double std_px =
-          std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov_q).eigenvalues()(1)));
-      result.projection_uncertainty.push_back({pixel, std_px});
-      result.max_projection_std_px = std::max(result.max_projection_std_px, std_px);
-    }
+// The projection uncertainty (see ProjectionUncertainty) at the image centre, the middle of each
+// edge and each image corner, from the scaled covariance.
+void SetProjectionUncertainty(const Fit& fit, const Eigen::MatrixXd& covariance, const IntrinsicsOptions& options,
+                              IntrinsicsResult* result) {
+  const int width = result->camera.width;
+  const int height = result->camera.height;
+  const double xs[3] = {0, (width - 1) / 2.0, width - 1.0};
+  const double ys[3] = {0, (height - 1) / 2.0, height - 1.0};
+  // Centre first, then the edge middles, then the corners.
+  const int order[9][2] = {{1, 1}, {1, 0}, {0, 1}, {2, 1}, {1, 2}, {0, 0}, {2, 0}, {0, 2}, {2, 2}};
+  for (const auto& o : order) {
+    const Eigen::Vector2d pixel(xs[o[0]], ys[o[1]]);
+    Eigen::Vector3d ray;
+    if (!UnprojectPixel(result->camera, pixel, &ray)) continue;
+    const auto J = ProjectionJacobian(fit, options.uncertainty_distance_m * ray.normalized());
+    const Eigen::Matrix2d cov_q = J * covariance * J.transpose();
+    const double std_px =
+        std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov_q).eigenvalues()(1)));
+    result->projection_uncertainty.push_back({pixel, std_px});
+    result->max_projection_std_px = std::max(result->max_projection_std_px, std_px);
   }
+}
+
+}  // namespace
+
+IntrinsicsResult CalibrateIntrinsics(const Board& board, const std::vector<BoardView>& views, int width, int height,
+                                     const IntrinsicsOptions& options) {
+  CheckInput(board, width, height, options);
+  const std::vector<int> usable = UsableViews(views, options);
+  const Camera first_guess = FirstGuess(options.model, SpreadSample(views, usable), width, height);
+  const std::vector<Candidate> candidates = PosedCandidates(board, views, usable, first_guess, options);
+  const UsedViews used = ChooseViews(views, candidates, width, height, options);
+
+  Fit fit = InitialFit(used, first_guess, options);
+  const IntrinsicsProblem problem(used.views, options);
+  RefineRejectingOutliers(problem, options, &fit);
+  // The last fit, whose covariance is reported, is plain least squares on the inliers.
+  Eigen::MatrixXd covariance;
+  const bool have_covariance = problem.Solve(&fit, 0, &covariance);
+  const ResidualStats stats = problem.Stats(fit);
+
+  IntrinsicsResult result;
+  result.camera = SolvedCamera(fit, width, height);
+  result.num_usable_views = static_cast<int>(candidates.size());
+  const double variance = ResidualVariance(stats, static_cast<int>(used.views.size()), options);
+  result.residual_sigma = std::sqrt(variance);
+  if (have_covariance) covariance *= variance;
+  SetStandardDeviations(have_covariance ? &covariance : nullptr, options.model, &result);
+  SetViewStatistics(problem, fit, used, stats.num_inliers, options, &result);
+  if (have_covariance) SetProjectionUncertainty(fit, covariance, options, &result);
   result.advice = IntrinsicsAdvice(result, options);
   return result;
 }
