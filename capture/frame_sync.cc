@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <tuple>
 
 namespace hanimcap::capture {
 namespace {
@@ -55,19 +56,13 @@ void JoinCamera(int camera, const std::vector<std::pair<int64_t, int64_t>>& fram
   std::stable_sort(instants->begin(), instants->end(), [](const Instant& a, const Instant& b) { return a.t < b.t; });
 }
 
-}  // namespace
+int CamerasWithFrames(const std::vector<std::vector<std::pair<int64_t, int64_t>>>& times) {
+  return static_cast<int>(std::count_if(times.begin(), times.end(), [](const auto& t) { return !t.empty(); }));
+}
 
-std::vector<FrameSet> GroupFramesByTime(const std::vector<std::vector<std::pair<int64_t, int64_t>>>& times,
-                                        int64_t tolerance_ns, FrameSyncStats* stats) {
-  std::vector<Instant> instants;
-  int cameras_with_frames = 0;
-  for (size_t c = 0; c < times.size(); ++c) {
-    if (times[c].empty()) continue;
-    ++cameras_with_frames;
-    std::vector<std::pair<int64_t, int64_t>> sorted = times[c];
-    std::sort(sorted.begin(), sorted.end());
-    JoinCamera(static_cast<int>(c), sorted, tolerance_ns, &instants);
-  }
+// The instants as frame sets (their members in the order given) and their statistics.
+std::vector<FrameSet> ToFrameSets(const std::vector<Instant>& instants, int cameras_with_frames,
+                                  FrameSyncStats* stats) {
   std::vector<FrameSet> sets;
   sets.reserve(instants.size());
   FrameSyncStats s;
@@ -95,6 +90,45 @@ std::vector<FrameSet> GroupFramesByTime(const std::vector<std::vector<std::pair<
   s.mean_skew_ns = multi > 0 ? skew_sum / multi : 0;
   if (stats) *stats = s;
   return sets;
+}
+
+}  // namespace
+
+std::vector<FrameSet> GroupFramesByTime(const std::vector<std::vector<std::pair<int64_t, int64_t>>>& times,
+                                        int64_t tolerance_ns, FrameSyncStats* stats) {
+  std::vector<Instant> instants;
+  for (size_t c = 0; c < times.size(); ++c) {
+    if (times[c].empty()) continue;
+    std::vector<std::pair<int64_t, int64_t>> sorted = times[c];
+    std::sort(sorted.begin(), sorted.end());
+    JoinCamera(static_cast<int>(c), sorted, tolerance_ns, &instants);
+  }
+  return ToFrameSets(instants, CamerasWithFrames(times), stats);
+}
+
+std::vector<FrameSet> GroupFramesInTimeOrder(const std::vector<std::vector<std::pair<int64_t, int64_t>>>& times,
+                                             int64_t tolerance_ns, FrameSyncStats* stats) {
+  std::vector<Member> frames;
+  for (size_t c = 0; c < times.size(); ++c) {
+    for (const auto& [t, id] : times[c]) frames.push_back({static_cast<int>(c), id, t});
+  }
+  std::sort(frames.begin(), frames.end(), [](const Member& a, const Member& b) {
+    return std::tie(a.t, a.id, a.camera) < std::tie(b.t, b.id, b.camera);
+  });
+  std::vector<Instant> instants;
+  for (const Member& m : frames) {
+    const bool joins = !instants.empty() && m.t - instants.back().t <= tolerance_ns &&
+                       std::none_of(instants.back().members.begin(), instants.back().members.end(),
+                                    [&](const Member& other) { return other.camera == m.camera; });
+    if (!joins) instants.push_back({m.t, {}});
+    instants.back().members.push_back(m);
+  }
+  // FrameSet lists its frames in camera order (at most one per camera, so the order is unique).
+  for (Instant& instant : instants) {
+    std::sort(instant.members.begin(), instant.members.end(),
+              [](const Member& a, const Member& b) { return a.camera < b.camera; });
+  }
+  return ToFrameSets(instants, CamerasWithFrames(times), stats);
 }
 
 }  // namespace hanimcap::capture

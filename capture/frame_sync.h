@@ -1,6 +1,9 @@
 // Frames of several cameras grouped by time into frame sets: what was seen at one instant. Cameras
 // are not triggered together, so a set's frames lie up to half a frame apart (the skew, stated per
 // set); each camera's clock must first be moved onto a common one (capture/clock_alignment.h).
+// Two rules: GroupFramesByTime (recording, solving) matches every camera to the nearest instant
+// of the cameras before it; GroupFramesInTimeOrder (rig calibration) keeps each set within the
+// tolerance of its first frame.
 #pragma once
 
 #include <cstdint>
@@ -10,7 +13,7 @@
 namespace hanimcap::capture {
 
 struct FrameSet {
-  int64_t t_ns = 0;  // the instant: the time of the first camera's frame that started the set
+  int64_t t_ns = 0;  // the instant: the time of the frame that started the set
   // (camera, frame id) of each member, at most one per camera, in camera order.
   std::vector<std::pair<int, int64_t>> frames;
   int64_t skew_ns = 0;  // latest minus earliest member time
@@ -30,5 +33,14 @@ struct FrameSyncStats {
 // order.
 std::vector<FrameSet> GroupFramesByTime(const std::vector<std::vector<std::pair<int64_t, int64_t>>>& times,
                                         int64_t tolerance_ns, FrameSyncStats* stats = nullptr);
+
+// `times` as for GroupFramesByTime. Every camera's frames together, in time order (at one time in
+// order of id, then of camera): each joins the latest set when it lies within `tolerance_ns` after
+// that set's first frame and the set holds no frame of its camera, else it starts a set. No set
+// spans more than the tolerance, where GroupFramesByTime's may span up to twice it (frames on
+// either side of the first camera's); and of two frames of one camera within the tolerance, the
+// earlier joins, not the nearer. Sets come out in time order.
+std::vector<FrameSet> GroupFramesInTimeOrder(const std::vector<std::vector<std::pair<int64_t, int64_t>>>& times,
+                                             int64_t tolerance_ns, FrameSyncStats* stats = nullptr);
 
 }  // namespace hanimcap::capture

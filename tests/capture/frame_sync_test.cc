@@ -1,4 +1,4 @@
-// Frame sets across cameras: who joins which instant, and the skew stated.
+// Frame sets across cameras, by both rules: who joins which instant, and the skew stated.
 #include "capture/frame_sync.h"
 
 #include <gtest/gtest.h>
@@ -49,6 +49,47 @@ TEST(FrameSync, TwoFramesOfOneCameraNeverShareASet) {
   EXPECT_EQ(sets[0].frames, (std::vector<std::pair<int, int64_t>>{{1, 0}}));
   EXPECT_EQ(sets[1].frames, (std::vector<std::pair<int, int64_t>>{{0, 0}, {1, 1}}));
   EXPECT_EQ(sets[1].skew_ns, 8);
+}
+
+using Frames = std::vector<std::pair<int, int64_t>>;
+
+// One set's instant, its (camera, id) frames and its skew.
+void ExpectSet(const FrameSet& set, int64_t t_ns, const Frames& frames, int64_t skew_ns) {
+  EXPECT_EQ(set.t_ns, t_ns);
+  EXPECT_EQ(set.frames, frames);
+  EXPECT_EQ(set.skew_ns, skew_ns);
+}
+
+TEST(FrameSyncInTimeOrder, NoSetSpansMoreThanTheToleranceAfterItsFirstFrame) {
+  // Camera 1 at 0, camera 0 at 10, camera 2 at 20: camera 2 is 20 after the set's first frame.
+  const Times times = {{{10, 0}}, {{0, 0}}, {{20, 0}}};
+  FrameSyncStats stats;
+  const std::vector<FrameSet> sets = GroupFramesInTimeOrder(times, 16, &stats);
+  ASSERT_EQ(sets.size(), 2u);
+  ExpectSet(sets[0], 0, {{0, 0}, {1, 0}}, 10);
+  ExpectSet(sets[1], 20, {{2, 0}}, 0);
+  EXPECT_EQ(stats.sets, 2);
+  EXPECT_EQ(stats.complete, 0);
+  // Matched to camera 0's frame instead, all three are within 16 of it.
+  EXPECT_EQ(GroupFramesByTime(times, 16).size(), 1u);
+}
+
+TEST(FrameSyncInTimeOrder, TheEarlierOfTwoFramesOfOneCameraJoins) {
+  // Camera 1's frames at 90 and 108 both lie within 20 of camera 0's 100: 90 comes first.
+  const Times times = {{{100, 0}}, {{90, 0}, {108, 1}}};
+  const std::vector<FrameSet> sets = GroupFramesInTimeOrder(times, 20);
+  ASSERT_EQ(sets.size(), 2u);
+  ExpectSet(sets[0], 90, {{0, 0}, {1, 0}}, 10);
+  ExpectSet(sets[1], 108, {{1, 1}}, 0);
+}
+
+TEST(FrameSyncInTimeOrder, FramesAtOneTimeAreTakenInOrderOfIdThenCamera) {
+  // Camera 0's frames 0 and 2 and camera 1's frame 1, all at 0: frame 1 joins frame 0's set.
+  const Times times = {{{0, 2}, {0, 0}}, {{0, 1}}};
+  const std::vector<FrameSet> sets = GroupFramesInTimeOrder(times, 0);
+  ASSERT_EQ(sets.size(), 2u);
+  ExpectSet(sets[0], 0, {{0, 0}, {1, 1}}, 0);
+  ExpectSet(sets[1], 0, {{0, 2}}, 0);
 }
 
 }  // namespace
