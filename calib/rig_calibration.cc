@@ -16,31 +16,37 @@
 #include <Eigen/Geometry>
 #include <opencv2/calib3d.hpp>
 
+#include "capture/frame_sync.h"
+
 namespace hanimcap::calib {
 
 namespace {
 
 // One instant: the views of several cameras that show the board in one pose.
 struct Instant {
-  int64_t t_ns = 0;
   bool floor = false;
-  std::vector<int> views;  // indices into the input views, at most one per camera
+  std::vector<int> views;  // indices into the input views, at most one per camera, in time order
 };
 
-std::vector<Instant> GroupInstants(const std::vector<BoardView>& views, const RigCalibrationOptions& options) {
-  std::set<uint64_t> floor_seqs(options.floor_seqs.begin(), options.floor_seqs.end());
-  std::vector<int> order(views.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return views[a].t_ns < views[b].t_ns; });
+// The views grouped into instants by capture::GroupFramesInTimeOrder (each within
+// options.sync_tolerance_ns after its instant's first view); an instant is on the floor when one
+// of its views has a seq in options.floor_seqs.
+std::vector<Instant> GroupInstants(const std::vector<BoardView>& views, int num_cameras,
+                                   const RigCalibrationOptions& options) {
+  std::vector<std::vector<std::pair<int64_t, int64_t>>> times(num_cameras);  // (t_ns, index into views)
+  for (size_t v = 0; v < views.size(); ++v) times[views[v].camera].emplace_back(views[v].t_ns, static_cast<int64_t>(v));
+  const std::set<uint64_t> floor_seqs(options.floor_seqs.begin(), options.floor_seqs.end());
   std::vector<Instant> instants;
-  for (int v : order) {
-    const BoardView& view = views[v];
-    const bool joins = !instants.empty() && view.t_ns - instants.back().t_ns <= options.sync_tolerance_ns &&
-                       std::none_of(instants.back().views.begin(), instants.back().views.end(),
-                                    [&](int w) { return views[w].camera == view.camera; });
-    if (!joins) instants.push_back({view.t_ns, false, {}});
-    instants.back().views.push_back(v);
-    if (floor_seqs.count(view.seq)) instants.back().floor = true;
+  for (const capture::FrameSet& set : capture::GroupFramesInTimeOrder(times, options.sync_tolerance_ns)) {
+    Instant instant;
+    for (const auto& [camera, v] : set.frames) {
+      instant.views.push_back(static_cast<int>(v));
+      if (floor_seqs.count(views[v].seq)) instant.floor = true;
+    }
+    // The bundle adjustment takes an instant's views in time order (at one time by index).
+    std::sort(instant.views.begin(), instant.views.end(),
+              [&](int a, int b) { return std::make_pair(views[a].t_ns, a) < std::make_pair(views[b].t_ns, b); });
+    instants.push_back(std::move(instant));
   }
   return instants;
 }
@@ -254,7 +260,7 @@ ViewPoses InitialBoardPoses(const std::vector<Camera>& cameras, const std::vecto
   }
   // The views are grouped before the failed ones are dropped, so that the instants do not depend
   // on which views PnP could solve.
-  poses.instants = GroupInstants(views, options);
+  poses.instants = GroupInstants(views, static_cast<int>(cameras.size()), options);
   for (Instant& instant : poses.instants) {
     std::erase_if(instant.views, [&](int v) { return !poses.T_cam_board[v]; });
   }

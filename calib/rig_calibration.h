@@ -37,8 +37,8 @@ namespace hanimcap::calib {
 
 struct RigCalibrationOptions {
   // Views of different cameras whose t_ns lie within this of an instant's first view show the board
-  // at that instant. Half a frame at 30 fps: cameras of one rig run at one rate, and a frame period
-  // apart are two different instants.
+  // at that instant (capture::GroupFramesInTimeOrder). Half a frame at 30 fps: cameras of one rig
+  // run at one rate, and a frame period apart are two different instants.
   int64_t sync_tolerance_ns = 16'666'667;
   // "floor" or a camera's name; see the file comment.
   std::string world = "floor";
