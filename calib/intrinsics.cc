@@ -18,6 +18,7 @@
 #include <opencv2/core/eigen.hpp>
 
 #include "calib/intrinsics_advice.h"
+#include "util/option_check.h"
 
 namespace hanimcap::calib {
 namespace {
@@ -409,14 +410,11 @@ Eigen::Matrix<double, 2, Eigen::Dynamic> ProjectionJacobian(const Fit& fit, cons
 }
 
 // The input checks that do not depend on the views.
-void CheckInput(const Board& board, int width, int height, const IntrinsicsOptions& options) {
+void CheckInput(const Board& board, int width, int height) {
   CheckDecodable(board);
   if (width <= 0 || height <= 0) {
     throw std::invalid_argument(
         fmt::format("CalibrateIntrinsics: image size {}x{}: width and height must be positive", width, height));
-  }
-  if (options.coverage_cols <= 0 || options.coverage_rows <= 0) {
-    throw std::invalid_argument("CalibrateIntrinsics: coverage_cols and coverage_rows must be positive");
   }
 }
 
@@ -660,9 +658,20 @@ void SetProjectionUncertainty(const Fit& fit, const Eigen::MatrixXd& covariance,
 
 }  // namespace
 
+void IntrinsicsOptions::Check() const {
+  util::CheckOption(max_views >= 0, "IntrinsicsOptions::max_views", max_views, "must be at least 0 (0: every view)");
+  util::CheckOption(outlier_sigma > 0, "IntrinsicsOptions::outlier_sigma", outlier_sigma, "must be positive");
+  util::CheckOption(max_iterations >= 0, "IntrinsicsOptions::max_iterations", max_iterations, "must be at least 0");
+  util::CheckOption(coverage_cols >= 1, "IntrinsicsOptions::coverage_cols", coverage_cols, "must be at least 1");
+  util::CheckOption(coverage_rows >= 1, "IntrinsicsOptions::coverage_rows", coverage_rows, "must be at least 1");
+  util::CheckOption(uncertainty_distance_m > 0, "IntrinsicsOptions::uncertainty_distance_m", uncertainty_distance_m,
+                    "must be positive");
+}
+
 IntrinsicsResult CalibrateIntrinsics(const Board& board, const std::vector<BoardView>& views, int width, int height,
                                      const IntrinsicsOptions& options) {
-  CheckInput(board, width, height, options);
+  options.Check();
+  CheckInput(board, width, height);
   const std::vector<int> usable = UsableViews(views, options);
   const Camera first_guess = FirstGuess(options.model, SpreadSample(views, usable), width, height);
   const std::vector<Candidate> candidates = PosedCandidates(board, views, usable, first_guess, options);

@@ -66,6 +66,11 @@ struct IntrinsicsOptions {
   double max_good_rms_px = 0.5;      // typical good RMS is 0.1-0.3 px
   double max_good_projection_std_px = 0.2;
   double max_good_outlier_fraction = 0.02;
+
+  // Check(): throws std::invalid_argument naming the field for a negative max_views or
+  // max_iterations, coverage_cols or coverage_rows below 1, or an outlier_sigma or
+  // uncertainty_distance_m that is not positive. CalibrateIntrinsics calls it first.
+  void Check() const;
 };
 
 struct IntrinsicsViewStats {
@@ -119,9 +124,10 @@ struct IntrinsicsResult {
 };
 
 // Calibrates one camera of `width` x `height` pixels from its board views (each view's `camera`
-// field is not looked at). Throws std::invalid_argument, saying what to do, when the board is not
-// decodable, the image size is not positive, or fewer than options.min_views views have
-// options.min_corners_per_view corners and a pose; std::runtime_error when the fit fails.
+// field is not looked at). Throws std::invalid_argument, saying what to do, when the options fail
+// Check(), the board is not decodable, the image size is not positive, or fewer than
+// options.min_views views have options.min_corners_per_view corners and a pose; std::runtime_error
+// when the fit fails.
 IntrinsicsResult CalibrateIntrinsics(const Board& board, const std::vector<BoardView>& views, int width, int height,
                                      const IntrinsicsOptions& options = {});
 
