@@ -17,6 +17,7 @@
 #include <opencv2/calib3d.hpp>
 
 #include "capture/frame_sync.h"
+#include "util/option_check.h"
 
 namespace hanimcap::calib {
 
@@ -668,8 +669,21 @@ void RigStatistics(const std::vector<BoardView>& views, const std::vector<Instan
 
 }  // namespace
 
+void RigCalibrationOptions::Check() const {
+  util::CheckOption(sync_tolerance_ns >= 0, "RigCalibrationOptions::sync_tolerance_ns", sync_tolerance_ns,
+                    "must be at least 0");
+  util::CheckOption(huber_sigmas > 0, "RigCalibrationOptions::huber_sigmas", huber_sigmas, "must be positive");
+  util::CheckOption(max_iterations >= 0, "RigCalibrationOptions::max_iterations", max_iterations, "must be at least 0");
+  util::CheckOption(function_tolerance >= 0, "RigCalibrationOptions::function_tolerance", function_tolerance,
+                    "must be at least 0");
+  util::CheckOption(parameter_tolerance >= 0, "RigCalibrationOptions::parameter_tolerance", parameter_tolerance,
+                    "must be at least 0");
+  util::CheckOption(num_threads >= 1, "RigCalibrationOptions::num_threads", num_threads, "must be at least 1");
+}
+
 RigCalibrationResult CalibrateRig(const Board& board, const std::vector<Camera>& cameras,
                                   const std::vector<BoardView>& views, const RigCalibrationOptions& options) {
+  options.Check();
   const int world_camera = WorldCamera(cameras, views, options);  // -1: the floor
   RigCalibrationResult result;
   ViewPoses poses = InitialBoardPoses(cameras, views, options);

@@ -64,6 +64,11 @@ struct RigCalibrationOptions {
   // Standard deviations of the poses (and intrinsics) from the covariance of the solution. Costs
   // about as much as the solve.
   bool compute_covariance = true;
+
+  // Check(): throws std::invalid_argument naming the field for a negative sync_tolerance_ns,
+  // max_iterations, function_tolerance or parameter_tolerance, a huber_sigmas that is not positive,
+  // or num_threads below 1. CalibrateRig calls it first.
+  void Check() const;
 };
 
 struct RigCameraStatistics {
@@ -104,7 +109,8 @@ struct RigCalibrationResult {
   std::vector<std::string> warnings;
 };
 
-// Throws std::invalid_argument for input that cannot be calibrated (no views, a view of a camera
+// Throws std::invalid_argument for options that fail Check() and for input that cannot be
+// calibrated (no views, a view of a camera
 // that is not in `cameras`, an unknown world camera, a world camera that shares no instant with
 // another camera, "floor" without floor views, a single camera without the floor), saying what to
 // change.

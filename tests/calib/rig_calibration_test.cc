@@ -7,11 +7,13 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
 
 #include "tests/calib/board_pose_util.h"
+#include "tests/calib/option_check_util.h"
 
 #include "calib/rig_eval.h"
 
@@ -287,6 +289,36 @@ TEST(RigCalibration, DegenerateInputFailsClearly) {
   Rig truth0;
   truth0.cameras = {s.truth.cameras[0]};
   EXPECT_LE(EvaluateRig(truth0, one.rig).cameras[0].position_err_mm, 2.0);
+}
+
+TEST(RigCalibrationOptions, CheckNamesTheFieldTheValueAndTheRule) {
+  using Options = RigCalibrationOptions;
+  using calib_test::CheckMessage;
+  EXPECT_NO_THROW(Options{}.Check());
+  // Zero tolerance: only views at the very same time are one instant.
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.sync_tolerance_ns = 0; }), "no exception");
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.sync_tolerance_ns = -1; }),
+            "RigCalibrationOptions::sync_tolerance_ns = -1: must be at least 0");
+  // A Huber loss needs a positive threshold.
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.huber_sigmas = 0; }),
+            "RigCalibrationOptions::huber_sigmas = 0: must be positive");
+  // Ceres' own limits on its settings.
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.max_iterations = -5; }),
+            "RigCalibrationOptions::max_iterations = -5: must be at least 0");
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.function_tolerance = -1e-12; }),
+            "RigCalibrationOptions::function_tolerance = -1e-12: must be at least 0");
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.parameter_tolerance = std::nan(""); }),
+            "RigCalibrationOptions::parameter_tolerance = nan: must be at least 0");
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.num_threads = 0; }),
+            "RigCalibrationOptions::num_threads = 0: must be at least 1");
+}
+
+TEST(RigCalibrationOptions, CalibrateRigChecksThemBeforeTheViews) {
+  const Scene& s = Studio4();
+  RigCalibrationOptions options;
+  options.num_threads = 0;
+  EXPECT_EQ(calib_test::InvalidArgumentMessage([&] { CalibrateRig(s.board, s.cameras, {}, options); }),
+            "RigCalibrationOptions::num_threads = 0: must be at least 1");
 }
 
 }  // namespace
