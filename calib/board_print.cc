@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "capture/apriltag_family.h"
+#include "util/option_check.h"
 #include "util/text_file.h"
 
 namespace hanimcap::calib {
@@ -249,13 +250,17 @@ Eigen::Vector2d BoardToPage(const BoardPage& page, const Eigen::Vector3d& p_boar
   return {page.origin_mm.x() + 1000 * p_board.x(), page.origin_mm.y() - 1000 * p_board.y()};
 }
 
+void BoardPrintOptions::Check() const {
+  util::CheckOption(dpi >= 10 && dpi <= 1200, "BoardPrintOptions::dpi", dpi, "must be 10 to 1200");
+}
+
 void PrintBoard(const Board& board, const std::string& path, const BoardPrintOptions& options) {
+  options.Check();
   CheckDecodable(board);
   const std::string format = util::Extension(path);
   if (format != "svg" && format != "pdf" && format != "png") {
     throw std::invalid_argument("cannot print a board as '" + path + "': use .svg, .pdf or .png");
   }
-  if (!(options.dpi >= 10 && options.dpi <= 1200)) throw std::invalid_argument("the dpi must be 10 to 1200");
   const BoardPage page = LayOutBoard(board, options.paper);
   if (format == "png" && std::max(page.width_mm, page.height_mm) * options.dpi / kMmPerInch > 32767) {
     throw std::invalid_argument(PaperLabel(page.paper) + " at " + G(options.dpi) +

@@ -31,13 +31,17 @@ BoardPage LayOutBoard(const Board& board, const std::string& paper = "");
 Eigen::Vector2d BoardToPage(const BoardPage& page, const Eigen::Vector3d& p_board);
 
 struct BoardPrintOptions {
-  std::string paper;  // as LayOutBoard
+  std::string paper;  // as LayOutBoard, which checks it
   double dpi = 300;   // PNG only (written into the file's pHYs chunk so that it prints at true scale)
+
+  // Check(): throws std::invalid_argument naming the field for a dpi outside 10-1200. PrintBoard
+  // calls it first.
+  void Check() const;
 };
 
 // Writes the page to `path`, as its extension says (.svg, .pdf, .png); the file is replaced only by
-// a complete new one. Throws std::invalid_argument for a board that cannot be printed (see
-// CheckDecodable, LayOutBoard), an unknown extension or a dpi outside 10-1200, and
+// a complete new one. Throws std::invalid_argument for options that fail Check(), a board that
+// cannot be printed (see CheckDecodable, LayOutBoard) and an unknown extension, and
 // std::runtime_error when writing fails.
 void PrintBoard(const Board& board, const std::string& path, const BoardPrintOptions& options = {});
 

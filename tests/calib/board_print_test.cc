@@ -8,6 +8,7 @@
 #include <regex>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -19,6 +20,7 @@
 
 #include "calib/board.h"
 #include "calib/board_print.h"
+#include "tests/calib/option_check_util.h"
 #include "tests/test_util.h"
 
 namespace hanimcap::calib {
@@ -183,6 +185,34 @@ TEST_F(BoardPrint, RefusesWhatCannotBePrintedRight) {
                std::invalid_argument);
   EXPECT_FALSE(fs::exists(dir_ / "k.svg"));
   EXPECT_FALSE(fs::exists(dir_ / "a2.svg"));
+}
+
+TEST(BoardPrintOptions, CheckNamesTheFieldTheValueAndTheRule) {
+  using calib_test::InvalidArgumentMessage;
+  EXPECT_NO_THROW(BoardPrintOptions{}.Check());
+  EXPECT_NO_THROW((BoardPrintOptions{"", 10}).Check());
+  EXPECT_NO_THROW((BoardPrintOptions{"", 1200}).Check());
+  EXPECT_EQ(InvalidArgumentMessage([] {
+              BoardPrintOptions{"", 9.5}.Check();
+            }),
+            "BoardPrintOptions::dpi = 9.5: must be 10 to 1200");
+  EXPECT_EQ(InvalidArgumentMessage([] {
+              BoardPrintOptions{"", 1201}.Check();
+            }),
+            "BoardPrintOptions::dpi = 1201: must be 10 to 1200");
+  EXPECT_EQ(InvalidArgumentMessage([] {
+              BoardPrintOptions{"", std::nan("")}.Check();
+            }),
+            "BoardPrintOptions::dpi = nan: must be 10 to 1200");
+}
+
+TEST_F(BoardPrint, PrintBoardChecksItsOptionsFirst) {
+  const std::string path = (dir_ / "a4.jpg").string();
+  EXPECT_EQ(calib_test::InvalidArgumentMessage([&] {
+              PrintBoard(ReadBoard(kBoards + "a4.yaml"), path, {"", 5});
+            }),
+            "BoardPrintOptions::dpi = 5: must be 10 to 1200");
+  EXPECT_FALSE(fs::exists(path));
 }
 
 TEST_F(BoardPrint, Command) {
