@@ -200,10 +200,10 @@ void CvPoints(const std::vector<const BoardView*>& views, std::vector<std::vecto
 
 // The first camera, only good enough for poses that selection can compare and for the initial
 // estimate to start from. Pinhole: cv::initCameraMatrix2D (from the views' homographies), no
-// distortion. Fisheye: the homographies do not hold, and cv::fisheye::calibrate, tried here, came
-// back 20 % off in f on a 146-degree lens with a small board; instead the principal point is put at
-// the image centre and f searched for that makes the views' poses reproject best with no
-// distortion (equidistant, r = f theta, is close to every fisheye lens).
+// distortion. Fisheye: the homographies do not hold, and cv::fisheye::calibrate, when tried, came
+// back far off in f on a wide lens with a small board; instead the principal point is put at the
+// image centre and f searched for that makes the views' poses reproject best with no distortion
+// (equidistant, r = f theta, is close to every fisheye lens).
 Camera FirstGuess(CameraModel model, const std::vector<const BoardView*>& views, int width, int height) {
   Camera camera;
   camera.model = model;

@@ -18,8 +18,8 @@ struct CameraError {
   double principal_point_err_px = 0;  // |(cx, cy) - (cx', cy')|
   double position_err_mm = 0;         // distance between the camera centres
   double rotation_err_deg = 0;        // angle of R_true^T R_estimate
-  // How far the estimate's projection is from the truth's over the whole image (the issue's
-  // "distortion" target), as mrcal's projection difference: see ProjectionDifference.
+  // How far the estimate's projection is from the truth's over the whole image (how the distortion
+  // is judged), as mrcal's projection difference: see ProjectionDifference.
   double projection_err_px = 0;  // the largest difference
   double projection_rms_px = 0;  // the RMS difference over the grid
 };
