@@ -1,7 +1,7 @@
 // Intrinsic calibration on synthetic observations: the A3 board's corners projected through a
 // known camera for board poses a person would hold (0.5-2.5 m, tilted up to 60 degrees, anywhere
 // in the image), with Gaussian pixel noise of sigma 0.1 px (the upper end of what the sub-pixel
-// detector achieves on sharp tags; the detection benchmark's corner_rms_px is about 0.05).
+// detector achieves on sharp tags).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -132,7 +132,7 @@ std::vector<BoardView> Views(const Camera& camera, const Board& board, int n, co
   return views;
 }
 
-// The issue's distortion target is on calib::ProjectionDifference (calib/rig_eval.h): the largest
+// The distortion is judged by calib::ProjectionDifference (calib/rig_eval.h): the largest
 // difference of the projection over the whole image, after the rotation between the two camera
 // frames that fits best: a calibration only knows its camera frame through the board poses, and a
 // small rotation of it trades against the principal point; the rig calibration carries that
@@ -177,9 +177,9 @@ void ExpectWithinFourSigma(const IntrinsicsResult& r, const Camera& truth) {
   }
 }
 
-// The issue's targets: fx, fy within 0.05 %, principal point within 0.3 px, projection within
-// 0.1 px over the whole image (after the best rotation, see ProjectionError).
-void ExpectIssueTargets(const IntrinsicsResult& r, const Camera& truth) {
+// The accuracy a calibration must reach: fx, fy within 0.05 %, principal point within 0.3 px,
+// projection within 0.1 px over the whole image (after the best rotation, see ProjectionError).
+void ExpectFocalCentreAndProjectionBounds(const IntrinsicsResult& r, const Camera& truth) {
   EXPECT_LE(std::abs(r.camera.fx() - truth.fx()) / truth.fx(), 5e-4);
   EXPECT_LE(std::abs(r.camera.fy() - truth.fy()) / truth.fy(), 5e-4);
   EXPECT_LE(std::hypot(r.camera.cx() - truth.cx(), r.camera.cy() - truth.cy()), 0.3);
@@ -187,10 +187,8 @@ void ExpectIssueTargets(const IntrinsicsResult& r, const Camera& truth) {
 }
 
 // A person waving the board for 10 s at 30 fps gives a few hundred frames; 60 are chosen. Detector
-// noise 0.05 px. Measured (seed 1): fx, fy rel err -7.1e-5, 6.5e-6 (std 0.064, 0.066 px), principal
-// point err 0.149 px (std 0.131, 0.140 px), projection error 0.096 px, reported projection
-// std at most 0.065 px.
-TEST(Intrinsics, PinholeMeetsTheIssueTargetsFromManyHandHeldFrames) {
+// noise 0.05 px.
+TEST(Intrinsics, PinholeRecoversFocalWithin005PercentFromManyHandHeldFrames) {
   const Board board = A3();
   const Camera truth = Webcam();
   const std::vector<BoardView> views = Views(truth, board, 300, Anywhere(truth), 1, 0.05);
@@ -204,7 +202,7 @@ TEST(Intrinsics, PinholeMeetsTheIssueTargetsFromManyHandHeldFrames) {
   EXPECT_EQ(r.num_usable_views, 300);
   EXPECT_EQ(r.num_outliers, 0);
   ExpectWithinFourSigma(r, truth);
-  ExpectIssueTargets(r, truth);
+  ExpectFocalCentreAndProjectionBounds(r, truth);
   // 2-D RMS of Gaussian noise is sigma sqrt(2) (less the fitted parameters' share, 0.4 % here);
   // the whitened sigma is 1 when the detector's covariances are right.
   EXPECT_NEAR(r.rms_px, 0.05 * std::sqrt(2.0), 0.003);
@@ -260,7 +258,7 @@ TEST(Intrinsics, AgreesWithOpenCVOnTheSameObservations) {
 
 // Over seeds, error / reported sigma should have unit spread. 6 seeds x 4 parameters; the RMS of
 // 24 unit normals is within [0.72, 1.28] with 99 % probability (fx, fy are correlated, so a little
-// wider is allowed). Measured: see the report.
+// wider is allowed).
 TEST(Intrinsics, StandardDeviationsAreCalibrated) {
   const Board board = A3();
   const Camera truth = Webcam();
@@ -394,7 +392,7 @@ TEST(Intrinsics, TooFewViewsFailWithAClearMessage) {
 }
 
 // 146 degrees across; the board at 0.3-1.0 m (it is small in a wide lens's image), 0.05 px noise.
-TEST(Intrinsics, FisheyeMeetsTheFocalLengthAndPrincipalPointTargets) {
+TEST(Intrinsics, FisheyeRecoversFocalWithin005PercentAndPrincipalPointWithin03Px) {
   const Board board = A3();
   const Camera truth = Fisheye();
   Holding h = Anywhere(truth);
@@ -413,15 +411,9 @@ TEST(Intrinsics, FisheyeMeetsTheFocalLengthAndPrincipalPointTargets) {
   EXPECT_EQ(r.camera.distortion[4], 0);
   EXPECT_EQ(r.distortion_std[4], 0);
   ExpectWithinFourSigma(r, truth);
-  // The issue's focal length and principal point targets hold (measured: rel err -1.5e-6, 7.4e-6,
-  // principal point 0.02 px). Its 0.1 px projection target does not at the image's far corners,
-  // 83 degrees off the axis, where no corner is ever seen (none beyond 80 degrees, 100 of 7456 in
-  // 70-80): measured 0.150 px there, 2.0 x the reported projection std (0.073 px), which is the
-  // bound that follows from the data. This seed is an unlucky one: over seeds 100-139 the error
-  // has median 0.065 px, 90th percentile 0.090 px, 1 of 40 above 0.1 px, and its ratio to the
-  // reported std at the corner RMS 1.2 (for a 2-D error over the larger axis' sigma, 1 to 1.4 is
-  // honest). Noise 1e-4 px instead of 0.05 gives 3e-4 px with the same ratios: the solver
-  // converges, the error is the noise's.
+  // The pinhole bounds on the focal length and the principal point hold. The projection is bounded
+  // by 3 x the reported projection std instead of 0.1 px: at the image's far corners, 83 degrees
+  // off the axis, no corner is ever seen, and the error there is what the data leave (the noise's).
   EXPECT_LE(std::abs(r.camera.fx() - truth.fx()) / truth.fx(), 5e-4);
   EXPECT_LE(std::abs(r.camera.fy() - truth.fy()) / truth.fy(), 5e-4);
   EXPECT_LE(std::hypot(r.camera.cx() - truth.cx(), r.camera.cy() - truth.cy()), 0.3);

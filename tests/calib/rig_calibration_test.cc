@@ -119,7 +119,7 @@ TEST(RigCalibration, RecoversStudio4InTheFloorWorld) {
   ASSERT_EQ(r.rig.cameras.size(), 4u);
   EXPECT_EQ(r.num_floor_instants, 4);
   // The residuals are the rendered noise: rms ~ sigma * sqrt(2) = 0.141 px, variance factor ~ 1.
-  // Measured: rms 0.1406 px, variance factor 0.9995 (68 instants, 20160 corners, 7 iterations).
+  // Measured: rms 0.1406 px, variance factor 0.9995.
   EXPECT_NEAR(r.rms_px, kSigmaPx * std::sqrt(2.0), 0.01);
   EXPECT_NEAR(r.variance_factor, 1, 0.05);
   const RigEvaluation eval = EvaluateRig(s.truth, r.rig);
@@ -129,14 +129,12 @@ TEST(RigCalibration, RecoversStudio4InTheFloorWorld) {
     SCOPED_TRACE(e.camera);
     EXPECT_EQ(st.name, e.camera);
     EXPECT_GT(st.num_views, 16);
-    // The targets: 1 mm, 0.02 deg. Measured: 0.15-0.33 mm, 0.003-0.007 deg.
+    // Within 1 mm and 0.02 deg of the truth. Measured: 0.15-0.33 mm, 0.003-0.007 deg.
     EXPECT_LE(e.position_err_mm, 1.0);
     EXPECT_LE(e.rotation_err_deg, 0.02);
     EXPECT_EQ(e.focal_rel_err, 0);  // intrinsics held
-    // Within 4 reported sigmas (the error's norm against the norm of the per-axis stds). Measured:
-    // position std 0.40-0.44 mm, rotation std 0.010 deg. Over 20 other seeds the squared errors
-    // per axis over the reported variances averaged 1.06 (position) and 1.05 (rotation): the
-    // reported sigmas are right.
+    // Within 4 reported sigmas (the error's norm against the norm of the per-axis stds), which match
+    // the errors over other seeds. Measured: position std 0.40-0.44 mm, rotation std 0.010 deg.
     ASSERT_TRUE(st.position_std_m && st.rotation_std_rad);
     EXPECT_LE(e.position_err_mm, 4 * 1000 * st.position_std_m->norm());
     EXPECT_LE(e.rotation_err_deg, 4 * st.rotation_std_rad->norm() / kDeg);
@@ -216,7 +214,7 @@ TEST(RigCalibration, RefinesPerturbedIntrinsics) {
     EXPECT_EQ(c.camera.distortion[4], start[i].distortion[4]);
     EXPECT_EQ((*c.distortion_std)[4], 0);
     // From 1 %, 5 px and 0.01 in k1 off. Measured: focal 5e-5-5.5e-4, principal point 0.25-0.53 px,
-    // position 0.59-1.26 mm, rotation 0.014-0.041 deg: the extrinsics now share the views'
+    // position 0.59-1.26 mm, rotation 0.014-0.041 deg: here the extrinsics share the views'
     // information with the intrinsics, hence looser than with the intrinsics held.
     EXPECT_LE(e.focal_rel_err, 1e-3);
     EXPECT_LE(e.principal_point_err_px, 1.0);
@@ -226,7 +224,7 @@ TEST(RigCalibration, RefinesPerturbedIntrinsics) {
 }
 
 // The world camera's pose is fixed, its intrinsics are not: their std devs come from the
-// covariance like the others' (they were once read from blocks never computed: cam0's figures).
+// covariance like the others', not from another camera's blocks.
 TEST(RigCalibration, WorldCameraIntrinsicsGetTheirOwnStdDevs) {
   const Scene& s = Studio4();
   RigCalibrationOptions options;
