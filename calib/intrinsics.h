@@ -2,7 +2,8 @@
 // estimate, then a Ceres refinement of the intrinsics, the distortion and every used view's board
 // pose, weighted by the detector's corner covariances, with a robust loss and outlier rejection;
 // and what a person needs to judge it (standard deviations, per-view errors, image coverage,
-// projection uncertainty, advice). Rig calibration calls it for each camera's initial intrinsics.
+// projection uncertainty, advice from calib/intrinsics_advice.h; calib/coverage_map.h draws it).
+// Rig calibration calls it for each camera's initial intrinsics.
 #pragma once
 
 #include <array>
@@ -16,6 +17,7 @@
 #include "calib/board.h"
 #include "calib/board_view.h"
 #include "calib/camera.h"
+#include "calib/coverage_map.h"  // WriteCoverageMap, which callers of CalibrateIntrinsics draw
 
 namespace hanimcap::calib {
 
@@ -64,6 +66,11 @@ struct IntrinsicsOptions {
   double max_good_rms_px = 0.5;      // typical good RMS is 0.1-0.3 px
   double max_good_projection_std_px = 0.2;
   double max_good_outlier_fraction = 0.02;
+
+  // Check(): throws std::invalid_argument naming the field for a negative max_views or
+  // max_iterations, coverage_cols or coverage_rows below 1, or an outlier_sigma or
+  // uncertainty_distance_m that is not positive. CalibrateIntrinsics calls it first.
+  void Check() const;
 };
 
 struct IntrinsicsViewStats {
@@ -117,16 +124,11 @@ struct IntrinsicsResult {
 };
 
 // Calibrates one camera of `width` x `height` pixels from its board views (each view's `camera`
-// field is not looked at). Throws std::invalid_argument, saying what to do, when the board is not
-// decodable, the image size is not positive, or fewer than options.min_views views have
-// options.min_corners_per_view corners and a pose; std::runtime_error when the fit fails.
+// field is not looked at). Throws std::invalid_argument, saying what to do, when the options fail
+// Check(), the board is not decodable, the image size is not positive, or fewer than
+// options.min_views views have options.min_corners_per_view corners and a pose; std::runtime_error
+// when the fit fails.
 IntrinsicsResult CalibrateIntrinsics(const Board& board, const std::vector<BoardView>& views, int width, int height,
                                      const IntrinsicsOptions& options = {});
-
-// A picture of the calibration for a person: the image area with every used corner (a dot), its
-// residual magnified (a line, green below 2 x the RMS, orange below 4 x, red beyond; outliers as
-// red crosses), the cells no corner fell into shaded, and a caption with the figures. Throws
-// std::runtime_error when the PNG cannot be written.
-void WriteCoverageMap(const IntrinsicsResult& result, int width, int height, const std::string& png_path);
 
 }  // namespace hanimcap::calib

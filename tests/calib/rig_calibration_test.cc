@@ -7,11 +7,13 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
 
 #include "tests/calib/board_pose_util.h"
+#include "tests/calib/option_check_util.h"
 
 #include "calib/rig_eval.h"
 
@@ -117,7 +119,7 @@ TEST(RigCalibration, RecoversStudio4InTheFloorWorld) {
   ASSERT_EQ(r.rig.cameras.size(), 4u);
   EXPECT_EQ(r.num_floor_instants, 4);
   // The residuals are the rendered noise: rms ~ sigma * sqrt(2) = 0.141 px, variance factor ~ 1.
-  // Measured: rms 0.1406 px, variance factor 0.9995 (68 instants, 20160 corners, 7 iterations).
+  // Measured: rms 0.1406 px, variance factor 0.9995.
   EXPECT_NEAR(r.rms_px, kSigmaPx * std::sqrt(2.0), 0.01);
   EXPECT_NEAR(r.variance_factor, 1, 0.05);
   const RigEvaluation eval = EvaluateRig(s.truth, r.rig);
@@ -127,14 +129,12 @@ TEST(RigCalibration, RecoversStudio4InTheFloorWorld) {
     SCOPED_TRACE(e.camera);
     EXPECT_EQ(st.name, e.camera);
     EXPECT_GT(st.num_views, 16);
-    // The targets: 1 mm, 0.02 deg. Measured: 0.15-0.33 mm, 0.003-0.007 deg.
+    // Within 1 mm and 0.02 deg of the truth. Measured: 0.15-0.33 mm, 0.003-0.007 deg.
     EXPECT_LE(e.position_err_mm, 1.0);
     EXPECT_LE(e.rotation_err_deg, 0.02);
     EXPECT_EQ(e.focal_rel_err, 0);  // intrinsics held
-    // Within 4 reported sigmas (the error's norm against the norm of the per-axis stds). Measured:
-    // position std 0.40-0.44 mm, rotation std 0.010 deg. Over 20 other seeds the squared errors
-    // per axis over the reported variances averaged 1.06 (position) and 1.05 (rotation): the
-    // reported sigmas are right.
+    // Within 4 reported sigmas (the error's norm against the norm of the per-axis stds), which match
+    // the errors over other seeds. Measured: position std 0.40-0.44 mm, rotation std 0.010 deg.
     ASSERT_TRUE(st.position_std_m && st.rotation_std_rad);
     EXPECT_LE(e.position_err_mm, 4 * 1000 * st.position_std_m->norm());
     EXPECT_LE(e.rotation_err_deg, 4 * st.rotation_std_rad->norm() / kDeg);
@@ -214,7 +214,7 @@ TEST(RigCalibration, RefinesPerturbedIntrinsics) {
     EXPECT_EQ(c.camera.distortion[4], start[i].distortion[4]);
     EXPECT_EQ((*c.distortion_std)[4], 0);
     // From 1 %, 5 px and 0.01 in k1 off. Measured: focal 5e-5-5.5e-4, principal point 0.25-0.53 px,
-    // position 0.59-1.26 mm, rotation 0.014-0.041 deg: the extrinsics now share the views'
+    // position 0.59-1.26 mm, rotation 0.014-0.041 deg: here the extrinsics share the views'
     // information with the intrinsics, hence looser than with the intrinsics held.
     EXPECT_LE(e.focal_rel_err, 1e-3);
     EXPECT_LE(e.principal_point_err_px, 1.0);
@@ -224,7 +224,7 @@ TEST(RigCalibration, RefinesPerturbedIntrinsics) {
 }
 
 // The world camera's pose is fixed, its intrinsics are not: their std devs come from the
-// covariance like the others' (they were once read from blocks never computed: cam0's figures).
+// covariance like the others', not from another camera's blocks.
 TEST(RigCalibration, WorldCameraIntrinsicsGetTheirOwnStdDevs) {
   const Scene& s = Studio4();
   RigCalibrationOptions options;
@@ -287,6 +287,36 @@ TEST(RigCalibration, DegenerateInputFailsClearly) {
   Rig truth0;
   truth0.cameras = {s.truth.cameras[0]};
   EXPECT_LE(EvaluateRig(truth0, one.rig).cameras[0].position_err_mm, 2.0);
+}
+
+TEST(RigCalibrationOptions, CheckNamesTheFieldTheValueAndTheRule) {
+  using Options = RigCalibrationOptions;
+  using calib_test::CheckMessage;
+  EXPECT_NO_THROW(Options{}.Check());
+  // Zero tolerance: only views at the very same time are one instant.
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.sync_tolerance_ns = 0; }), "no exception");
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.sync_tolerance_ns = -1; }),
+            "RigCalibrationOptions::sync_tolerance_ns = -1: must be at least 0");
+  // A Huber loss needs a positive threshold.
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.huber_sigmas = 0; }),
+            "RigCalibrationOptions::huber_sigmas = 0: must be positive");
+  // Ceres' own limits on its settings.
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.max_iterations = -5; }),
+            "RigCalibrationOptions::max_iterations = -5: must be at least 0");
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.function_tolerance = -1e-12; }),
+            "RigCalibrationOptions::function_tolerance = -1e-12: must be at least 0");
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.parameter_tolerance = std::nan(""); }),
+            "RigCalibrationOptions::parameter_tolerance = nan: must be at least 0");
+  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.num_threads = 0; }),
+            "RigCalibrationOptions::num_threads = 0: must be at least 1");
+}
+
+TEST(RigCalibrationOptions, CalibrateRigChecksThemBeforeTheViews) {
+  const Scene& s = Studio4();
+  RigCalibrationOptions options;
+  options.num_threads = 0;
+  EXPECT_EQ(calib_test::InvalidArgumentMessage([&] { CalibrateRig(s.board, s.cameras, {}, options); }),
+            "RigCalibrationOptions::num_threads = 0: must be at least 1");
 }
 
 }  // namespace
