@@ -29,16 +29,15 @@ struct Instant {
   std::vector<int> views;  // indices into the input views, at most one per camera, in time order
 };
 
-// The views grouped into instants by capture::GroupFramesInTimeOrder (each within
-// options.sync_tolerance_ns after its instant's first view); an instant is on the floor when one
-// of its views has a seq in options.floor_seqs.
+// The views grouped into instants by capture::GroupFramesByTime, as recording and solving group
+// frames; an instant is on the floor when one of its views has a seq in options.floor_seqs.
 std::vector<Instant> GroupInstants(const std::vector<BoardView>& views, int num_cameras,
                                    const RigCalibrationOptions& options) {
   std::vector<std::vector<std::pair<int64_t, int64_t>>> times(num_cameras);  // (t_ns, index into views)
   for (size_t v = 0; v < views.size(); ++v) times[views[v].camera].emplace_back(views[v].t_ns, static_cast<int64_t>(v));
   const std::set<uint64_t> floor_seqs(options.floor_seqs.begin(), options.floor_seqs.end());
   std::vector<Instant> instants;
-  for (const capture::FrameSet& set : capture::GroupFramesInTimeOrder(times, options.sync_tolerance_ns)) {
+  for (const capture::FrameSet& set : capture::GroupFramesByTime(times, options.sync_tolerance_ns)) {
     Instant instant;
     for (const auto& [camera, v] : set.frames) {
       instant.views.push_back(static_cast<int>(v));

@@ -37,7 +37,7 @@ namespace hanimcap::calib {
 
 struct RigCalibrationOptions {
   // Views of different cameras whose t_ns lie within this of an instant's first view show the board
-  // at that instant (capture::GroupFramesInTimeOrder). Half a frame at 30 fps: cameras of one rig
+  // at that instant (capture::GroupFramesByTime). Half a frame at 30 fps: cameras of one rig
   // run at one rate, and a frame period apart are two different instants.
   int64_t sync_tolerance_ns = 16'666'667;
   // "floor" or a camera's name; see the file comment.

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cstdlib>
-#include <tuple>
 
 namespace hanimcap::capture {
 namespace {
@@ -102,31 +101,6 @@ std::vector<FrameSet> GroupFramesByTime(const std::vector<std::vector<std::pair<
     std::vector<std::pair<int64_t, int64_t>> sorted = times[c];
     std::sort(sorted.begin(), sorted.end());
     JoinCamera(static_cast<int>(c), sorted, tolerance_ns, &instants);
-  }
-  return ToFrameSets(instants, CamerasWithFrames(times), stats);
-}
-
-std::vector<FrameSet> GroupFramesInTimeOrder(const std::vector<std::vector<std::pair<int64_t, int64_t>>>& times,
-                                             int64_t tolerance_ns, FrameSyncStats* stats) {
-  std::vector<Member> frames;
-  for (size_t c = 0; c < times.size(); ++c) {
-    for (const auto& [t, id] : times[c]) frames.push_back({static_cast<int>(c), id, t});
-  }
-  std::sort(frames.begin(), frames.end(), [](const Member& a, const Member& b) {
-    return std::tie(a.t, a.id, a.camera) < std::tie(b.t, b.id, b.camera);
-  });
-  std::vector<Instant> instants;
-  for (const Member& m : frames) {
-    const bool joins = !instants.empty() && m.t - instants.back().t <= tolerance_ns &&
-                       std::none_of(instants.back().members.begin(), instants.back().members.end(),
-                                    [&](const Member& other) { return other.camera == m.camera; });
-    if (!joins) instants.push_back({m.t, {}});
-    instants.back().members.push_back(m);
-  }
-  // FrameSet lists its frames in camera order (at most one per camera, so the order is unique).
-  for (Instant& instant : instants) {
-    std::sort(instant.members.begin(), instant.members.end(),
-              [](const Member& a, const Member& b) { return a.camera < b.camera; });
   }
   return ToFrameSets(instants, CamerasWithFrames(times), stats);
 }

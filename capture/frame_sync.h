@@ -1,9 +1,8 @@
 // Frames of several cameras grouped by time into frame sets: what was seen at one instant. Cameras
 // are not triggered together, so a set's frames lie up to half a frame apart (the skew, stated per
 // set); each camera's clock must first be moved onto a common one (capture/clock_alignment.h).
-// Two rules: GroupFramesByTime (recording, solving) matches every camera to the nearest instant
-// of the cameras before it; GroupFramesInTimeOrder (rig calibration) keeps each set within the
-// tolerance of its first frame.
+// One rule for the whole pipeline: recording states its frame sets by it, rig calibration groups
+// its board views and solving its tag sightings into instants by it.
 #pragma once
 
 #include <cstdint>
@@ -33,14 +32,5 @@ struct FrameSyncStats {
 // order.
 std::vector<FrameSet> GroupFramesByTime(const std::vector<std::vector<std::pair<int64_t, int64_t>>>& times,
                                         int64_t tolerance_ns, FrameSyncStats* stats = nullptr);
-
-// `times` as for GroupFramesByTime. Every camera's frames together, in time order (at one time in
-// order of id, then of camera): each joins the latest set when it lies within `tolerance_ns` after
-// that set's first frame and the set holds no frame of its camera, else it starts a set. No set
-// spans more than the tolerance, where GroupFramesByTime's may span up to twice it (frames on
-// either side of the first camera's); and of two frames of one camera within the tolerance, the
-// earlier joins, not the nearer. Sets come out in time order.
-std::vector<FrameSet> GroupFramesInTimeOrder(const std::vector<std::vector<std::pair<int64_t, int64_t>>>& times,
-                                             int64_t tolerance_ns, FrameSyncStats* stats = nullptr);
 
 }  // namespace hanimcap::capture

@@ -311,6 +311,7 @@ calib::Rig WrittenRig(const capture::SessionReader& reader, const SessionCalibra
 void SessionCalibrationOptions::Check() const {
   util::CheckOption(floor_seconds > 0, "SessionCalibrationOptions::floor_seconds", floor_seconds, "must be positive");
   util::CheckOption(!world.empty(), "SessionCalibrationOptions::world", world, "must be floor or a camera's name");
+  intrinsics.Check();
 }
 
 SessionCalibration CalibrateSession(const std::string& session, const std::string& board_file,

@@ -60,36 +60,23 @@ void ExpectSet(const FrameSet& set, int64_t t_ns, const Frames& frames, int64_t 
   EXPECT_EQ(set.skew_ns, skew_ns);
 }
 
-TEST(FrameSyncInTimeOrder, NoSetSpansMoreThanTheToleranceAfterItsFirstFrame) {
-  // Camera 1 at 0, camera 0 at 10, camera 2 at 20: camera 2 is 20 after the set's first frame.
+TEST(FrameSync, AFrameJoinsTheNearestInstantOnEitherSideOfTheFirstCamerasFrame) {
+  // Camera 1 at 0 and camera 2 at 20 are both within 16 of camera 0's 10: one set, 20 wide.
   const Times times = {{{10, 0}}, {{0, 0}}, {{20, 0}}};
   FrameSyncStats stats;
-  const std::vector<FrameSet> sets = GroupFramesInTimeOrder(times, 16, &stats);
-  ASSERT_EQ(sets.size(), 2u);
-  ExpectSet(sets[0], 0, {{0, 0}, {1, 0}}, 10);
-  ExpectSet(sets[1], 20, {{2, 0}}, 0);
-  EXPECT_EQ(stats.sets, 2);
-  EXPECT_EQ(stats.complete, 0);
-  // Matched to camera 0's frame instead, all three are within 16 of it.
-  EXPECT_EQ(GroupFramesByTime(times, 16).size(), 1u);
+  const std::vector<FrameSet> sets = GroupFramesByTime(times, 16, &stats);
+  ASSERT_EQ(sets.size(), 1u);
+  ExpectSet(sets[0], 10, {{0, 0}, {1, 0}, {2, 0}}, 20);
+  EXPECT_EQ(stats.complete, 1);
 }
 
-TEST(FrameSyncInTimeOrder, TheEarlierOfTwoFramesOfOneCameraJoins) {
-  // Camera 1's frames at 90 and 108 both lie within 20 of camera 0's 100: 90 comes first.
+TEST(FrameSync, OfTwoFramesOfOneCameraTheNearerJoinsAndTheOtherStartsASet) {
+  // Camera 1's frames at 90 and 108 both lie within 20 of camera 0's 100: 108 is nearer.
   const Times times = {{{100, 0}}, {{90, 0}, {108, 1}}};
-  const std::vector<FrameSet> sets = GroupFramesInTimeOrder(times, 20);
+  const std::vector<FrameSet> sets = GroupFramesByTime(times, 20);
   ASSERT_EQ(sets.size(), 2u);
-  ExpectSet(sets[0], 90, {{0, 0}, {1, 0}}, 10);
-  ExpectSet(sets[1], 108, {{1, 1}}, 0);
-}
-
-TEST(FrameSyncInTimeOrder, FramesAtOneTimeAreTakenInOrderOfIdThenCamera) {
-  // Camera 0's frames 0 and 2 and camera 1's frame 1, all at 0: frame 1 joins frame 0's set.
-  const Times times = {{{0, 2}, {0, 0}}, {{0, 1}}};
-  const std::vector<FrameSet> sets = GroupFramesInTimeOrder(times, 0);
-  ASSERT_EQ(sets.size(), 2u);
-  ExpectSet(sets[0], 0, {{0, 0}, {1, 1}}, 0);
-  ExpectSet(sets[1], 0, {{0, 2}}, 0);
+  ExpectSet(sets[0], 90, {{1, 0}}, 0);
+  ExpectSet(sets[1], 100, {{0, 0}, {1, 1}}, 8);
 }
 
 }  // namespace
