@@ -1,6 +1,7 @@
 # Frames in (V4L2 cameras, a fake UVC device, video files, sessions), the session format, detection.
 add_library(hanimcap_capture
   frame_source.cc
+  fourcc.cc
   crc32c.cc
   gray_decoder.cc
   gray_encoder.cc

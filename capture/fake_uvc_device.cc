@@ -21,6 +21,7 @@
 #include <tuple>
 #include <type_traits>
 
+#include "capture/fourcc.h"
 #include "capture/frame.h"
 #include "capture/gray_encoder.h"
 #include "capture/session_reader.h"
@@ -126,12 +127,6 @@ uint32_t BytesPerLine(uint32_t fourcc, int width) {
 // dwMaxVideoFrameSize: what cameras typically declare for MJPEG is the YUYV frame size.
 uint32_t SizeImage(uint32_t fourcc, int width, int height) {
   return fourcc == V4L2_PIX_FMT_GREY ? width * height : 2 * width * height;
-}
-
-std::string FourccName(uint32_t fourcc) {
-  std::string s(4, ' ');
-  for (int i = 0; i < 4; ++i) s[i] = static_cast<char>((fourcc >> (8 * i)) & 0xff);
-  return s;
 }
 
 // Into a fixed, NUL-terminated char field of a V4L2 struct (some are in packed structs).

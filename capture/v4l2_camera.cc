@@ -10,18 +10,14 @@
 #include <cmath>
 #include <cstring>
 
+#include "capture/fourcc.h"
+
 namespace hanimcap::capture {
 namespace {
 
 constexpr int kMinBuffers = 4;
 constexpr int kMaxBuffers = 8;
 constexpr int kPollPeriodMs = 50;  // how soon Next() notices Stop()
-
-std::string FourccName(uint32_t fourcc) {
-  std::string s(4, ' ');
-  for (int i = 0; i < 4; ++i) s[i] = static_cast<char>((fourcc >> (8 * i)) & 0xff);
-  return s;
-}
 
 uint32_t Fourcc(PixelFormat format) { return format == PixelFormat::kMjpeg ? V4L2_PIX_FMT_MJPEG : V4L2_PIX_FMT_GREY; }
 

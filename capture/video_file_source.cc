@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "capture/fourcc.h"
 #include "capture/gray_decoder.h"
 #include "capture/gray_encoder.h"
 
@@ -20,16 +21,6 @@ namespace fs = std::filesystem;
 
 // Frames read ahead at opening: enough intervals for a median that one late frame does not move.
 constexpr size_t kReadAhead = 9;
-
-std::string FourccName(double fourcc) {
-  const auto v = static_cast<uint32_t>(fourcc);
-  std::string s;
-  for (int k = 0; k < 4; ++k) {
-    const char c = static_cast<char>((v >> (8 * k)) & 0xff);
-    s += (c >= 32 && c < 127) ? c : '?';
-  }
-  return v ? s : "unknown";
-}
 
 bool WholeJpeg(const std::vector<uint8_t>& b) {
   return b.size() >= 4 && b[0] == 0xFF && b[1] == 0xD8 && b[b.size() - 2] == 0xFF && b[b.size() - 1] == 0xD9;
@@ -169,7 +160,7 @@ VideoFileSource::VideoFileSource(const std::vector<VideoFile>& files, VideoFileS
     s->offset_ns = std::llround(file.offset_s * 1e9);
 
     s->decoded = Open(file.path, false);
-    s->stats.codec = FourccName(s->decoded.get(cv::CAP_PROP_FOURCC));
+    s->stats.codec = OpenCvFourccName(s->decoded.get(cv::CAP_PROP_FOURCC));
     s->stats.fps_reported = s->decoded.get(cv::CAP_PROP_FPS);
     const double count = s->decoded.get(cv::CAP_PROP_FRAME_COUNT);
     s->estimated = std::isfinite(count) && count > 0 ? static_cast<uint64_t>(count) : 0;
