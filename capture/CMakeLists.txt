@@ -20,7 +20,10 @@ add_library(hanimcap_capture
   clock_alignment.cc
   v4l2_syscalls.cc
   v4l2_camera.cc
+  fake_clock.cc
   fake_uvc_device.cc
+  fake_frame_content.cc
+  fake_device_name.cc
   frame_sync.cc)
 target_include_directories(hanimcap_capture PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_capture

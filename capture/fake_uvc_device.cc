@@ -4,60 +4,26 @@
 #include <linux/version.h>
 #include <linux/videodev2.h>
 #include <sys/mman.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <deque>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <new>
-#include <optional>
 #include <random>
 #include <stdexcept>
-#include <tuple>
-#include <type_traits>
+#include <string>
+#include <vector>
 
 #include "capture/fourcc.h"
-#include "capture/frame.h"
-#include "capture/gray_encoder.h"
-#include "capture/session_reader.h"
 #include "util/cpu_time.h"
 
 namespace hanimcap::capture {
-
-FakeClock::~FakeClock() = default;
-
-int64_t SimulatedClock::Now() {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return now_;
-}
-
-void SimulatedClock::SleepUntil(int64_t t_ns) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  now_ = std::max(now_, t_ns);
-}
-
-void SimulatedClock::Advance(int64_t dt_ns) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  now_ += std::max<int64_t>(dt_ns, 0);
-}
-
-int64_t RealClock::Now() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-void RealClock::SleepUntil(int64_t t_ns) {
-  const timespec ts{static_cast<time_t>(t_ns / 1'000'000'000), static_cast<long>(t_ns % 1'000'000'000)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
-
 namespace {
 
 constexpr uint32_t kCapture = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -142,20 +108,6 @@ timeval ToTimeval(int64_t ns) {
   return timeval{static_cast<time_t>(sec), static_cast<suseconds_t>(rem / 1000)};
 }
 
-// A still image (checkerboard over a horizontal ramp) in the format's layout; the frame's
-// sequence number is stamped on per frame (see FrameContent).
-std::vector<uint8_t> TestPattern(uint32_t fourcc, int width, int height) {
-  std::vector<uint8_t> gray(static_cast<size_t>(width) * height);
-  for (int y = 0; y < height; ++y)
-    for (int x = 0; x < width; ++x)
-      gray[size_t(y) * width + x] = static_cast<uint8_t>(((x / 40 + y / 40) % 2 ? 150 : 40) + 60 * x / width);
-  if (fourcc == V4L2_PIX_FMT_MJPEG) return EncodeGrayJpeg(gray.data(), width, height, 85);
-  if (fourcc == V4L2_PIX_FMT_GREY) return gray;
-  std::vector<uint8_t> yuyv(gray.size() * 2, 128);
-  for (size_t i = 0; i < gray.size(); ++i) yuyv[2 * i] = gray[i];
-  return yuyv;
-}
-
 }  // namespace
 
 struct FakeUvcDevice::State {
@@ -185,7 +137,7 @@ struct FakeUvcDevice::State {
   std::mt19937_64 rng;
   std::normal_distribution<double> normal{0.0, 1.0};
   FakeUvcStats stats;
-  std::map<std::tuple<uint32_t, int, int>, std::vector<uint8_t>> patterns;
+  FakeTestPattern pattern;  // the frames when config.content is empty
 
   const FakeFormat& fmt() const { return config.formats[format]; }
   const FakeFrameSize& frame() const { return fmt().sizes[size]; }
@@ -228,21 +180,7 @@ struct FakeUvcDevice::State {
     const FakeFormat& f = fmt();
     const FakeFrameSize& s = frame();
     if (config.content) return config.content(f.fourcc, s.width, s.height, seq);
-    auto key = std::make_tuple(f.fourcc, s.width, s.height);
-    auto it = patterns.find(key);
-    if (it == patterns.end()) it = patterns.emplace(key, TestPattern(f.fourcc, s.width, s.height)).first;
-    std::vector<uint8_t> bytes = it->second;
-    if (f.fourcc == V4L2_PIX_FMT_MJPEG) {
-      // A COM segment right after SOI carries the sequence number, so each frame differs.
-      const std::string text = "hanimcap fake seq=" + std::to_string(seq);
-      const size_t len = text.size() + 2;
-      std::vector<uint8_t> com = {0xFF, 0xFE, static_cast<uint8_t>(len >> 8), static_cast<uint8_t>(len & 0xff)};
-      com.insert(com.end(), text.begin(), text.end());
-      bytes.insert(bytes.begin() + 2, com.begin(), com.end());
-    } else {
-      for (int i = 0; i < 8 && i < int(bytes.size()); ++i) bytes[i] = static_cast<uint8_t>(seq >> (8 * i));
-    }
-    return bytes;
+    return pattern.FrameBytes(f.fourcc, s.width, s.height, seq);
   }
 
   void Fill(Buffer& b, uint64_t seq, int64_t timestamp_ns) {
@@ -799,214 +737,6 @@ int32_t FakeUvcDevice::control(uint32_t id) const {
   auto it = state_->values.find(id);
   if (it == state_->values.end()) throw std::out_of_range("fake UVC device has no control " + std::to_string(id));
   return it->second;
-}
-
-// ---- configurations ---------------------------------------------------------------------------
-
-namespace {
-
-FakeControl Control(uint32_t id, const char* name, uint32_t type, int32_t min, int32_t max, int32_t def,
-                    std::map<int32_t, std::string> menu = {}) {
-  FakeControl c;
-  c.id = id;
-  c.name = name;
-  c.type = type;
-  c.minimum = min;
-  c.maximum = max;
-  c.default_value = def;
-  c.menu = std::move(menu);
-  return c;
-}
-
-// uvcvideo's names for the UVC controls motion capture cares about.
-std::vector<FakeControl> WebcamControls() {
-  return {
-      Control(V4L2_CID_EXPOSURE_AUTO, "Auto Exposure", V4L2_CTRL_TYPE_MENU, 1, 3, V4L2_EXPOSURE_APERTURE_PRIORITY,
-              {{V4L2_EXPOSURE_MANUAL, "Manual Mode"}, {V4L2_EXPOSURE_APERTURE_PRIORITY, "Aperture Priority Mode"}}),
-      Control(V4L2_CID_EXPOSURE_ABSOLUTE, "Exposure Time, Absolute", V4L2_CTRL_TYPE_INTEGER, 3, 2047, 156),
-      Control(V4L2_CID_EXPOSURE_AUTO_PRIORITY, "Exposure, Dynamic Framerate", V4L2_CTRL_TYPE_BOOLEAN, 0, 1, 1),
-      Control(V4L2_CID_GAIN, "Gain", V4L2_CTRL_TYPE_INTEGER, 0, 255, 0),
-      Control(V4L2_CID_FOCUS_AUTO, "Focus, Automatic Continuous", V4L2_CTRL_TYPE_BOOLEAN, 0, 1, 1),
-      Control(V4L2_CID_AUTO_WHITE_BALANCE, "White Balance, Automatic", V4L2_CTRL_TYPE_BOOLEAN, 0, 1, 1),
-      Control(V4L2_CID_BRIGHTNESS, "Brightness", V4L2_CTRL_TYPE_INTEGER, -64, 64, 0),
-  };
-}
-
-}  // namespace
-
-FakeUvcConfig DefaultFakeConfig() {
-  FakeUvcConfig config;
-  config.formats = {
-      {V4L2_PIX_FMT_MJPEG, "Motion-JPEG", {{1920, 1080, {30, 15}}, {1280, 720, {30, 15}}, {640, 480, {60, 30, 15}}}},
-      {V4L2_PIX_FMT_YUYV, "YUYV 4:2:2", {{640, 480, {30}}, {1280, 720, {10}}}},
-  };
-  config.controls = WebcamControls();
-  return config;
-}
-
-FakeUvcConfig FakeConfigFromSession(const std::string& session, const std::string& camera) {
-  SessionReaderOptions options;
-  options.decode = false;
-  SessionReader reader(session, options);
-  const int cam = reader.FindCamera(camera);
-  if (cam < 0) {
-    std::string names;
-    for (const CameraInfo& c : reader.cameras()) names += (names.empty() ? "" : ", ") + c.name;
-    throw std::invalid_argument(session + ": no camera '" + camera + "' (the session has " +
-                                (names.empty() ? std::string("none") : names) + ")");
-  }
-  const CameraInfo& info = reader.cameras()[cam];
-  auto frames = std::make_shared<std::vector<std::vector<uint8_t>>>();
-  for (size_t i = 0; i < reader.num_frames(cam); ++i) {
-    Frame f = reader.ReadFrame(cam, i, false);
-    if (!(f.flags & kFlagCrcError)) frames->push_back(std::move(f.data));
-  }
-  if (frames->empty()) throw SessionError(session + ": camera " + camera + " has no readable frames to play back");
-  const int fps = std::max(1, static_cast<int>(std::lround(info.fps)));
-  FakeUvcConfig config;
-  config.card = "Fake UVC Camera (" + camera + ")";
-  config.bus_info = "usb-fake-" + camera;
-  if (info.format == PixelFormat::kMjpeg)
-    config.formats = {{V4L2_PIX_FMT_MJPEG, "Motion-JPEG", {{info.width, info.height, {fps}}}}};
-  else
-    config.formats = {{V4L2_PIX_FMT_GREY, "8-bit Greyscale", {{info.width, info.height, {fps}}}}};
-  config.controls = WebcamControls();
-  config.content = [frames](uint32_t, int, int, uint64_t seq) { return (*frames)[seq % frames->size()]; };
-  return config;
-}
-
-// ---- device names ------------------------------------------------------------------------------
-
-bool IsFakeDeviceName(const std::string& device) { return device.rfind("fake:", 0) == 0; }
-
-namespace {
-
-constexpr char kFakeKeys[] =
-    "clock=real|sim, drop=S1:S2:..., error=..., truncate=..., unplug_at=N, busy, no_bandwidth, "
-    "slow_consumer_ms=X, drift_ppm=X, jitter_us=X, offset_ms=X, latency_ms=X, seed=N";
-
-template <typename T>
-std::optional<T> ParseNumber(const std::string& text) {
-  T value{};
-  const char* end = text.data() + text.size();
-  const auto [ptr, ec] = std::from_chars(text.data(), end, value);
-  if (text.empty() || ec != std::errc() || ptr != end) return std::nullopt;
-  if constexpr (std::is_floating_point_v<T>)
-    if (!std::isfinite(value)) return std::nullopt;
-  return value;
-}
-
-std::invalid_argument BadValue(const std::string& device, const std::string& key, const std::string& value,
-                               const char* expected) {
-  return std::invalid_argument("fake device '" + device + "': " + key + "=" + value + " is not " + expected);
-}
-
-double ParseDouble(const std::string& device, const std::string& key, const std::string& value) {
-  if (auto v = ParseNumber<double>(value)) return *v;
-  throw BadValue(device, key, value, "a number");
-}
-
-template <typename T>
-T ParseInteger(const std::string& device, const std::string& key, const std::string& value) {
-  if (auto v = ParseNumber<T>(value)) return *v;
-  throw BadValue(device, key, value, "a non-negative integer");
-}
-
-std::set<uint64_t> ParseSequenceList(const std::string& device, const std::string& key, const std::string& value) {
-  std::set<uint64_t> seqs;
-  for (size_t begin = 0;;) {
-    const size_t colon = value.find(':', begin);
-    const auto seq = ParseNumber<uint64_t>(value.substr(begin, colon - begin));
-    if (!seq) throw BadValue(device, key, value, "a list of sequence numbers (e.g. 3:17:40)");
-    seqs.insert(*seq);
-    if (colon == std::string::npos) return seqs;
-    begin = colon + 1;
-  }
-}
-
-int64_t Nanoseconds(double value, double unit_ns) { return std::llround(value * unit_ns); }
-
-}  // namespace
-
-FakeDeviceSpec ParseFakeDeviceName(const std::string& device) {
-  if (!IsFakeDeviceName(device))
-    throw std::invalid_argument("'" + device + "' is not a fake device name (fake:pattern or fake:SESSION@CAMERA)");
-  std::vector<std::string> parts;
-  for (size_t begin = 5;;) {
-    const size_t comma = device.find(',', begin);
-    parts.push_back(device.substr(begin, comma - begin));
-    if (comma == std::string::npos) break;
-    begin = comma + 1;
-  }
-  // The options first, so that a typo is reported before a session is loaded.
-  FakeFaults faults;
-  FakeTiming timing;
-  bool simulated = false;
-  for (size_t i = 1; i < parts.size(); ++i) {
-    const size_t eq = parts[i].find('=');
-    const std::string key = parts[i].substr(0, eq);
-    const bool has_value = eq != std::string::npos;
-    const std::string value = has_value ? parts[i].substr(eq + 1) : std::string();
-    const bool flag = key == "busy" || key == "no_bandwidth";
-    if (flag ? has_value : !has_value)
-      throw std::invalid_argument("fake device '" + device + "': '" + parts[i] +
-                                  "': " + (flag ? key + " takes no value" : "expected key=value") +
-                                  " (keys: " + kFakeKeys + ")");
-    if (key == "clock") {
-      if (value != "real" && value != "sim")
-        throw std::invalid_argument("fake device '" + device + "': clock=" + value +
-                                    ": expected clock=real or clock=sim");
-      simulated = value == "sim";
-    } else if (key == "drop") {
-      faults.drop = ParseSequenceList(device, key, value);
-    } else if (key == "error") {
-      faults.error = ParseSequenceList(device, key, value);
-    } else if (key == "truncate") {
-      faults.truncate = ParseSequenceList(device, key, value);
-    } else if (key == "unplug_at") {
-      faults.unplug_at = static_cast<int64_t>(ParseInteger<uint32_t>(device, key, value));
-    } else if (key == "busy") {
-      faults.busy = true;
-    } else if (key == "no_bandwidth") {
-      faults.no_bandwidth = true;
-    } else if (key == "slow_consumer_ms") {
-      faults.slow_consumer_ns = Nanoseconds(ParseDouble(device, key, value), 1e6);
-    } else if (key == "drift_ppm") {
-      timing.drift_ppm = ParseDouble(device, key, value);
-    } else if (key == "jitter_us") {
-      timing.timestamp_jitter_ns = Nanoseconds(ParseDouble(device, key, value), 1e3);
-    } else if (key == "offset_ms") {
-      timing.timestamp_offset_ns = Nanoseconds(ParseDouble(device, key, value), 1e6);
-    } else if (key == "latency_ms") {
-      timing.latency_ns = Nanoseconds(ParseDouble(device, key, value), 1e6);
-    } else if (key == "seed") {
-      timing.seed = ParseInteger<uint64_t>(device, key, value);
-    } else {
-      throw std::invalid_argument("fake device '" + device + "': unknown key '" + key + "' (keys: " + kFakeKeys + ")");
-    }
-  }
-  if (faults.slow_consumer_ns < 0 || timing.timestamp_jitter_ns < 0 || timing.latency_ns < 0)
-    throw std::invalid_argument("fake device '" + device +
-                                "': slow_consumer_ms, jitter_us and latency_ms cannot be negative");
-
-  FakeDeviceSpec spec;
-  const std::string& source = parts[0];
-  const size_t at = source.rfind('@');
-  if (source == "pattern") {
-    spec.config = DefaultFakeConfig();
-  } else if (at != std::string::npos && at > 0 && at + 1 < source.size()) {
-    spec.config = FakeConfigFromSession(source.substr(0, at), source.substr(at + 1));
-    spec.plays_recording = true;
-  } else {
-    throw std::invalid_argument("fake device '" + device + "': '" + source +
-                                "' is neither 'pattern' nor SESSION@CAMERA (e.g. fake:pattern,clock=sim or "
-                                "fake:recordings/walk3@cam0)");
-  }
-  spec.config.path = device;
-  spec.config.faults = faults;
-  spec.config.timing = timing;
-  spec.simulated_clock = simulated;
-  return spec;
 }
 
 }  // namespace hanimcap::capture
