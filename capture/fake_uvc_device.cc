@@ -364,209 +364,257 @@ struct FakeUvcDevice::State {
     return 0;
   }
 
+  // VIDIOC_QUERYCAP: uvcvideo's name, the card and bus, capture by streaming.
+  int QueryCap(v4l2_capability& cap) const {
+    std::memset(&cap, 0, sizeof cap);
+    CopyString(cap.driver, sizeof cap.driver, "uvcvideo");
+    CopyString(cap.card, sizeof cap.card, config.card);
+    CopyString(cap.bus_info, sizeof cap.bus_info, config.bus_info);
+    cap.version = LINUX_VERSION_CODE;
+    cap.device_caps = V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_STREAMING;
+    cap.capabilities = cap.device_caps | V4L2_CAP_DEVICE_CAPS;
+    return 0;
+  }
+
+  // VIDIOC_ENUM_FMT: the formats in the configuration's order.
+  int EnumFormat(v4l2_fmtdesc& d) const {
+    if (d.type != kCapture || d.index >= config.formats.size()) return EINVAL;
+    const FakeFormat& f = config.formats[d.index];
+    const uint32_t index = d.index;
+    std::memset(&d, 0, sizeof d);
+    d.index = index;
+    d.type = kCapture;
+    d.flags = IsCompressed(f.fourcc) ? V4L2_FMT_FLAG_COMPRESSED : 0;
+    CopyString(d.description, sizeof d.description, f.description);
+    d.pixelformat = f.fourcc;
+    return 0;
+  }
+
+  // VIDIOC_ENUM_FRAMESIZES: a format's discrete frame sizes.
+  int EnumFrameSize(v4l2_frmsizeenum& e) const {
+    for (const FakeFormat& f : config.formats) {
+      if (f.fourcc != e.pixel_format) continue;
+      if (e.index >= f.sizes.size()) return EINVAL;
+      e.type = V4L2_FRMSIZE_TYPE_DISCRETE;
+      e.discrete.width = f.sizes[e.index].width;
+      e.discrete.height = f.sizes[e.index].height;
+      return 0;
+    }
+    return EINVAL;
+  }
+
+  // VIDIOC_ENUM_FRAMEINTERVALS: a frame size's discrete intervals, 1/fps each.
+  int EnumFrameInterval(v4l2_frmivalenum& e) const {
+    for (const FakeFormat& f : config.formats) {
+      if (f.fourcc != e.pixel_format) continue;
+      for (const FakeFrameSize& s : f.sizes) {
+        if (s.width != int(e.width) || s.height != int(e.height)) continue;
+        if (e.index >= s.fps.size()) return EINVAL;
+        e.type = V4L2_FRMIVAL_TYPE_DISCRETE;
+        e.discrete.numerator = 1;
+        e.discrete.denominator = s.fps[e.index];
+        return 0;
+      }
+    }
+    return EINVAL;
+  }
+
+  // VIDIOC_G_FMT: the format in use.
+  int GetFormat(v4l2_format& f) const {
+    if (f.type != kCapture) return EINVAL;
+    FillFormat(f.fmt.pix, fmt(), frame());
+    return 0;
+  }
+
+  // VIDIOC_TRY_FMT, and VIDIOC_S_FMT when `set` (which takes the stream and keeps the rate nearest
+  // the current one): the nearest format the device has, written back.
+  int NegotiateFormat(int fd, bool set, v4l2_format& f) {
+    if (set)
+      if (int err = Acquire(fd)) return err;
+    if (f.type != kCapture) return EINVAL;
+    const auto [fi, si] = TryFormat(f.fmt.pix);
+    FillFormat(f.fmt.pix, config.formats[fi], config.formats[fi].sizes[si]);
+    if (!set) return 0;
+    if (!buffers.empty()) return EBUSY;
+    format = fi;
+    size = si;
+    fps = NearestFps(frame(), 1.0 / fps);
+    return 0;
+  }
+
+  // VIDIOC_G_PARM, and VIDIOC_S_PARM when `set` (which takes the stream): the frame interval, set
+  // to the frame size's nearest.
+  int StreamParameters(int fd, bool set, v4l2_streamparm& p) {
+    if (set)
+      if (int err = Acquire(fd)) return err;
+    if (p.type != kCapture) return EINVAL;
+    if (set) {
+      if (streaming) return EBUSY;
+      const v4l2_fract& t = p.parm.capture.timeperframe;
+      // uvc_fraction_to_interval: a zero denominator means "as slow as there is".
+      const double interval =
+          t.denominator == 0 ? std::numeric_limits<double>::infinity() : double(t.numerator) / t.denominator;
+      fps = NearestFps(frame(), interval);
+    }
+    std::memset(&p.parm, 0, sizeof p.parm);
+    p.parm.capture.capability = V4L2_CAP_TIMEPERFRAME;
+    p.parm.capture.timeperframe = {1, static_cast<uint32_t>(fps)};
+    return 0;
+  }
+
+  // VIDIOC_QUERYMENU: the name of one entry of a menu control.
+  int QueryMenu(v4l2_querymenu& m) const {
+    const FakeControl* c = FindControl(m.id);
+    if (!c || c->type != V4L2_CTRL_TYPE_MENU) return EINVAL;
+    if (m.index > uint32_t(std::numeric_limits<int32_t>::max())) return EINVAL;
+    auto it = c->menu.find(static_cast<int32_t>(m.index));
+    if (it == c->menu.end()) return EINVAL;
+    CopyString(m.name, sizeof m.name, it->second);
+    m.reserved = 0;
+    return 0;
+  }
+
+  // VIDIOC_G_CTRL: a control's current value.
+  int GetCtrl(v4l2_control& c) const {
+    auto it = values.find(c.id);
+    if (it == values.end()) return EINVAL;
+    c.value = it->second;
+    return 0;
+  }
+
+  // VIDIOC_REQBUFS: frees the buffers and allocates r.count (clamped) for the current format; 0
+  // gives the stream up.
+  int RequestBuffers(int fd, v4l2_requestbuffers& r) {
+    if (r.type != kCapture || r.memory != V4L2_MEMORY_MMAP) return EINVAL;
+    if (int err = Acquire(fd)) return err;
+    if (streaming) return EBUSY;
+    FreeBuffers();
+    r.capabilities = V4L2_BUF_CAP_SUPPORTS_MMAP | V4L2_BUF_CAP_SUPPORTS_ORPHANED_BUFS;
+    if (r.count == 0) {
+      owner = -1;  // uvcvideo gives up the privileges with the buffers
+      return 0;
+    }
+    r.count = std::clamp(r.count, kMinBuffers, kMaxBuffers);
+    const uint32_t length = SizeImage(fmt().fourcc, frame().width, frame().height);
+    uint32_t offset = 0;
+    try {
+      for (uint32_t i = 0; i < r.count; ++i) {
+        Buffer b;
+        b.memory = std::make_shared<BufferMemory>(PageAlign(length));
+        b.offset = offset;
+        b.length = length;
+        buffers.push_back(std::move(b));
+        offset += static_cast<uint32_t>(PageAlign(length));
+      }
+    } catch (const std::bad_alloc&) {
+      buffers.clear();
+      return ENOMEM;
+    }
+    return 0;
+  }
+
+  // VIDIOC_QUERYBUF, and VIDIOC_QBUF when `queue` (the buffer goes to the driver): the buffer's
+  // state.
+  int QueryOrQueueBuffer(int fd, bool queue, v4l2_buffer& b) {
+    if (!Owns(fd)) return EBUSY;
+    if (b.type != kCapture || b.index >= buffers.size()) return EINVAL;
+    if (queue) {
+      if (b.memory != V4L2_MEMORY_MMAP || buffers[b.index].state != BufferState::kDequeued) return EINVAL;
+      buffers[b.index].state = BufferState::kQueued;
+      queued.push_back(b.index);
+      waiting_for_buffers = false;
+    }
+    FillBuffer(b, b.index);
+    return 0;
+  }
+
+  // VIDIOC_DQBUF: the oldest filled buffer back to the application, or EAGAIN.
+  int DequeueBuffer(int fd, v4l2_buffer& b) {
+    if (!Owns(fd)) return EBUSY;
+    if (b.type != kCapture || !streaming) return EINVAL;
+    if (done.empty()) return EAGAIN;
+    const size_t i = done.front();
+    done.pop_front();
+    FillBuffer(b, i);  // as vb2 does, while the buffer is still DONE
+    buffers[i].state = BufferState::kDequeued;
+    ++stats.delivered;
+    return 0;
+  }
+
+  // VIDIOC_STREAMON: the sensor starts, its first frame one period from `now` (or on the epoch's
+  // grid), the sequence and the jitters from the start.
+  int StreamOn(int fd, int type, int64_t now) {
+    if (!Owns(fd)) return EBUSY;
+    if (type != int(kCapture)) return EINVAL;
+    if (streaming) return 0;
+    if (buffers.empty()) return EINVAL;
+    if (config.faults.no_bandwidth) return ENOSPC;
+    streaming = true;
+    period_ns = 1e9 / fps * (1 + config.timing.drift_ppm * 1e-6);
+    t0_ns = now + std::llround(period_ns);
+    content_offset = 0;
+    if (config.timing.frame_epoch_ns >= 0) {
+      const int64_t k0 =
+          static_cast<int64_t>(std::ceil(static_cast<double>(t0_ns - config.timing.frame_epoch_ns) / period_ns));
+      content_offset = static_cast<uint64_t>(std::max<int64_t>(0, k0));
+      t0_ns = config.timing.frame_epoch_ns + std::llround(static_cast<double>(content_offset) * period_ns);
+    }
+    // uvcvideo restarts the sequence at every stream start; the jitters restart with it.
+    rng.seed(config.timing.seed);
+    normal.reset();
+    DrawFrame(0);
+    return 0;
+  }
+
+  // VIDIOC_STREAMOFF: the sensor stops and every buffer is the application's again.
+  int StreamOff(int fd, int type) {
+    if (!Owns(fd)) return EBUSY;
+    if (type != int(kCapture)) return EINVAL;
+    StopStreaming();
+    return 0;
+  }
+
   int Ioctl(int fd, unsigned long request, void* arg, int64_t now);
 };
 
+// One request on an open, plugged-in device, by the step that serves it.
 int FakeUvcDevice::State::Ioctl(int fd, unsigned long request, void* arg, int64_t now) {
   switch (request) {
-    case VIDIOC_QUERYCAP: {
-      auto& cap = *static_cast<v4l2_capability*>(arg);
-      std::memset(&cap, 0, sizeof cap);
-      CopyString(cap.driver, sizeof cap.driver, "uvcvideo");
-      CopyString(cap.card, sizeof cap.card, config.card);
-      CopyString(cap.bus_info, sizeof cap.bus_info, config.bus_info);
-      cap.version = LINUX_VERSION_CODE;
-      cap.device_caps = V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_STREAMING;
-      cap.capabilities = cap.device_caps | V4L2_CAP_DEVICE_CAPS;
-      return 0;
-    }
-    case VIDIOC_ENUM_FMT: {
-      auto& d = *static_cast<v4l2_fmtdesc*>(arg);
-      if (d.type != kCapture || d.index >= config.formats.size()) return EINVAL;
-      const FakeFormat& f = config.formats[d.index];
-      const uint32_t index = d.index;
-      std::memset(&d, 0, sizeof d);
-      d.index = index;
-      d.type = kCapture;
-      d.flags = IsCompressed(f.fourcc) ? V4L2_FMT_FLAG_COMPRESSED : 0;
-      CopyString(d.description, sizeof d.description, f.description);
-      d.pixelformat = f.fourcc;
-      return 0;
-    }
-    case VIDIOC_ENUM_FRAMESIZES: {
-      auto& e = *static_cast<v4l2_frmsizeenum*>(arg);
-      for (const FakeFormat& f : config.formats) {
-        if (f.fourcc != e.pixel_format) continue;
-        if (e.index >= f.sizes.size()) return EINVAL;
-        e.type = V4L2_FRMSIZE_TYPE_DISCRETE;
-        e.discrete.width = f.sizes[e.index].width;
-        e.discrete.height = f.sizes[e.index].height;
-        return 0;
-      }
-      return EINVAL;
-    }
-    case VIDIOC_ENUM_FRAMEINTERVALS: {
-      auto& e = *static_cast<v4l2_frmivalenum*>(arg);
-      for (const FakeFormat& f : config.formats) {
-        if (f.fourcc != e.pixel_format) continue;
-        for (const FakeFrameSize& s : f.sizes) {
-          if (s.width != int(e.width) || s.height != int(e.height)) continue;
-          if (e.index >= s.fps.size()) return EINVAL;
-          e.type = V4L2_FRMIVAL_TYPE_DISCRETE;
-          e.discrete.numerator = 1;
-          e.discrete.denominator = s.fps[e.index];
-          return 0;
-        }
-      }
-      return EINVAL;
-    }
-    case VIDIOC_G_FMT: {
-      auto& f = *static_cast<v4l2_format*>(arg);
-      if (f.type != kCapture) return EINVAL;
-      FillFormat(f.fmt.pix, fmt(), frame());
-      return 0;
-    }
+    case VIDIOC_QUERYCAP:
+      return QueryCap(*static_cast<v4l2_capability*>(arg));
+    case VIDIOC_ENUM_FMT:
+      return EnumFormat(*static_cast<v4l2_fmtdesc*>(arg));
+    case VIDIOC_ENUM_FRAMESIZES:
+      return EnumFrameSize(*static_cast<v4l2_frmsizeenum*>(arg));
+    case VIDIOC_ENUM_FRAMEINTERVALS:
+      return EnumFrameInterval(*static_cast<v4l2_frmivalenum*>(arg));
+    case VIDIOC_G_FMT:
+      return GetFormat(*static_cast<v4l2_format*>(arg));
     case VIDIOC_TRY_FMT:
-    case VIDIOC_S_FMT: {
-      auto& f = *static_cast<v4l2_format*>(arg);
-      if (request == VIDIOC_S_FMT)
-        if (int err = Acquire(fd)) return err;
-      if (f.type != kCapture) return EINVAL;
-      const auto [fi, si] = TryFormat(f.fmt.pix);
-      FillFormat(f.fmt.pix, config.formats[fi], config.formats[fi].sizes[si]);
-      if (request == VIDIOC_TRY_FMT) return 0;
-      if (!buffers.empty()) return EBUSY;
-      format = fi;
-      size = si;
-      fps = NearestFps(frame(), 1.0 / fps);
-      return 0;
-    }
+    case VIDIOC_S_FMT:
+      return NegotiateFormat(fd, request == VIDIOC_S_FMT, *static_cast<v4l2_format*>(arg));
     case VIDIOC_G_PARM:
-    case VIDIOC_S_PARM: {
-      auto& p = *static_cast<v4l2_streamparm*>(arg);
-      if (request == VIDIOC_S_PARM)
-        if (int err = Acquire(fd)) return err;
-      if (p.type != kCapture) return EINVAL;
-      if (request == VIDIOC_S_PARM) {
-        if (streaming) return EBUSY;
-        const v4l2_fract& t = p.parm.capture.timeperframe;
-        // uvc_fraction_to_interval: a zero denominator means "as slow as there is".
-        const double interval =
-            t.denominator == 0 ? std::numeric_limits<double>::infinity() : double(t.numerator) / t.denominator;
-        fps = NearestFps(frame(), interval);
-      }
-      std::memset(&p.parm, 0, sizeof p.parm);
-      p.parm.capture.capability = V4L2_CAP_TIMEPERFRAME;
-      p.parm.capture.timeperframe = {1, static_cast<uint32_t>(fps)};
-      return 0;
-    }
+    case VIDIOC_S_PARM:
+      return StreamParameters(fd, request == VIDIOC_S_PARM, *static_cast<v4l2_streamparm*>(arg));
     case VIDIOC_QUERYCTRL:
       return QueryCtrl(*static_cast<v4l2_queryctrl*>(arg));
-    case VIDIOC_QUERYMENU: {
-      auto& m = *static_cast<v4l2_querymenu*>(arg);
-      const FakeControl* c = FindControl(m.id);
-      if (!c || c->type != V4L2_CTRL_TYPE_MENU) return EINVAL;
-      if (m.index > uint32_t(std::numeric_limits<int32_t>::max())) return EINVAL;
-      auto it = c->menu.find(static_cast<int32_t>(m.index));
-      if (it == c->menu.end()) return EINVAL;
-      CopyString(m.name, sizeof m.name, it->second);
-      m.reserved = 0;
-      return 0;
-    }
-    case VIDIOC_G_CTRL: {
-      auto& c = *static_cast<v4l2_control*>(arg);
-      auto it = values.find(c.id);
-      if (it == values.end()) return EINVAL;
-      c.value = it->second;
-      return 0;
-    }
+    case VIDIOC_QUERYMENU:
+      return QueryMenu(*static_cast<v4l2_querymenu*>(arg));
+    case VIDIOC_G_CTRL:
+      return GetCtrl(*static_cast<v4l2_control*>(arg));
     case VIDIOC_S_CTRL:
       return SetCtrl(*static_cast<v4l2_control*>(arg));
-    case VIDIOC_REQBUFS: {
-      auto& r = *static_cast<v4l2_requestbuffers*>(arg);
-      if (r.type != kCapture || r.memory != V4L2_MEMORY_MMAP) return EINVAL;
-      if (int err = Acquire(fd)) return err;
-      if (streaming) return EBUSY;
-      FreeBuffers();
-      r.capabilities = V4L2_BUF_CAP_SUPPORTS_MMAP | V4L2_BUF_CAP_SUPPORTS_ORPHANED_BUFS;
-      if (r.count == 0) {
-        owner = -1;  // uvcvideo gives up the privileges with the buffers
-        return 0;
-      }
-      r.count = std::clamp(r.count, kMinBuffers, kMaxBuffers);
-      const uint32_t length = SizeImage(fmt().fourcc, frame().width, frame().height);
-      uint32_t offset = 0;
-      try {
-        for (uint32_t i = 0; i < r.count; ++i) {
-          Buffer b;
-          b.memory = std::make_shared<BufferMemory>(PageAlign(length));
-          b.offset = offset;
-          b.length = length;
-          buffers.push_back(std::move(b));
-          offset += static_cast<uint32_t>(PageAlign(length));
-        }
-      } catch (const std::bad_alloc&) {
-        buffers.clear();
-        return ENOMEM;
-      }
-      return 0;
-    }
+    case VIDIOC_REQBUFS:
+      return RequestBuffers(fd, *static_cast<v4l2_requestbuffers*>(arg));
     case VIDIOC_QUERYBUF:
-    case VIDIOC_QBUF: {
-      auto& b = *static_cast<v4l2_buffer*>(arg);
-      if (!Owns(fd)) return EBUSY;
-      if (b.type != kCapture || b.index >= buffers.size()) return EINVAL;
-      if (request == VIDIOC_QBUF) {
-        if (b.memory != V4L2_MEMORY_MMAP || buffers[b.index].state != BufferState::kDequeued) return EINVAL;
-        buffers[b.index].state = BufferState::kQueued;
-        queued.push_back(b.index);
-        waiting_for_buffers = false;
-      }
-      FillBuffer(b, b.index);
-      return 0;
-    }
-    case VIDIOC_DQBUF: {
-      auto& b = *static_cast<v4l2_buffer*>(arg);
-      if (!Owns(fd)) return EBUSY;
-      if (b.type != kCapture || !streaming) return EINVAL;
-      if (done.empty()) return EAGAIN;
-      const size_t i = done.front();
-      done.pop_front();
-      FillBuffer(b, i);  // as vb2 does, while the buffer is still DONE
-      buffers[i].state = BufferState::kDequeued;
-      ++stats.delivered;
-      return 0;
-    }
-    case VIDIOC_STREAMON: {
-      const auto type = *static_cast<const int*>(arg);
-      if (!Owns(fd)) return EBUSY;
-      if (type != int(kCapture)) return EINVAL;
-      if (streaming) return 0;
-      if (buffers.empty()) return EINVAL;
-      if (config.faults.no_bandwidth) return ENOSPC;
-      streaming = true;
-      period_ns = 1e9 / fps * (1 + config.timing.drift_ppm * 1e-6);
-      t0_ns = now + std::llround(period_ns);
-      content_offset = 0;
-      if (config.timing.frame_epoch_ns >= 0) {
-        const int64_t k0 =
-            static_cast<int64_t>(std::ceil(static_cast<double>(t0_ns - config.timing.frame_epoch_ns) / period_ns));
-        content_offset = static_cast<uint64_t>(std::max<int64_t>(0, k0));
-        t0_ns = config.timing.frame_epoch_ns + std::llround(static_cast<double>(content_offset) * period_ns);
-      }
-      // uvcvideo restarts the sequence at every stream start; the jitters restart with it.
-      rng.seed(config.timing.seed);
-      normal.reset();
-      DrawFrame(0);
-      return 0;
-    }
-    case VIDIOC_STREAMOFF: {
-      const auto type = *static_cast<const int*>(arg);
-      if (!Owns(fd)) return EBUSY;
-      if (type != int(kCapture)) return EINVAL;
-      StopStreaming();
-      return 0;
-    }
+    case VIDIOC_QBUF:
+      return QueryOrQueueBuffer(fd, request == VIDIOC_QBUF, *static_cast<v4l2_buffer*>(arg));
+    case VIDIOC_DQBUF:
+      return DequeueBuffer(fd, *static_cast<v4l2_buffer*>(arg));
+    case VIDIOC_STREAMON:
+      return StreamOn(fd, *static_cast<const int*>(arg), now);
+    case VIDIOC_STREAMOFF:
+      return StreamOff(fd, *static_cast<const int*>(arg));
     default:
       return ENOTTY;
   }
