@@ -62,11 +62,8 @@ std::set<uint64_t> ParseSequenceList(const std::string& device, const std::strin
 
 int64_t Nanoseconds(double value, double unit_ns) { return std::llround(value * unit_ns); }
 
-}  // namespace
-
-FakeDeviceSpec ParseFakeDeviceName(const std::string& device) {
-  if (!IsFakeDeviceName(device))
-    throw std::invalid_argument("'" + device + "' is not a fake device name (fake:pattern or fake:SESSION@CAMERA)");
+// The comma-separated parts after "fake:": the source, then the options.
+std::vector<std::string> SplitParts(const std::string& device) {
   std::vector<std::string> parts;
   for (size_t begin = 5;;) {
     const size_t comma = device.find(',', begin);
@@ -74,59 +71,75 @@ FakeDeviceSpec ParseFakeDeviceName(const std::string& device) {
     if (comma == std::string::npos) break;
     begin = comma + 1;
   }
-  // The options first, so that a typo is reported before a session is loaded.
+  return parts;
+}
+
+// What the options ask of the fake.
+struct FakeOptions {
   FakeFaults faults;
   FakeTiming timing;
   bool simulated = false;
-  for (size_t i = 1; i < parts.size(); ++i) {
-    const size_t eq = parts[i].find('=');
-    const std::string key = parts[i].substr(0, eq);
-    const bool has_value = eq != std::string::npos;
-    const std::string value = has_value ? parts[i].substr(eq + 1) : std::string();
-    const bool flag = key == "busy" || key == "no_bandwidth";
-    if (flag ? has_value : !has_value)
-      throw std::invalid_argument("fake device '" + device + "': '" + parts[i] +
-                                  "': " + (flag ? key + " takes no value" : "expected key=value") +
-                                  " (keys: " + kFakeKeys + ")");
-    if (key == "clock") {
-      if (value != "real" && value != "sim")
-        throw std::invalid_argument("fake device '" + device + "': clock=" + value +
-                                    ": expected clock=real or clock=sim");
-      simulated = value == "sim";
-    } else if (key == "drop") {
-      faults.drop = ParseSequenceList(device, key, value);
-    } else if (key == "error") {
-      faults.error = ParseSequenceList(device, key, value);
-    } else if (key == "truncate") {
-      faults.truncate = ParseSequenceList(device, key, value);
-    } else if (key == "unplug_at") {
-      faults.unplug_at = static_cast<int64_t>(ParseInteger<uint32_t>(device, key, value));
-    } else if (key == "busy") {
-      faults.busy = true;
-    } else if (key == "no_bandwidth") {
-      faults.no_bandwidth = true;
-    } else if (key == "slow_consumer_ms") {
-      faults.slow_consumer_ns = Nanoseconds(ParseDouble(device, key, value), 1e6);
-    } else if (key == "drift_ppm") {
-      timing.drift_ppm = ParseDouble(device, key, value);
-    } else if (key == "jitter_us") {
-      timing.timestamp_jitter_ns = Nanoseconds(ParseDouble(device, key, value), 1e3);
-    } else if (key == "offset_ms") {
-      timing.timestamp_offset_ns = Nanoseconds(ParseDouble(device, key, value), 1e6);
-    } else if (key == "latency_ms") {
-      timing.latency_ns = Nanoseconds(ParseDouble(device, key, value), 1e6);
-    } else if (key == "seed") {
-      timing.seed = ParseInteger<uint64_t>(device, key, value);
-    } else {
-      throw std::invalid_argument("fake device '" + device + "': unknown key '" + key + "' (keys: " + kFakeKeys + ")");
-    }
+};
+
+// One option part (key=value, or a flag) into *options; throws naming the part and the keys.
+void ParseOption(const std::string& device, const std::string& part, FakeOptions* options) {
+  FakeFaults& faults = options->faults;
+  FakeTiming& timing = options->timing;
+  const size_t eq = part.find('=');
+  const std::string key = part.substr(0, eq);
+  const bool has_value = eq != std::string::npos;
+  const std::string value = has_value ? part.substr(eq + 1) : std::string();
+  const bool flag = key == "busy" || key == "no_bandwidth";
+  if (flag ? has_value : !has_value)
+    throw std::invalid_argument("fake device '" + device + "': '" + part + "': " +
+                                (flag ? key + " takes no value" : "expected key=value") + " (keys: " + kFakeKeys + ")");
+  if (key == "clock") {
+    if (value != "real" && value != "sim")
+      throw std::invalid_argument("fake device '" + device + "': clock=" + value +
+                                  ": expected clock=real or clock=sim");
+    options->simulated = value == "sim";
+  } else if (key == "drop") {
+    faults.drop = ParseSequenceList(device, key, value);
+  } else if (key == "error") {
+    faults.error = ParseSequenceList(device, key, value);
+  } else if (key == "truncate") {
+    faults.truncate = ParseSequenceList(device, key, value);
+  } else if (key == "unplug_at") {
+    faults.unplug_at = static_cast<int64_t>(ParseInteger<uint32_t>(device, key, value));
+  } else if (key == "busy") {
+    faults.busy = true;
+  } else if (key == "no_bandwidth") {
+    faults.no_bandwidth = true;
+  } else if (key == "slow_consumer_ms") {
+    faults.slow_consumer_ns = Nanoseconds(ParseDouble(device, key, value), 1e6);
+  } else if (key == "drift_ppm") {
+    timing.drift_ppm = ParseDouble(device, key, value);
+  } else if (key == "jitter_us") {
+    timing.timestamp_jitter_ns = Nanoseconds(ParseDouble(device, key, value), 1e3);
+  } else if (key == "offset_ms") {
+    timing.timestamp_offset_ns = Nanoseconds(ParseDouble(device, key, value), 1e6);
+  } else if (key == "latency_ms") {
+    timing.latency_ns = Nanoseconds(ParseDouble(device, key, value), 1e6);
+  } else if (key == "seed") {
+    timing.seed = ParseInteger<uint64_t>(device, key, value);
+  } else {
+    throw std::invalid_argument("fake device '" + device + "': unknown key '" + key + "' (keys: " + kFakeKeys + ")");
   }
-  if (faults.slow_consumer_ns < 0 || timing.timestamp_jitter_ns < 0 || timing.latency_ns < 0)
+}
+
+// Every option part (parts[1] on), then the durations that cannot be negative.
+FakeOptions ParseOptions(const std::string& device, const std::vector<std::string>& parts) {
+  FakeOptions options;
+  for (size_t i = 1; i < parts.size(); ++i) ParseOption(device, parts[i], &options);
+  if (options.faults.slow_consumer_ns < 0 || options.timing.timestamp_jitter_ns < 0 || options.timing.latency_ns < 0)
     throw std::invalid_argument("fake device '" + device +
                                 "': slow_consumer_ms, jitter_us and latency_ms cannot be negative");
+  return options;
+}
 
+// The camera the source part names: the test pattern, or a camera of a recorded session.
+FakeDeviceSpec SpecForSource(const std::string& device, const std::string& source) {
   FakeDeviceSpec spec;
-  const std::string& source = parts[0];
   const size_t at = source.rfind('@');
   if (source == "pattern") {
     spec.config = DefaultFakeConfig();
@@ -138,10 +151,22 @@ FakeDeviceSpec ParseFakeDeviceName(const std::string& device) {
                                 "' is neither 'pattern' nor SESSION@CAMERA (e.g. fake:pattern,clock=sim or "
                                 "fake:recordings/walk3@cam0)");
   }
+  return spec;
+}
+
+}  // namespace
+
+FakeDeviceSpec ParseFakeDeviceName(const std::string& device) {
+  if (!IsFakeDeviceName(device))
+    throw std::invalid_argument("'" + device + "' is not a fake device name (fake:pattern or fake:SESSION@CAMERA)");
+  const std::vector<std::string> parts = SplitParts(device);
+  // The options first, so that a typo is reported before a session is loaded.
+  const FakeOptions options = ParseOptions(device, parts);
+  FakeDeviceSpec spec = SpecForSource(device, parts[0]);
   spec.config.path = device;
-  spec.config.faults = faults;
-  spec.config.timing = timing;
-  spec.simulated_clock = simulated;
+  spec.config.faults = options.faults;
+  spec.config.timing = options.timing;
+  spec.simulated_clock = options.simulated;
   return spec;
 }
 
