@@ -106,13 +106,16 @@ bool CrossColumn(const double* values, int first, int count, double centre, doub
   return true;
 }
 
-// The side's edge from its crossings of the pixel columns (for a side closer to horizontal) or
-// rows between the ends, each searched within `half_width` px of the side's line (measured across
-// it), then a total least squares line through them: in the image, or with a lens in its
-// undistorted pixels (the line, its covariance and its point are then in those; the rms stays in
-// image pixels). False when the side leaves the image or too few crossings are found.
-bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double end, const LensUndistortion* lens,
-             EdgeLine* line) {
+// The crossings of one side's edge, and the step across the edge at each.
+struct Crossings {
+  std::vector<Vec2> points;
+  std::vector<double> steps;  // outside minus inside, DN
+};
+
+// The edge's crossings of the pixel columns (for a side closer to horizontal) or rows between the
+// ends, each searched within `half_width` px of the side's line (measured across it), in image
+// pixels. False when the side leaves the image.
+bool FindCrossings(const cv::Mat& gray, const Side& side, double half_width, double end, Crossings* out) {
   const bool columns = std::abs(side.along.x()) >= std::abs(side.along.y());
   const int a_axis = columns ? 0 : 1, b_axis = 1 - a_axis;  // along the side, across it
   const Vec2& n = side.normal;
@@ -125,10 +128,8 @@ bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double en
   if (a0 < 0 || a1 >= a_size) return false;
   const size_t stride = gray.step[0];
 
-  thread_local std::vector<Vec2> points;
-  thread_local std::vector<double> steps;
-  points.clear();
-  steps.clear();
+  out->points.clear();
+  out->steps.clear();
   double values[64];
   for (int a = a0; a <= a1; ++a) {
     // The side's line at this column: n.(p - mid) = 0.
@@ -146,74 +147,94 @@ bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double en
     Vec2 point;
     point(a_axis) = a;
     point(b_axis) = crossing.position;
-    points.push_back(point);
+    out->points.push_back(point);
     // Differences run along +b; the outward normal's sign there makes the step "outside minus inside".
-    steps.push_back(nb > 0 ? crossing.step : -crossing.step);
+    out->steps.push_back(nb > 0 ? crossing.step : -crossing.step);
   }
-  if (points.size() < 6) return false;
-  // The crossings' noise and the thresholds below are image pixels; the undistorted map stretches
-  // distances (at 60 degrees off an equidistant fisheye's axis 4x radially), by |J^T n| across a
-  // line of normal n, with J the map's Jacobian, nearly constant along one tag's side.
-  Mat2 to_undistorted = Mat2::Identity();
-  if (lens) {
-    Vec2 centre = Vec2::Zero();
-    for (const Vec2& p : points) centre += p;
-    if (!MapJacobian(lens->undistort, centre / static_cast<double>(points.size()), &to_undistorted)) return false;
-    for (Vec2& p : points) {
-      Vec2 undistorted;
-      if (!lens->undistort(p, &undistorted)) return false;
-      p = undistorted;
-    }
-  }
+  return true;
+}
 
-  // The polarity most crossings agree on; crossings of the other sign are some other edge.
+// The crossings moved into the lens's undistorted pixels, and *jacobian the map's Jacobian at their
+// centroid. False where the lens has no answer.
+bool UndistortCrossings(const LensUndistortion& lens, std::vector<Vec2>* points, Mat2* jacobian) {
+  Vec2 centre = Vec2::Zero();
+  for (const Vec2& p : *points) centre += p;
+  if (!MapJacobian(lens.undistort, centre / static_cast<double>(points->size()), jacobian)) return false;
+  for (Vec2& p : *points) {
+    Vec2 undistorted;
+    if (!lens.undistort(p, &undistorted)) return false;
+    p = undistorted;
+  }
+  return true;
+}
+
+// A total least squares line through the crossings used.
+struct LineFit {
+  Vec2 mean, normal;  // the crossings' centroid, the line's unit normal (outwards)
+  double sigma = 0;   // RMS distance of the crossings from the line
+  double scale = 1;   // undistorted distance across the line per image pixel
+  int used = 0;
+};
+
+// The line through the crossings of the polarity most agree on (those of the other sign are some
+// other edge), fitted twice: the second time without crossings further than 3 sigma (at least
+// 0.1 px) from the first line. *use marks the crossings kept. False with fewer than 6 left.
+bool FitLine(const Crossings& crossings, const Vec2& side_normal, bool undistorted, const Mat2& to_undistorted,
+             std::vector<char>* use, LineFit* fit) {
+  const std::vector<Vec2>& points = crossings.points;
+  const std::vector<double>& steps = crossings.steps;
   const int lighter_outside =
       static_cast<int>(std::count_if(steps.begin(), steps.end(), [](double s) { return s > 0; }));
   const bool light_outside = 2 * lighter_outside >= static_cast<int>(steps.size());
-
-  // Total least squares, twice: the second time without crossings further than 3 sigma (at least
-  // 0.1 px) from the first line.
-  thread_local std::vector<char> use;
-  use.resize(points.size());
-  for (size_t j = 0; j < points.size(); ++j) use[j] = (steps[j] > 0) == light_outside;
-  Vec2 mean, normal;
-  double sigma = 0, scale = 1;  // scale: undistorted distance across the line per image pixel
-  int used = 0;
+  use->resize(points.size());
+  for (size_t j = 0; j < points.size(); ++j) (*use)[j] = (steps[j] > 0) == light_outside;
+  Vec2& mean = fit->mean;
+  Vec2& normal = fit->normal;
+  int& used = fit->used;
   for (int round = 0; round < 2; ++round) {
     mean.setZero();
     used = 0;
     for (size_t j = 0; j < points.size(); ++j) {
-      if (use[j]) mean += points[j], ++used;
+      if ((*use)[j]) mean += points[j], ++used;
     }
     if (used < 6) return false;
     mean /= used;
     Mat2 scatter = Mat2::Zero();
     for (size_t j = 0; j < points.size(); ++j) {
-      if (use[j]) scatter += (points[j] - mean) * (points[j] - mean).transpose();
+      if ((*use)[j]) scatter += (points[j] - mean) * (points[j] - mean).transpose();
     }
     // The normal is the eigenvector of the smaller eigenvalue of the 2x2 scatter.
     const double sxx = scatter(0, 0), syy = scatter(1, 1), sxy = scatter(0, 1);
     const double angle = 0.5 * std::atan2(2 * sxy, sxx - syy);  // of the line's direction
     normal = Vec2(-std::sin(angle), std::cos(angle));
-    if (normal.dot(n) < 0) normal = -normal;
-    if (lens) scale = (to_undistorted.transpose() * normal).norm();
+    if (normal.dot(side_normal) < 0) normal = -normal;
+    if (undistorted) fit->scale = (to_undistorted.transpose() * normal).norm();
     double ss = 0;
     for (size_t j = 0; j < points.size(); ++j) {
-      if (use[j]) ss += std::pow(normal.dot(points[j] - mean), 2);
+      if ((*use)[j]) ss += std::pow(normal.dot(points[j] - mean), 2);
     }
-    sigma = std::sqrt(ss / std::max(1, used - 2));
+    fit->sigma = std::sqrt(ss / std::max(1, used - 2));
     if (round == 0) {
-      const double limit = std::max(3 * sigma, 0.1 * scale);
-      for (size_t j = 0; j < points.size(); ++j) use[j] = use[j] && std::abs(normal.dot(points[j] - mean)) <= limit;
+      const double limit = std::max(3 * fit->sigma, 0.1 * fit->scale);
+      for (size_t j = 0; j < points.size(); ++j)
+        (*use)[j] = (*use)[j] && std::abs(normal.dot(points[j] - mean)) <= limit;
     }
   }
+  return true;
+}
+
+// The fitted line with the covariance of its angle and offset, its contrast and its RMS.
+EdgeLine DescribeLine(const Crossings& crossings, const std::vector<char>& use, const LineFit& fit) {
+  const std::vector<Vec2>& points = crossings.points;
+  const Vec2& mean = fit.mean;
+  const Vec2& normal = fit.normal;
   const Vec2 tangent(-normal.y(), normal.x());
   double spread = 0, contrast = 0, lag0 = 0, lag1 = 0, previous = 0;
   bool have_previous = false;
   for (size_t j = 0; j < points.size(); ++j) {
     if (!use[j]) continue;
     spread += std::pow(tangent.dot(points[j] - mean), 2);
-    contrast += steps[j];
+    contrast += crossings.steps[j];
     const double r = normal.dot(points[j] - mean);
     lag0 += r * r;
     if (have_previous) lag1 += r * previous;
@@ -227,15 +248,36 @@ bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double en
   const double rho = lag0 > 0 ? std::clamp(lag1 / lag0, 0.0, 0.8) : 0.0;
   // The floor: an edge that happens to cross every column at the same phase shows no scatter at
   // all, yet 8-bit levels and the rendering's sampling still leave ~0.01 px on each crossing.
-  const double noise_floor = kMinCrossingSigma * scale;
-  const double variance = std::max(sigma * sigma, noise_floor * noise_floor) * (1 + rho) / (1 - rho);
-  line->point = mean;
-  line->normal = normal;
+  const double noise_floor = kMinCrossingSigma * fit.scale;
+  const double variance = std::max(fit.sigma * fit.sigma, noise_floor * noise_floor) * (1 + rho) / (1 - rho);
+  EdgeLine line;
+  line.point = mean;
+  line.normal = normal;
   // About the centroid the angle and the offset are uncorrelated.
-  line->cov << variance / spread, 0, 0, variance / used;
-  line->contrast = contrast / used;
-  line->rms = sigma / scale;
-  line->crossings = used;
+  line.cov << variance / spread, 0, 0, variance / fit.used;
+  line.contrast = contrast / fit.used;
+  line.rms = fit.sigma / fit.scale;
+  line.crossings = fit.used;
+  return line;
+}
+
+// The side's edge from its crossings (FindCrossings), then a total least squares line through them:
+// in the image, or with a lens in its undistorted pixels (the line, its covariance and its point are
+// then in those; the rms stays in image pixels). False when the side leaves the image or too few
+// crossings are found.
+bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double end, const LensUndistortion* lens,
+             EdgeLine* line) {
+  thread_local Crossings crossings;
+  thread_local std::vector<char> use;
+  if (!FindCrossings(gray, side, half_width, end, &crossings) || crossings.points.size() < 6) return false;
+  // The crossings' noise and the thresholds below are image pixels; the undistorted map stretches
+  // distances (at 60 degrees off an equidistant fisheye's axis 4x radially), by |J^T n| across a
+  // line of normal n, with J the map's Jacobian, nearly constant along one tag's side.
+  Mat2 to_undistorted = Mat2::Identity();
+  if (lens && !UndistortCrossings(*lens, &crossings.points, &to_undistorted)) return false;
+  LineFit fit;
+  if (!FitLine(crossings, side.normal, lens != nullptr, to_undistorted, &use, &fit)) return false;
+  *line = DescribeLine(crossings, use, fit);
   return true;
 }
 
@@ -342,6 +384,94 @@ std::array<Side, 4> MakeSides(const std::array<Vec2, 4>& corners) {
   return sides;
 }
 
+// Whether there is a quad to refine: an 8-bit gray image, finite corners, sides over 4 px.
+bool Refinable(const cv::Mat& gray, const std::array<Vec2, 4>& corners) {
+  if (gray.empty() || gray.type() != CV_8UC1) return false;
+  for (const Vec2& c : corners) {
+    if (!c.allFinite()) return false;
+  }
+  for (const Side& s : MakeSides(corners)) {
+    if (!(s.length > 4)) return false;
+  }
+  return true;
+}
+
+// The corners where neighbouring lines cross, and their covariance. With `lens` the lines are in
+// its undistorted pixels and the corners are mapped back into the image. False for lines too close
+// to parallel or a corner the lens cannot map.
+bool CornersFromLines(const std::array<EdgeLine, 4>& lines, const LensUndistortion* lens, std::array<Vec2, 4>* corners,
+                      std::array<Mat2, 4>* cov) {
+  for (int k = 0; k < 4; ++k) {
+    if (!Intersect(lines[(k + 3) % 4], lines[k], &(*corners)[k], &(*cov)[k])) return false;
+    if (lens) {
+      const Vec2 u = (*corners)[k];
+      Mat2 jacobian;
+      if (!lens->distort(u, &(*corners)[k]) || !MapJacobian(lens->distort, u, &jacobian)) return false;
+      (*cov)[k] = jacobian * (*cov)[k] * jacobian.transpose();
+    }
+  }
+  return true;
+}
+
+// One pass: every side's line fitted again (FitEdge) along the quad of `corners`. False when a side
+// is too short for its window or its edge cannot be fitted.
+bool RefitLines(const cv::Mat& gray, const std::array<Vec2, 4>& corners, const CornerRefineOptions& options,
+                const LensUndistortion* lens, std::array<EdgeLine, 4>* lines) {
+  const std::array<Side, 4> sides = MakeSides(corners);
+  double area = 0;  // of the quad (shoelace)
+  for (int k = 0; k < 4; ++k) area += 0.5 * Cross(corners[k], corners[(k + 1) % 4]);
+  for (int k = 0; k < 4; ++k) {
+    const Side& s = sides[k];
+    // Within one cell of the edge on both sides, less the reach of a pixel's footprint into the
+    // neighbouring cell, so the data cells stay out of the window. A cell's width across the
+    // edge is the quad's height over this side (not its length: a slanted tag has narrow cells
+    // across its long sides) by the cells across the tag. At least 1 px, the reach of a sharp
+    // edge's differences; at most 1.5 px, as wider windows only add noise (near tags with JPEG
+    // q90: corner RMS 0.023 px at 1.5, 0.041 px at 2.5).
+    const double cell = std::abs(area) / s.length / options.cells_across;
+    const double half_width = std::clamp(cell - 1.0, 1.0, 1.5);
+    const double end = std::max(options.end_margin * s.length, half_width + 1);
+    if (s.length - 2 * end < 4) return false;
+    if (!FitEdge(gray, s, half_width, end, lens, &(*lines)[k])) return false;
+  }
+  return true;
+}
+
+// The edges' mean contrast and the crossings' RMS about their lines, into *result.
+void SummariseEdges(const std::array<EdgeLine, 4>& lines, CornerRefinement* result) {
+  double rms_sq = 0;
+  int crossings = 0;
+  for (const EdgeLine& l : lines) {
+    result->contrast += std::abs(l.contrast) / 4;
+    rms_sq += l.rms * l.rms * l.crossings;
+    crossings += l.crossings;
+  }
+  result->edge_rms = std::sqrt(rms_sq / crossings);
+}
+
+// All four sides must agree on the polarity, each clear enough (against the threshold and the
+// strongest side) and straight.
+bool EdgesAgree(const std::array<EdgeLine, 4>& lines, const CornerRefineOptions& options) {
+  double strongest = 0;
+  for (const EdgeLine& l : lines) strongest = std::max(strongest, std::abs(l.contrast));
+  for (const EdgeLine& l : lines) {
+    if (std::abs(l.contrast) < options.min_contrast || l.contrast * lines[0].contrast <= 0) return false;
+    if (std::abs(l.contrast) < options.min_contrast_ratio * strongest) return false;
+    if (l.rms > options.max_edge_rms_px) return false;
+  }
+  return true;
+}
+
+// No refined corner further from its initial one than the search reach and its slack.
+bool WithinReach(const std::array<Vec2, 4>& refined, const std::array<Vec2, 4>& corners,
+                 const CornerRefineOptions& options) {
+  const double max_move = options.search_px + options.max_move_slack_px;
+  for (int k = 0; k < 4; ++k) {
+    if ((refined[k] - corners[k]).norm() > max_move) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 CornerRefinement RefineTagCorners(const cv::Mat& gray, const std::array<Eigen::Vector2d, 4>& corners,
@@ -353,77 +483,23 @@ CornerRefinement RefineTagCorners(const cv::Mat& gray, const std::array<Eigen::V
   CornerRefinement result;
   result.corners = corners;
   for (Mat2& c : result.corner_cov) c.setZero();
-  if (gray.empty() || gray.type() != CV_8UC1) return result;
-  for (const Vec2& c : corners) {
-    if (!c.allFinite()) return result;
-  }
-
-  std::array<Side, 4> sides = MakeSides(corners);
-  for (const Side& s : sides) {
-    if (!(s.length > 4)) return result;
-  }
+  if (!Refinable(gray, corners)) return result;
   std::array<EdgeLine, 4> lines;
-  if (!CoarseLines(gray, sides, options, &lines)) return result;
+  if (!CoarseLines(gray, MakeSides(corners), options, &lines)) return result;
 
   // The coarse lines are the image's; FitEdge's are undistorted ones when there is a lens, and
   // their corners are mapped back into the image.
   const LensUndistortion* lens = options.lens ? &options.lens : nullptr;
   std::array<Vec2, 4> refined;
   std::array<Mat2, 4> cov;
-  const auto corners_from_lines = [&](bool undistorted) {
-    for (int k = 0; k < 4; ++k) {
-      if (!Intersect(lines[(k + 3) % 4], lines[k], &refined[k], &cov[k])) return false;
-      if (undistorted) {
-        const Vec2 u = refined[k];
-        Mat2 jacobian;
-        if (!lens->distort(u, &refined[k]) || !MapJacobian(lens->distort, u, &jacobian)) return false;
-        cov[k] = jacobian * cov[k] * jacobian.transpose();
-      }
-    }
-    return true;
-  };
-  if (!corners_from_lines(false)) return result;
-
+  if (!CornersFromLines(lines, nullptr, &refined, &cov)) return result;
   for (int pass = 0; pass < std::max(1, options.iterations); ++pass) {
-    sides = MakeSides(refined);
-    double area = 0;  // of the quad (shoelace)
-    for (int k = 0; k < 4; ++k) area += 0.5 * Cross(refined[k], refined[(k + 1) % 4]);
-    for (int k = 0; k < 4; ++k) {
-      const Side& s = sides[k];
-      // Within one cell of the edge on both sides, less the reach of a pixel's footprint into the
-      // neighbouring cell, so the data cells stay out of the window. A cell's width across the
-      // edge is the quad's height over this side (not its length: a slanted tag has narrow cells
-      // across its long sides) by the cells across the tag. At least 1 px, the reach of a sharp
-      // edge's differences; at most 1.5 px, as wider windows only add noise (near tags with JPEG
-      // q90: corner RMS 0.023 px at 1.5, 0.041 px at 2.5).
-      const double cell = std::abs(area) / s.length / options.cells_across;
-      const double half_width = std::clamp(cell - 1.0, 1.0, 1.5);
-      const double end = std::max(options.end_margin * s.length, half_width + 1);
-      if (s.length - 2 * end < 4) return result;
-      if (!FitEdge(gray, s, half_width, end, lens, &lines[k])) return result;
-    }
-    if (!corners_from_lines(lens != nullptr)) return result;
+    if (!RefitLines(gray, refined, options, lens, &lines)) return result;
+    if (!CornersFromLines(lines, lens, &refined, &cov)) return result;
   }
 
-  double rms_sq = 0, strongest = 0;
-  int crossings = 0;
-  for (const EdgeLine& l : lines) {
-    strongest = std::max(strongest, std::abs(l.contrast));
-    result.contrast += std::abs(l.contrast) / 4;
-    rms_sq += l.rms * l.rms * l.crossings;
-    crossings += l.crossings;
-  }
-  result.edge_rms = std::sqrt(rms_sq / crossings);
-  for (const EdgeLine& l : lines) {
-    // All four sides must agree on the polarity, each clear enough and straight.
-    if (std::abs(l.contrast) < options.min_contrast || l.contrast * lines[0].contrast <= 0) return result;
-    if (std::abs(l.contrast) < options.min_contrast_ratio * strongest) return result;
-    if (l.rms > options.max_edge_rms_px) return result;
-  }
-  const double max_move = options.search_px + options.max_move_slack_px;
-  for (int k = 0; k < 4; ++k) {
-    if ((refined[k] - corners[k]).norm() > max_move) return result;
-  }
+  SummariseEdges(lines, &result);
+  if (!EdgesAgree(lines, options) || !WithinReach(refined, corners, options)) return result;
   result.corners = refined;
   result.corner_cov = cov;
   result.ok = true;
