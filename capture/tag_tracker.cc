@@ -20,6 +20,13 @@ bool SamePlace(const TagObservation& a, const TagObservation& b) {
   return true;
 }
 
+// Why a frame without a gray image was not searched, from its flags.
+std::string UndecodedReason(uint32_t flags) {
+  return (flags & kFlagTruncatedJpeg) ? "truncated JPEG (no SOI or EOI marker)"
+         : (flags & kFlagCrcError)    ? "payload does not match its checksum"
+                                      : "the frame did not decode to a gray image";
+}
+
 }  // namespace
 
 TagTracker::TagTracker(const TagTrackerOptions& options) : options_(options), detector_(options.detector) {
@@ -90,70 +97,114 @@ bool TagTracker::Follow(const cv::Mat& gray, int id, const Track& track, uint64_
   return any;
 }
 
+void TagTracker::CheckInOrder(const Frame& frame) const {
+  if (have_last_ && frame.seq <= last_seq_)
+    throw std::invalid_argument("tag tracker of camera " + std::to_string(frame.camera) + ": frame " +
+                                std::to_string(frame.seq) + " after frame " + std::to_string(last_seq_) +
+                                " (frames must come in order)");
+}
+
+uint64_t TagTracker::StartFrame(uint64_t seq) {
+  // The schedule and the tracks' ages count the camera's frames, dropped ones too (a gap in seq):
+  // after a long gap, or in a session that keeps only some frames, nothing predicted is trusted.
+  const uint64_t gap = have_last_ ? seq - last_seq_ : 1;
+  have_last_ = true;
+  last_seq_ = seq;
+  std::erase_if(tracks_, [&](const auto& entry) {
+    const bool stale = seq - entry.second.last_seq > static_cast<uint64_t>(options_.lost_after);
+    stats_.lost += stale;
+    return stale;
+  });
+  return gap;
+}
+
+bool TagTracker::GlobalSearchDue(uint64_t gap) const {
+  return !options_.tracking || tracks_.empty() ||
+         frames_since_global_ + gap >= static_cast<uint64_t>(options_.global_search_every);
+}
+
+int TagTracker::FollowTracks(const cv::Mat& gray, uint64_t seq, const std::vector<TagObservation>& already,
+                             std::vector<TagObservation>* found, std::array<int, kNumRejections>* rejected) {
+  int followed = 0;
+  for (const auto& [id, track] : tracks_) {
+    const bool known = std::any_of(already.begin(), already.end(), [&](const TagObservation& o) { return o.id == id; });
+    if (!known) followed += Follow(gray, id, track, seq, found, rejected);
+  }
+  return followed;
+}
+
+bool TagTracker::FindTags(const cv::Mat& gray, uint64_t seq, uint64_t gap, bool global,
+                          std::vector<TagObservation>* found, std::array<int, kNumRejections>* rejected) {
+  const TagDetectorOptions& det = detector_.options();
+  bool full = global || frames_since_full_ + gap >= static_cast<uint64_t>(options_.full_search_every);
+  // The subject's box before following moves the tracks: where this frame's tags can be.
+  const cv::Rect search = global ? cv::Rect(0, 0, gray.cols, gray.rows) : SubjectBox(gray.size());
+  bool tried = false;
+  if (!full) {
+    const int followed = FollowTracks(gray, seq, {}, found, rejected);
+    tried = true;
+    full = followed < options_.min_tracked_fraction * static_cast<double>(last_full_count_);
+  }
+  if (full) {
+    std::vector<TagObservation> all;
+    detector_.DetectInRegion(gray, search, det.quad_decimate, &all, rejected);
+    ++stats_.full_searches;
+    stats_.global_searches += global;
+    if (options_.tracking && !tried)
+      FollowTracks(gray, seq, all, found, rejected);  // keep what the full pass misses (small tags)
+    // Where the full pass and a track found one tag, the detection's observation is kept.
+    std::erase_if(*found, [&](const TagObservation& t) {
+      return std::any_of(all.begin(), all.end(),
+                         [&](const TagObservation& a) { return a.id == t.id && SamePlace(a, t); });
+    });
+    found->insert(found->end(), std::make_move_iterator(all.begin()), std::make_move_iterator(all.end()));
+  }
+  return full;
+}
+
+void TagTracker::UpdateTracks(const FrameDetections& detections) {
+  // Constant velocity from the last two sightings; an id seen twice is followed no more.
+  for (const TagObservation& t : detections.tags) {
+    auto [it, is_new] = tracks_.try_emplace(t.id);
+    Track& track = it->second;
+    const double frames = static_cast<double>(detections.seq - track.last_seq);
+    for (int k = 0; k < 4; ++k) {
+      track.velocity[k] =
+          is_new ? Eigen::Vector2d::Zero() : Eigen::Vector2d((t.corners[k] - track.corners[k]) / frames);
+      track.corners[k] = t.corners[k];
+    }
+    track.last_seq = detections.seq;
+  }
+  for (int id : detections.duplicate_ids) tracks_.erase(id);
+}
+
+void TagTracker::AdvanceSchedule(bool full, bool global, uint64_t gap, size_t found) {
+  if (full) {
+    frames_since_full_ = 0;
+    last_full_count_ = found;
+  } else {
+    frames_since_full_ += gap;
+  }
+  frames_since_global_ = global ? 0 : frames_since_global_ + gap;
+}
+
 FrameDetections TagTracker::Process(const Frame& frame) {
   FrameDetections out;
   out.camera = frame.camera;
   out.seq = frame.seq;
   out.t_ns = frame.t_ns;
-  if (have_last_ && frame.seq <= last_seq_)
-    throw std::invalid_argument("tag tracker of camera " + std::to_string(frame.camera) + ": frame " +
-                                std::to_string(frame.seq) + " after frame " + std::to_string(last_seq_) +
-                                " (frames must come in order)");
+  CheckInOrder(frame);
   ++stats_.frames;
   if (frame.gray.empty() || (frame.flags & kFlagDecodeError)) {
     out.decoded = false;
     out.full_search = false;
-    out.error = (frame.flags & kFlagTruncatedJpeg) ? "truncated JPEG (no SOI or EOI marker)"
-                : (frame.flags & kFlagCrcError)    ? "payload does not match its checksum"
-                                                   : "the frame did not decode to a gray image";
+    out.error = UndecodedReason(frame.flags);
     return out;
   }
-  // The schedule and the tracks' ages count the camera's frames, dropped ones too (a gap in seq):
-  // after a long gap, or in a session that keeps only some frames, nothing predicted is trusted.
-  const uint64_t gap = have_last_ ? frame.seq - last_seq_ : 1;
-  have_last_ = true;
-  last_seq_ = frame.seq;
-  std::erase_if(tracks_, [&](const auto& entry) {
-    const bool stale = frame.seq - entry.second.last_seq > static_cast<uint64_t>(options_.lost_after);
-    stats_.lost += stale;
-    return stale;
-  });
-  const cv::Mat& gray = frame.gray;
-  const TagDetectorOptions& det = detector_.options();
-
+  const uint64_t gap = StartFrame(frame.seq);
+  const bool global = GlobalSearchDue(gap);
   std::vector<TagObservation> found;
-  int followed = 0;
-  bool tried = false;
-  const auto follow_all = [&](const std::vector<TagObservation>& already) {
-    tried = true;
-    for (const auto& [id, track] : tracks_) {
-      const bool known =
-          std::any_of(already.begin(), already.end(), [&](const TagObservation& o) { return o.id == id; });
-      if (!known) followed += Follow(gray, id, track, frame.seq, &found, &out.rejected);
-    }
-  };
-  const bool global = !options_.tracking || tracks_.empty() ||
-                      frames_since_global_ + gap >= static_cast<uint64_t>(options_.global_search_every);
-  bool full = global || frames_since_full_ + gap >= static_cast<uint64_t>(options_.full_search_every);
-  // The subject's box before following moves the tracks: where this frame's tags can be.
-  const cv::Rect search = global ? cv::Rect(0, 0, gray.cols, gray.rows) : SubjectBox(gray.size());
-  if (!full) {
-    follow_all({});
-    full = followed < options_.min_tracked_fraction * static_cast<double>(last_full_count_);
-  }
-  if (full) {
-    std::vector<TagObservation> all;
-    detector_.DetectInRegion(gray, search, det.quad_decimate, &all, &out.rejected);
-    ++stats_.full_searches;
-    stats_.global_searches += global;
-    if (options_.tracking && !tried) follow_all(all);  // keep what the full pass misses (small tags)
-    // Where the full pass and a track found one tag, the detection's observation is kept.
-    std::erase_if(found, [&](const TagObservation& t) {
-      return std::any_of(all.begin(), all.end(),
-                         [&](const TagObservation& a) { return a.id == t.id && SamePlace(a, t); });
-    });
-    found.insert(found.end(), std::make_move_iterator(all.begin()), std::make_move_iterator(all.end()));
-  }
+  const bool full = FindTags(frame.gray, frame.seq, gap, global, &found, &out.rejected);
   out.full_search = full;
   out.rejected[static_cast<int>(Rejection::kDuplicate)] += RemoveDuplicateIds(&found, &out.duplicate_ids);
   for (TagObservation& t : found) {
@@ -162,27 +213,8 @@ FrameDetections TagTracker::Process(const Frame& frame) {
     t.t_ns = frame.t_ns;
   }
   out.tags = std::move(found);
-
-  // Tracks: constant velocity from the last two sightings; an id seen twice is followed no more.
-  for (const TagObservation& t : out.tags) {
-    auto [it, is_new] = tracks_.try_emplace(t.id);
-    Track& track = it->second;
-    const double frames = static_cast<double>(frame.seq - track.last_seq);
-    for (int k = 0; k < 4; ++k) {
-      track.velocity[k] =
-          is_new ? Eigen::Vector2d::Zero() : Eigen::Vector2d((t.corners[k] - track.corners[k]) / frames);
-      track.corners[k] = t.corners[k];
-    }
-    track.last_seq = frame.seq;
-  }
-  for (int id : out.duplicate_ids) tracks_.erase(id);
-  if (full) {
-    frames_since_full_ = 0;
-    last_full_count_ = out.tags.size();
-  } else {
-    frames_since_full_ += gap;
-  }
-  frames_since_global_ = global ? 0 : frames_since_global_ + gap;
+  UpdateTracks(out);
+  AdvanceSchedule(full, global, gap, out.tags.size());
   return out;
 }
 

@@ -68,12 +68,30 @@ class TagTracker {
     uint64_t last_seq = 0;
   };
 
-  // Looks for the tag `id` of `track` in frame `seq` (prediction, then a region search), appending
-  // it to *found; false when it was not found.
+  // Throws std::invalid_argument for a frame that is not after the last one.
+  void CheckInOrder(const Frame& frame) const;
+  // The frames since the last one (1 for the first), and the tracks too old for frame `seq` gone.
+  uint64_t StartFrame(uint64_t seq);
+  // Whether this frame searches the whole image: no tracking, nothing followed, or its turn.
+  bool GlobalSearchDue(uint64_t gap) const;
+  // This frame's tags into *found: followed from their tracks, and a search (of the whole image
+  // when `global`, else of the subject) when one is due or too few tags followed, merged. Returns
+  // whether it searched.
+  bool FindTags(const cv::Mat& gray, uint64_t seq, uint64_t gap, bool global, std::vector<TagObservation>* found,
+                std::array<int, kNumRejections>* rejected);
+  // Follows every track whose id is not in `already`; returns how many were found.
+  int FollowTracks(const cv::Mat& gray, uint64_t seq, const std::vector<TagObservation>& already,
+                   std::vector<TagObservation>* found, std::array<int, kNumRejections>* rejected);
   // The box around every tracked tag, grown by subject_margin, inside the image.
   cv::Rect SubjectBox(const cv::Size& image) const;
+  // Looks for the tag `id` of `track` in frame `seq` (prediction, then a region search), appending
+  // it to *found; false when it was not found.
   bool Follow(const cv::Mat& gray, int id, const Track& track, uint64_t seq, std::vector<TagObservation>* found,
               std::array<int, kNumRejections>* rejected);
+  // The tracks moved to this frame's tags (new ones started); ids seen twice dropped.
+  void UpdateTracks(const FrameDetections& detections);
+  // The search schedule's counters after a frame that searched (`full`, `global`) or not.
+  void AdvanceSchedule(bool full, bool global, uint64_t gap, size_t found);
 
   TagTrackerOptions options_;
   TagDetector detector_;
