@@ -124,10 +124,21 @@ void SessionReader::AddDamage(int camera, uint64_t offset, std::string what) {
 // with what it cost.
 void SessionReader::Scan(int camera) {
   Stream& s = streams_[camera];
+  std::optional<uint64_t> pos = ScanFileHeader(camera);
+  if (!pos) return;
+  std::vector<uint8_t> payload;
+  while (*pos < s.size) {
+    pos = ScanRecord(camera, *pos, &payload);
+    if (!pos) break;
+  }
+  s.payload_checked.assign(s.records.size(), options_.verify_payloads);
+}
+
+std::optional<uint64_t> SessionReader::ScanFileHeader(int camera) {
+  Stream& s = streams_[camera];
   const std::string path = file_path(camera);
   const CameraInfo& info = cameras_[camera];
 
-  uint64_t pos = 0;
   std::vector<uint8_t> head(std::min<uint64_t>(s.size, kFileHeaderFixedSize + kMaxCameraNameSize + 4));
   ReadAt(s.fd, head.data(), head.size(), 0, path);
   FrameFileHeader fh;
@@ -135,7 +146,7 @@ void SessionReader::Scan(int camera) {
   std::string error;
   if (s.size == 0) {
     AddDamage(camera, 0, "empty frame file: no header, no frames (the writer stopped before writing any)");
-    return;
+    return std::nullopt;
   }
   if (DecodeFileHeader(head.data(), head.size(), &fh, &header_size, &error)) {
     if (fh.camera_name != info.name || fh.format != info.format || fh.width != uint32_t(info.width) ||
@@ -148,69 +159,66 @@ void SessionReader::Scan(int camera) {
       throw SessionError(path + ": this frame file is camera " + Describe(other) + " but " + kManifestFileName +
                          " says " + Describe(info));
     }
-    pos = header_size;
-  } else {
-    const auto next = FindNextRecord(s.fd, 0, s.size, path);
-    AddDamage(camera, 0,
-              "bad frame file header (" + error + "); " +
-                  (next ? "records start at offset " + std::to_string(*next) : std::string("no valid record found")));
-    if (!next) return;
-    pos = *next;
+    return header_size;
   }
+  const auto next = FindNextRecord(s.fd, 0, s.size, path);
+  AddDamage(camera, 0,
+            "bad frame file header (" + error + "); " +
+                (next ? "records start at offset " + std::to_string(*next) : std::string("no valid record found")));
+  return next;
+}
 
-  std::vector<uint8_t> payload;
-  uint8_t hb[kRecordHeaderSize];
-  while (pos < s.size) {
-    const uint64_t left = s.size - pos;
-    if (left < kRecordHeaderSize) {
-      AddDamage(camera, pos,
-                "torn last record: " + std::to_string(left) + " of " + std::to_string(kRecordHeaderSize) +
-                    " header bytes at the end of the file (the writer stopped while writing it)");
-      break;
-    }
-    ReadAt(s.fd, hb, kRecordHeaderSize, pos, path);
-    RecordHeader h;
-    const RecordHeaderStatus status = DecodeRecordHeader(hb, &h);
-    if (status != RecordHeaderStatus::kOk) {
-      const auto next = FindNextRecord(s.fd, pos + 1, s.size, path);
-      if (next) {
-        AddDamage(camera, pos,
-                  std::string("corrupt data (") + RecordHeaderStatusText(status) + "): skipped " +
-                      std::to_string(*next - pos) + " bytes to the next valid record at offset " +
-                      std::to_string(*next));
-        pos = *next;
-        continue;
-      }
-      AddDamage(camera, pos,
-                std::string("corrupt data (") + RecordHeaderStatusText(status) +
-                    ") from here to the end of the file (" + std::to_string(left) +
-                    " bytes); no valid record after it");
-      break;
-    }
-    const uint64_t end = pos + kRecordHeaderSize + h.payload_size;
-    if (end > s.size) {
-      AddDamage(camera, pos,
-                "torn last record (seq " + std::to_string(h.seq) + "): payload has " +
-                    std::to_string(left - kRecordHeaderSize) + " of " + std::to_string(h.payload_size) +
-                    " bytes (the writer stopped while writing it)");
-      break;
-    }
-    if (options_.verify_payloads) {
-      payload.resize(h.payload_size);
-      ReadAt(s.fd, payload.data(), payload.size(), pos + kRecordHeaderSize, path);
-      if (Crc32c(payload.data(), payload.size()) != h.payload_crc) {
-        AddDamage(camera, pos, "record seq " + std::to_string(h.seq) + ": payload checksum mismatch; frame skipped");
-        pos = end;
-        continue;
-      }
-    }
-    RecordInfo record;
-    static_cast<RecordHeader&>(record) = h;
-    record.offset = pos;
-    s.records.push_back(record);
-    pos = end;
+std::optional<uint64_t> SessionReader::ScanRecord(int camera, uint64_t pos, std::vector<uint8_t>* payload) {
+  Stream& s = streams_[camera];
+  const std::string path = file_path(camera);
+  const uint64_t left = s.size - pos;
+  if (left < kRecordHeaderSize) {
+    AddDamage(camera, pos,
+              "torn last record: " + std::to_string(left) + " of " + std::to_string(kRecordHeaderSize) +
+                  " header bytes at the end of the file (the writer stopped while writing it)");
+    return std::nullopt;
   }
-  s.payload_checked.assign(s.records.size(), options_.verify_payloads);
+  uint8_t hb[kRecordHeaderSize];
+  ReadAt(s.fd, hb, kRecordHeaderSize, pos, path);
+  RecordHeader h;
+  const RecordHeaderStatus status = DecodeRecordHeader(hb, &h);
+  if (status != RecordHeaderStatus::kOk) return SkipCorruptData(camera, pos, status);
+  const uint64_t end = pos + kRecordHeaderSize + h.payload_size;
+  if (end > s.size) {
+    AddDamage(camera, pos,
+              "torn last record (seq " + std::to_string(h.seq) + "): payload has " +
+                  std::to_string(left - kRecordHeaderSize) + " of " + std::to_string(h.payload_size) +
+                  " bytes (the writer stopped while writing it)");
+    return std::nullopt;
+  }
+  if (options_.verify_payloads) {
+    payload->resize(h.payload_size);
+    ReadAt(s.fd, payload->data(), payload->size(), pos + kRecordHeaderSize, path);
+    if (Crc32c(payload->data(), payload->size()) != h.payload_crc) {
+      AddDamage(camera, pos, "record seq " + std::to_string(h.seq) + ": payload checksum mismatch; frame skipped");
+      return end;
+    }
+  }
+  RecordInfo record;
+  static_cast<RecordHeader&>(record) = h;
+  record.offset = pos;
+  s.records.push_back(record);
+  return end;
+}
+
+std::optional<uint64_t> SessionReader::SkipCorruptData(int camera, uint64_t pos, RecordHeaderStatus status) {
+  const Stream& s = streams_[camera];
+  const auto next = FindNextRecord(s.fd, pos + 1, s.size, file_path(camera));
+  if (next) {
+    AddDamage(camera, pos,
+              std::string("corrupt data (") + RecordHeaderStatusText(status) + "): skipped " +
+                  std::to_string(*next - pos) + " bytes to the next valid record at offset " + std::to_string(*next));
+    return next;
+  }
+  AddDamage(camera, pos,
+            std::string("corrupt data (") + RecordHeaderStatusText(status) + ") from here to the end of the file (" +
+                std::to_string(s.size - pos) + " bytes); no valid record after it");
+  return std::nullopt;
 }
 
 Frame SessionReader::ReadFrame(int camera, size_t index, bool decode) {

@@ -87,7 +87,16 @@ class SessionReader : public FrameSource {
     size_t next = 0;                    // Next()'s cursor
   };
 
+  // Reads the camera's frame file: its header, then every record (Stream::records), noting damage.
   void Scan(int camera);
+  // Checks the file header against the manifest (throws SessionError for another camera's file);
+  // the offset of the first record, or nullopt when there is none to read.
+  std::optional<uint64_t> ScanFileHeader(int camera);
+  // Takes the record at `pos` into Stream::records when it is whole and intact; the offset to go on
+  // from, or nullopt at a torn end or corrupt data up to the end.
+  std::optional<uint64_t> ScanRecord(int camera, uint64_t pos, std::vector<uint8_t>* payload);
+  // The next valid record after bad header bytes at `pos`, with the damage noted.
+  std::optional<uint64_t> SkipCorruptData(int camera, uint64_t pos, RecordHeaderStatus status);
   void AddDamage(int camera, uint64_t offset, std::string what);
 
   std::string folder_;
