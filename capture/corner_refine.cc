@@ -3,10 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <stdexcept>
 #include <vector>
 
 #include <Eigen/LU>
+
+#include "util/option_check.h"
 
 namespace hanimcap::capture {
 namespace {
@@ -474,12 +475,17 @@ bool WithinReach(const std::array<Vec2, 4>& refined, const std::array<Vec2, 4>& 
 
 }  // namespace
 
+void CornerRefineOptions::Check() const {
+  util::CheckOption(cells_across >= 1, "CornerRefineOptions::cells_across", cells_across, "must be at least 1");
+  util::CheckOption(std::isfinite(search_px) && search_px >= 0, "CornerRefineOptions::search_px", search_px,
+                    "must be a finite number of pixels, at least 0");
+  util::CheckOption(end_margin >= 0 && end_margin < 0.5, "CornerRefineOptions::end_margin", end_margin,
+                    "must be at least 0 and below 0.5");
+}
+
 CornerRefinement RefineTagCorners(const cv::Mat& gray, const std::array<Eigen::Vector2d, 4>& corners,
                                   const CornerRefineOptions& options) {
-  if (options.cells_across < 1 || !(options.search_px >= 0) || !(options.end_margin >= 0 && options.end_margin < 0.5)) {
-    throw std::invalid_argument(
-        "RefineTagCorners: options need cells_across >= 1, search_px >= 0 and end_margin in [0, 0.5)");
-  }
+  options.Check();
   CornerRefinement result;
   result.corners = corners;
   for (Mat2& c : result.corner_cov) c.setZero();

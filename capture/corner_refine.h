@@ -58,6 +58,10 @@ struct CornerRefineOptions {
   // mapped back (their covariance through the map's Jacobian, by central differences). Every
   // threshold above stays in image pixels.
   LensUndistortion lens;
+
+  // Check(): throws std::invalid_argument naming the field for cells_across below 1, a search_px
+  // that is negative or not finite, or an end_margin outside [0, 0.5) (nothing of the side left).
+  void Check() const;
 };
 
 struct CornerRefinement {
@@ -73,7 +77,7 @@ struct CornerRefinement {
 // inside, as in tag36h11, or light inside, as in tagStandard41h12's reversed border; set
 // cells_across for the family). Returns ok=false when an edge cannot be fitted: too little
 // contrast, a side leaving the image, a side much weaker than the others, crossings that do not lie
-// on a line, a corner that moved too far.
+// on a line, a corner that moved too far. Throws std::invalid_argument for options that fail Check().
 CornerRefinement RefineTagCorners(const cv::Mat& gray, const std::array<Eigen::Vector2d, 4>& corners,
                                   const CornerRefineOptions& options = {});
 

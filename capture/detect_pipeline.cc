@@ -132,6 +132,8 @@ void DetectFrames(int camera, const CameraInfo& info, const DetectPipelineOption
 
 }  // namespace
 
+void DetectPipelineOptions::Check() const { tracker.Check(); }
+
 FrameDetections DetectFrame(const CameraInfo& camera, GrayDecoder& decoder, TagTracker& tracker, Frame* frame) {
   std::string error;
   if (frame->gray.empty() && !decoder.Decode(frame->data.data(), frame->data.size(), camera.format, camera.width,
@@ -151,6 +153,7 @@ FrameDetections DetectFrame(const CameraInfo& camera, GrayDecoder& decoder, TagT
 
 DetectPipelineStats DetectSession(SessionReader& session, const DetectPipelineOptions& options,
                                   const DetectionSink& sink, const DetectProgress& progress) {
+  options.Check();
   const auto start = std::chrono::steady_clock::now();
   const size_t cameras = session.cameras().size();
   int total = 0;

@@ -20,6 +20,10 @@ struct DetectPipelineOptions {
   int queue_depth = 8;  // frames waiting per camera; the reader blocks beyond it
   // Hand the decoded gray image to the callback (for overlays); off saves nothing but a move.
   bool keep_gray = false;
+
+  // Check(): throws std::invalid_argument naming the field for whatever the tracker's Check()
+  // refuses (a queue_depth below 1 is taken as 1).
+  void Check() const;
 };
 
 struct DetectPipelineStats {
@@ -44,7 +48,8 @@ using DetectProgress = std::function<void(int done, int total)>;
 FrameDetections DetectFrame(const CameraInfo& camera, GrayDecoder& decoder, TagTracker& tracker, Frame* frame);
 
 // Runs the detection over every frame of `session` (opened with decode off: the workers decode).
-// A frame that does not decode is delivered with decoded=false, never thrown.
+// A frame that does not decode is delivered with decoded=false, never thrown. Throws
+// std::invalid_argument for options that fail Check(), before any frame is read.
 DetectPipelineStats DetectSession(SessionReader& session, const DetectPipelineOptions& options,
                                   const DetectionSink& sink, const DetectProgress& progress = {});
 

@@ -8,6 +8,7 @@
 #include <apriltag/apriltag.h>
 
 #include "capture/corner_refine.h"
+#include "util/option_check.h"
 
 namespace hanimcap::capture {
 namespace {
@@ -19,6 +20,18 @@ constexpr double kUnrefinedCornerVariance = 1.0;
 
 }  // namespace
 
+void TagDetectorOptions::Check() const {
+  util::CheckOption(IsDetectableFamily(family), "TagDetectorOptions::family", family,
+                    "must be one of " + DetectableFamilyNames());
+  util::CheckOption(std::isfinite(quad_decimate) && quad_decimate >= 1, "TagDetectorOptions::quad_decimate",
+                    quad_decimate, "must be at least 1 (1: no decimation) and finite");
+  util::CheckOption(std::isfinite(quad_sigma), "TagDetectorOptions::quad_sigma", quad_sigma,
+                    "must be finite (0: no blur, below 0: sharpening)");
+  util::CheckOption(max_hamming >= 0 && max_hamming <= 2, "TagDetectorOptions::max_hamming", max_hamming,
+                    "must be 0, 1 or 2 (apriltag 3.3 corrects at most 2 bits)");
+  refine.Check();
+}
+
 struct TagDetector::Apriltag {
   ApriltagFamilyPtr family{nullptr, nullptr};
   apriltag_detector_t* detector = nullptr;
@@ -29,13 +42,7 @@ struct TagDetector::Apriltag {
 
 TagDetector::TagDetector(const TagDetectorOptions& options)
     : options_(options), apriltag_(std::make_unique<Apriltag>()) {
-  if (!IsDetectableFamily(options.family))
-    throw std::invalid_argument("unknown tag family \"" + options.family + "\": hanimcap detects " +
-                                DetectableFamilyNames());
-  if (options.max_hamming < 0 || options.max_hamming > 2)
-    throw std::invalid_argument(
-        "tag detector: max_hamming must be 0, 1 or 2 (apriltag 3.3 corrects at most 2 bits), not " +
-        std::to_string(options.max_hamming));
+  options.Check();
   apriltag_->family = CreateApriltagFamily(options.family);
   // The refinement's band must stay within the family's border cell.
   options_.refine.cells_across = apriltag_->family->width_at_border;

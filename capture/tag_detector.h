@@ -48,13 +48,19 @@ struct TagDetectorOptions {
   // cells_across is taken from the family; a lens (one camera's: a detector serves one camera, and
   // DetectPipelineOptions::lens sets it per camera) is used by the tracker's refinements too.
   CornerRefineOptions refine;
+
+  // Check(): throws std::invalid_argument naming the field for a family hanimcap does not detect, a
+  // quad_decimate below 1 or not finite, a quad_sigma that is not finite, a max_hamming outside
+  // 0-2, and whatever refine's Check() refuses.
+  void Check() const;
 };
 
 // One apriltag detector and family: not thread-safe, so one per thread (apriltag 3.3 races when a
 // detector runs threads of its own; nthreads is fixed at 1).
 class TagDetector {
  public:
-  // Throws std::invalid_argument naming the supported families for an unknown one.
+  // Throws std::invalid_argument for options that fail Check() (an unknown family: naming the
+  // supported ones).
   explicit TagDetector(const TagDetectorOptions& options = {});
   ~TagDetector();
   TagDetector(const TagDetector&) = delete;

@@ -1,11 +1,13 @@
 #include "capture/tag_tracker.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "capture/corner_refine.h"
 #include "capture/tag_code.h"
+#include "util/option_check.h"
 
 namespace hanimcap::capture {
 namespace {
@@ -27,15 +29,28 @@ std::string UndecodedReason(uint32_t flags) {
                                       : "the frame did not decode to a gray image";
 }
 
+// The options once they pass Check(), so that the tracker's are checked before its detector is made.
+const TagTrackerOptions& Checked(const TagTrackerOptions& options) {
+  options.Check();
+  return options;
+}
+
 }  // namespace
 
-TagTracker::TagTracker(const TagTrackerOptions& options) : options_(options), detector_(options.detector) {
-  if (options.full_search_every < 1 || options.lost_after < 1 || options.track_search_px <= 0 ||
-      options.region_growth < 0)
-    throw std::invalid_argument(
-        "tag tracker: full_search_every and lost_after must be at least 1, track_search_px positive and region_growth "
-        "not negative");
+void TagTrackerOptions::Check() const {
+  detector.Check();
+  util::CheckOption(full_search_every >= 1, "TagTrackerOptions::full_search_every", full_search_every,
+                    "must be at least 1");
+  util::CheckOption(subject_margin >= 0, "TagTrackerOptions::subject_margin", subject_margin, "must be at least 0");
+  util::CheckOption(global_search_every >= 1, "TagTrackerOptions::global_search_every", global_search_every,
+                    "must be at least 1");
+  util::CheckOption(std::isfinite(track_search_px) && track_search_px > 0, "TagTrackerOptions::track_search_px",
+                    track_search_px, "must be a positive, finite number of pixels");
+  util::CheckOption(region_growth >= 0, "TagTrackerOptions::region_growth", region_growth, "must be at least 0");
+  util::CheckOption(lost_after >= 1, "TagTrackerOptions::lost_after", lost_after, "must be at least 1");
 }
+
+TagTracker::TagTracker(const TagTrackerOptions& options) : options_(Checked(options)), detector_(options.detector) {}
 
 bool TagTracker::Follow(const cv::Mat& gray, int id, const Track& track, uint64_t seq,
                         std::vector<TagObservation>* found, std::array<int, kNumRejections>* rejected) {

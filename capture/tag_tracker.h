@@ -37,6 +37,12 @@ struct TagTrackerOptions {
   // A followed tag's code must read with at most this many wrong bits and this margin.
   int max_track_hamming = 1;
   double min_track_margin = 15;
+
+  // Check(): throws std::invalid_argument naming the field for a full_search_every,
+  // global_search_every or lost_after below 1, a subject_margin or region_growth that is negative
+  // or not a number, a track_search_px that is not positive and finite, and whatever the
+  // detector's Check() refuses.
+  void Check() const;
 };
 
 struct TagTrackerStats {
@@ -52,6 +58,7 @@ struct TagTrackerStats {
 // One camera's tags over time. Not thread-safe: one tracker (and its detector) per camera thread.
 class TagTracker {
  public:
+  // Throws std::invalid_argument for options that fail Check().
   explicit TagTracker(const TagTrackerOptions& options = {});
 
   // Detects the tags in `frame` (gray decoded; an empty gray or a decode-flagged frame gives

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <random>
 #include <stdexcept>
@@ -14,6 +15,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include "tests/capture/option_check_test_util.h"
 #include "tests/capture/tag_test_util.h"
 
 namespace hanimcap {
@@ -282,7 +284,7 @@ TEST(CornerRefine, CornerMovingTooFarIsRefused) {
   EXPECT_GE(tested, 5);
 }
 
-TEST(CornerRefine, BadOptionsThrow) {
+TEST(CornerRefine, BadOptionsThrowNamingTheField) {
   const cv::Mat gray(100, 100, CV_8UC1, cv::Scalar(128));
   const Corners square = {Eigen::Vector2d(30, 70), Eigen::Vector2d(70, 70), Eigen::Vector2d(70, 30),
                           Eigen::Vector2d(30, 30)};
@@ -292,6 +294,32 @@ TEST(CornerRefine, BadOptionsThrow) {
   options = {};
   options.end_margin = 0.5;
   EXPECT_THROW(RefineTagCorners(gray, square, options), std::invalid_argument);
+  EXPECT_EQ(capture::check_test::InvalidArgumentMessage([&] { RefineTagCorners(gray, square, options); }),
+            "CornerRefineOptions::end_margin = 0.5: must be at least 0 and below 0.5");
+}
+
+TEST(CornerRefineOptionsCheck, RefusesEachBadValueByName) {
+  using capture::check_test::CheckMessage;
+  EXPECT_EQ(CheckMessage(CornerRefineOptions{}), "no exception");
+  CornerRefineOptions options;
+  options.cells_across = 0;
+  EXPECT_EQ(CheckMessage(options), "CornerRefineOptions::cells_across = 0: must be at least 1");
+  options = {};
+  options.search_px = -1;
+  EXPECT_EQ(CheckMessage(options),
+            "CornerRefineOptions::search_px = -1: must be a finite number of pixels, at least 0");
+  options.search_px = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(CheckMessage(options),
+            "CornerRefineOptions::search_px = inf: must be a finite number of pixels, at least 0");
+  options = {};
+  options.end_margin = 0.5;
+  EXPECT_EQ(CheckMessage(options), "CornerRefineOptions::end_margin = 0.5: must be at least 0 and below 0.5");
+  options.end_margin = -0.1;
+  EXPECT_EQ(CheckMessage(options), "CornerRefineOptions::end_margin = -0.1: must be at least 0 and below 0.5");
+  options = {};
+  options.search_px = 0;
+  options.end_margin = 0;
+  EXPECT_EQ(CheckMessage(options), "no exception");
 }
 
 TEST(CornerRefine, CostPerTag) {

@@ -17,6 +17,7 @@
 #include "hanim/skeleton.h"
 #include "synth/session_render.h"
 #include "synth/subject_variation.h"
+#include "tests/capture/option_check_test_util.h"
 #include "tests/capture/session_test_util.h"
 
 namespace hanimcap::capture {
@@ -229,9 +230,59 @@ TEST_F(DetectPipeline, SinkAndWorkerFailuresReachTheCaller) {
   {
     SessionReader reader(session_->string(), ro);
     DetectPipelineOptions options = Options(2);
-    options.tracker.detector.family = "tag99h99";  // every worker's tracker refuses it
+    options.tracker.detector.family = "tag99h99";  // the options' check refuses it
     EXPECT_THROW(DetectSession(reader, options, [](const FrameDetections&, const Frame&) {}), std::invalid_argument);
   }
+  {
+    // A worker that fails: the lens throws in every camera's corner refinement.
+    SessionReader reader(session_->string(), ro);
+    DetectPipelineOptions options = Options(2);
+    LensUndistortion failing;
+    failing.undistort = [](const Eigen::Vector2d&, Eigen::Vector2d*) -> bool {
+      throw std::runtime_error("lens failed");
+    };
+    failing.distort = [](const Eigen::Vector2d&, Eigen::Vector2d*) { return false; };
+    options.lens.assign(kCameras, failing);
+    try {
+      DetectSession(reader, options, [](const FrameDetections&, const Frame&) {});
+      ADD_FAILURE() << "no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_STREQ(e.what(), "lens failed");
+    }
+  }
+}
+
+TEST(DetectPipelineOptionsCheck, RefusesTheTrackersBadValuesByName) {
+  using check_test::CheckMessage;
+  EXPECT_EQ(CheckMessage(DetectPipelineOptions{}), "no exception");
+  DetectPipelineOptions options;
+  options.tracker.full_search_every = 0;
+  EXPECT_EQ(CheckMessage(options), "TagTrackerOptions::full_search_every = 0: must be at least 1");
+  options = {};
+  options.tracker.detector.family = "tag99h99";
+  EXPECT_EQ(CheckMessage(options), "TagDetectorOptions::family = tag99h99: must be one of tag36h11, tagStandard41h12");
+  options = {};
+  options.queue_depth = 0;  // taken as 1
+  EXPECT_EQ(CheckMessage(options), "no exception");
+}
+
+TEST_F(DetectPipeline, DetectSessionNamesTheBadFieldBeforeReading) {
+  SessionReaderOptions ro;
+  ro.decode = false;
+  SessionReader reader(session_->string(), ro);
+  DetectPipelineOptions options = Options(2);
+  options.tracker.lost_after = 0;
+  int calls = 0;
+  EXPECT_EQ(check_test::InvalidArgumentMessage(
+                [&] { DetectSession(reader, options, [&](const FrameDetections&, const Frame&) { ++calls; }); }),
+            "TagTrackerOptions::lost_after = 0: must be at least 1");
+  EXPECT_EQ(calls, 0);
+  // Nothing was read: the reader still starts at the first frame.
+  SessionReader fresh(session_->string(), ro);
+  const std::optional<Frame> first = reader.Next(), expected = fresh.Next();
+  ASSERT_TRUE(first && expected);
+  EXPECT_EQ(first->camera, expected->camera);
+  EXPECT_EQ(first->seq, expected->seq);
 }
 
 }  // namespace

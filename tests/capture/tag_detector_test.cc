@@ -1,12 +1,14 @@
 #include "capture/tag_detector.h"
 
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>
 #include <gtest/gtest.h>
 
+#include "tests/capture/option_check_test_util.h"
 #include "tests/capture/tag_test_util.h"
 
 namespace hanimcap::capture {
@@ -47,6 +49,39 @@ TEST(TagDetectorTest, UnknownFamilyNamesTheSupportedOnes) {
   EXPECT_TRUE(IsDetectableFamily("tag36h11"));
   EXPECT_TRUE(IsDetectableFamily("tagStandard41h12"));
   EXPECT_FALSE(IsDetectableFamily("tag16h5"));
+}
+
+TEST(TagDetectorOptionsCheck, RefusesEachBadValueByName) {
+  using check_test::CheckMessage;
+  EXPECT_EQ(CheckMessage(TagDetectorOptions{}), "no exception");
+  TagDetectorOptions options;
+  options.family = "tag16h5";
+  EXPECT_EQ(CheckMessage(options), "TagDetectorOptions::family = tag16h5: must be one of tag36h11, tagStandard41h12");
+  options = {};
+  options.quad_decimate = 0.5;
+  EXPECT_EQ(CheckMessage(options),
+            "TagDetectorOptions::quad_decimate = 0.5: must be at least 1 (1: no decimation) and finite");
+  options.quad_decimate = 1;  // full resolution, as the solve path asks
+  EXPECT_EQ(CheckMessage(options), "no exception");
+  options = {};
+  options.quad_sigma = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(CheckMessage(options).rfind("TagDetectorOptions::quad_sigma = ", 0), 0u) << CheckMessage(options);
+  options.quad_sigma = -0.8;  // sharpening
+  EXPECT_EQ(CheckMessage(options), "no exception");
+  options = {};
+  options.max_hamming = 3;
+  EXPECT_EQ(CheckMessage(options),
+            "TagDetectorOptions::max_hamming = 3: must be 0, 1 or 2 (apriltag 3.3 corrects at most 2 bits)");
+  options = {};
+  options.refine.end_margin = 0.6;  // the nested refinement's options are checked too
+  EXPECT_EQ(CheckMessage(options), "CornerRefineOptions::end_margin = 0.6: must be at least 0 and below 0.5");
+}
+
+TEST(TagDetectorOptionsCheck, TheDetectorNamesTheBadField) {
+  TagDetectorOptions options;
+  options.max_hamming = -1;
+  EXPECT_EQ(check_test::InvalidArgumentMessage([&] { TagDetector detector(options); }),
+            "TagDetectorOptions::max_hamming = -1: must be 0, 1 or 2 (apriltag 3.3 corrects at most 2 bits)");
 }
 
 TEST(TagDetectorTest, QuadShapeChecks) {

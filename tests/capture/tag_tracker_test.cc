@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/capture/option_check_test_util.h"
 #include "tests/capture/tag_test_util.h"
 
 namespace hanimcap::capture {
@@ -209,6 +210,43 @@ TEST(TagTrackerTest, TagsEnteringAndLeavingThePanningView) {
   EXPECT_EQ(late, 0);
   EXPECT_GE(appeared, 5);
   EXPECT_GE(tracker.stats().lost, 1);  // measured 1 (a track is held for lost_after = 6 frames)
+}
+
+TEST(TagTrackerOptionsCheck, RefusesEachBadValueByName) {
+  using check_test::CheckMessage;
+  EXPECT_EQ(CheckMessage(TagTrackerOptions{}), "no exception");
+  TagTrackerOptions options;
+  options.full_search_every = 0;
+  EXPECT_EQ(CheckMessage(options), "TagTrackerOptions::full_search_every = 0: must be at least 1");
+  options = {};
+  options.subject_margin = -0.1;
+  EXPECT_EQ(CheckMessage(options), "TagTrackerOptions::subject_margin = -0.1: must be at least 0");
+  options = {};
+  options.global_search_every = 0;
+  EXPECT_EQ(CheckMessage(options), "TagTrackerOptions::global_search_every = 0: must be at least 1");
+  options = {};
+  options.track_search_px = 0;
+  EXPECT_EQ(CheckMessage(options),
+            "TagTrackerOptions::track_search_px = 0: must be a positive, finite number of pixels");
+  options = {};
+  options.region_growth = -1;
+  EXPECT_EQ(CheckMessage(options), "TagTrackerOptions::region_growth = -1: must be at least 0");
+  options.region_growth = 0;  // the predicted box itself, plus track_search_px
+  EXPECT_EQ(CheckMessage(options), "no exception");
+  options = {};
+  options.lost_after = 0;
+  EXPECT_EQ(CheckMessage(options), "TagTrackerOptions::lost_after = 0: must be at least 1");
+  options = {};
+  options.detector.quad_decimate = 0.5;  // the nested detector's options are checked too
+  EXPECT_EQ(CheckMessage(options),
+            "TagDetectorOptions::quad_decimate = 0.5: must be at least 1 (1: no decimation) and finite");
+}
+
+TEST(TagTrackerOptionsCheck, TheTrackerNamesTheBadField) {
+  TagTrackerOptions options;
+  options.lost_after = 0;
+  EXPECT_EQ(check_test::InvalidArgumentMessage([&] { TagTracker tracker(options); }),
+            "TagTrackerOptions::lost_after = 0: must be at least 1");
 }
 
 }  // namespace
