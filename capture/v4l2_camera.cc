@@ -11,6 +11,7 @@
 #include <cstring>
 
 #include "capture/fourcc.h"
+#include "util/option_check.h"
 
 namespace hanimcap::capture {
 namespace {
@@ -77,8 +78,20 @@ double IntervalFps(const v4l2_fract& f) {
 
 }  // namespace
 
+void V4L2CameraOptions::Check() const {
+  util::CheckOption(width >= 1, "V4L2CameraOptions::width", width, "must be at least 1");
+  util::CheckOption(height >= 1, "V4L2CameraOptions::height", height, "must be at least 1");
+  util::CheckOption(std::isfinite(fps) && fps > 0, "V4L2CameraOptions::fps", fps, "must be positive and finite");
+  if (exposure_us)
+    util::CheckOption(std::isfinite(*exposure_us) && *exposure_us > 0, "V4L2CameraOptions::exposure_us", *exposure_us,
+                      "must be positive and finite when set");
+  util::CheckOption(stall_timeout_ms >= 1, "V4L2CameraOptions::stall_timeout_ms", stall_timeout_ms,
+                    "must be at least 1");
+}
+
 V4L2Camera::V4L2Camera(V4L2Syscalls& sys, const std::string& device, V4L2CameraOptions options)
     : sys_(sys), device_(device), options_(std::move(options)) {
+  options_.Check();
   granted_.device = device;
   fd_ = sys_.Open(device.c_str(), O_RDWR | O_NONBLOCK);
   if (fd_ < 0) throw V4L2Error(device + ": cannot open: " + Advice(errno));

@@ -44,6 +44,11 @@ struct V4L2CameraOptions {
   int buffers = 6;  // asked of the driver; 4-8 granted, fewer is an error
   // Next() waits this long for a frame before reporting the camera stalled (an error).
   int stall_timeout_ms = 2000;
+
+  // Check(): throws std::invalid_argument naming the field for a width or height below 1, an fps
+  // or exposure_us that is not positive and finite, or a stall_timeout_ms below 1 (the driver
+  // adjusts the rest: buffers are clamped to 4-8, gain and exposure to the camera's ranges).
+  void Check() const;
 };
 
 // A control as set and read back.
@@ -84,7 +89,8 @@ class V4L2Camera : public FrameSource {
   // Opens `device` and starts streaming. Throws V4L2Error: no such device, not a capture device,
   // permission denied, busy (EBUSY: another program has it), no format or size that fits, too few
   // buffers, no USB bandwidth (ENOSPC on STREAMON: lower the size or rate, use MJPEG, or spread
-  // the cameras over USB controllers).
+  // the cameras over USB controllers); std::invalid_argument, before opening, for options that
+  // fail Check().
   V4L2Camera(V4L2Syscalls& sys, const std::string& device, V4L2CameraOptions options = {});
   ~V4L2Camera() override;  // stops streaming, unmaps, closes
   V4L2Camera(const V4L2Camera&) = delete;

@@ -13,6 +13,7 @@
 #include "capture/fourcc.h"
 #include "capture/gray_decoder.h"
 #include "capture/gray_encoder.h"
+#include "util/option_check.h"
 
 namespace hanimcap::capture {
 namespace {
@@ -140,12 +141,15 @@ struct VideoFileSource::Stream {
   }
 };
 
+void VideoFileSourceOptions::Check() const {
+  util::CheckOption(jpeg_quality >= 1 && jpeg_quality <= 100, "VideoFileSourceOptions::jpeg_quality", jpeg_quality,
+                    "must be 1-100");
+}
+
 VideoFileSource::VideoFileSource(const std::vector<VideoFile>& files, VideoFileSourceOptions options)
     : options_(options) {
+  options.Check();
   if (files.empty()) throw std::invalid_argument("VideoFileSource: no video files");
-  if (options.jpeg_quality < 1 || options.jpeg_quality > 100)
-    throw std::invalid_argument("VideoFileSource: JPEG quality must be 1-100, got " +
-                                std::to_string(options.jpeg_quality));
   std::set<std::string> names;
   for (size_t i = 0; i < files.size(); ++i) {
     const VideoFile& file = files[i];

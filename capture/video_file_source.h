@@ -28,6 +28,9 @@ struct VideoFileSourceOptions {
   // raw gray (47 KB a frame against 307 KB).
   int jpeg_quality = 95;
   bool decode = true;  // Next() fills Frame::gray (the decoding of Frame::data)
+
+  // Check(): throws std::invalid_argument naming the field for a jpeg_quality outside 1-100.
+  void Check() const;
 };
 
 // What became of one file.
@@ -46,7 +49,8 @@ class VideoFileSource : public FrameSource {
  public:
   // Opens every file (camera i = file i) and reads its first frames (to check that there are any
   // and that the reported frame rate is the real one). Throws std::runtime_error naming the file
-  // for a missing, unreadable or empty file or one without a video stream, saying what to do.
+  // for a missing, unreadable or empty file or one without a video stream, saying what to do;
+  // std::invalid_argument for options that fail Check().
   explicit VideoFileSource(const std::vector<VideoFile>& files, VideoFileSourceOptions options = {});
   ~VideoFileSource() override;
   VideoFileSource(const VideoFileSource&) = delete;

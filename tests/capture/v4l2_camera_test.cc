@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "capture/fake_uvc_device.h"
+#include "tests/capture/option_check_test_util.h"
 
 namespace hanimcap::capture {
 namespace {
@@ -239,6 +240,45 @@ TEST(V4L2Camera, DescribeDeviceListsFormatsSizesRatesAndControls) {
   }
   EXPECT_TRUE(exposure);
   EXPECT_TRUE(menu);
+}
+
+TEST(V4L2CameraOptionsCheck, RefusesEachBadValueByName) {
+  using check_test::CheckMessage;
+  EXPECT_EQ(CheckMessage(V4L2CameraOptions{}), "no exception");
+  V4L2CameraOptions options;
+  options.width = 0;
+  EXPECT_EQ(CheckMessage(options), "V4L2CameraOptions::width = 0: must be at least 1");
+  options = {};
+  options.height = -720;
+  EXPECT_EQ(CheckMessage(options), "V4L2CameraOptions::height = -720: must be at least 1");
+  options = {};
+  options.fps = 0;
+  EXPECT_EQ(CheckMessage(options), "V4L2CameraOptions::fps = 0: must be positive and finite");
+  options.fps = 29.97;
+  EXPECT_EQ(CheckMessage(options), "no exception");
+  options = {};
+  options.exposure_us = -100;
+  EXPECT_EQ(CheckMessage(options), "V4L2CameraOptions::exposure_us = -100: must be positive and finite when set");
+  options.exposure_us = 500'000;  // more than the camera's range: the driver clamps it
+  EXPECT_EQ(CheckMessage(options), "no exception");
+  options = {};
+  options.stall_timeout_ms = 0;
+  EXPECT_EQ(CheckMessage(options), "V4L2CameraOptions::stall_timeout_ms = 0: must be at least 1");
+  options = {};
+  options.buffers = 100;  // clamped to 4-8
+  EXPECT_EQ(CheckMessage(options), "no exception");
+}
+
+TEST(V4L2CameraOptionsCheck, TheCameraNamesTheBadFieldWithoutOpeningTheDevice) {
+  SimulatedClock clock;
+  FakeUvcDevice device(Config(), clock);
+  V4L2CameraOptions options = Options();
+  options.fps = -30;
+  EXPECT_EQ(check_test::InvalidArgumentMessage([&] { V4L2Camera camera(device, "/dev/video0", options); }),
+            "V4L2CameraOptions::fps = -30: must be positive and finite");
+  EXPECT_EQ(device.stats().produced, 0u);
+  V4L2Camera camera(device, "/dev/video0", Options());  // the device is free
+  EXPECT_EQ(camera.granted().width, 1280);
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 
 #include "capture/clock_alignment.h"
 #include "capture/tag_detector.h"
+#include "tests/capture/option_check_test_util.h"
 #include "tests/capture/tag_test_util.h"
 #include "tests/test_util.h"
 
@@ -252,6 +253,25 @@ TEST_F(VideoFileSourceTest, WhatIsNotAVideoIsRefusedWithAMessage) {
   const std::string a = Write(kAvi, 0, 2);
   m = message({{a, "x", 0}, {a, "x", 0}});
   EXPECT_NE(m.find("two video files are named x"), std::string::npos) << m;
+}
+
+TEST(VideoFileSourceOptionsCheck, RefusesAJpegQualityOutside1To100ByName) {
+  using check_test::CheckMessage;
+  VideoFileSourceOptions options;
+  EXPECT_EQ(CheckMessage(options), "no exception");
+  options.jpeg_quality = 0;
+  EXPECT_EQ(CheckMessage(options), "VideoFileSourceOptions::jpeg_quality = 0: must be 1-100");
+  options.jpeg_quality = 101;
+  EXPECT_EQ(CheckMessage(options), "VideoFileSourceOptions::jpeg_quality = 101: must be 1-100");
+  options.jpeg_quality = 1;
+  EXPECT_EQ(CheckMessage(options), "no exception");
+  options.jpeg_quality = 100;
+  EXPECT_EQ(CheckMessage(options), "no exception");
+  options.jpeg_quality = -5;
+  VideoFile file;
+  file.path = "any.mp4";  // checked before any file is opened
+  EXPECT_EQ(check_test::InvalidArgumentMessage([&] { VideoFileSource source({file}, options); }),
+            "VideoFileSourceOptions::jpeg_quality = -5: must be 1-100");
 }
 
 }  // namespace
