@@ -427,8 +427,7 @@ bool RefitLines(const cv::Mat& gray, const std::array<Vec2, 4>& corners, const C
     // neighbouring cell, so the data cells stay out of the window. A cell's width across the
     // edge is the quad's height over this side (not its length: a slanted tag has narrow cells
     // across its long sides) by the cells across the tag. At least 1 px, the reach of a sharp
-    // edge's differences; at most 1.5 px, as wider windows only add noise (near tags with JPEG
-    // q90: corner RMS 0.023 px at 1.5, 0.041 px at 2.5).
+    // edge's differences; at most 1.5 px, as wider windows only add noise (docs/BENCHMARKS.md).
     const double cell = std::abs(area) / s.length / options.cells_across;
     const double half_width = std::clamp(cell - 1.0, 1.0, 1.5);
     const double end = std::max(options.end_margin * s.length, half_width + 1);

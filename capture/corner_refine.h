@@ -17,9 +17,9 @@ namespace hanimcap::capture {
 // A lens, for the refinement only: the map from image pixels to the pixels of an ideal pinhole
 // camera (same focal length and principal point, no distortion), where the tag's straight edges
 // are straight again, and back. A lens bends them in the image; a straight line fitted to a bent
-// edge and intersected with its neighbour puts the corner outside the tag (on equidistant-fisheye
-// renders by up to ~0.1 px at 40-60 degrees off the axis). capture does not know calib's camera
-// models, so the caller wraps its own (e.g. calib::PixelToNormalized and calib::ProjectPoint).
+// edge and intersected with its neighbour puts the corner outside the tag (most on fisheyes, far
+// off the axis; docs/BENCHMARKS.md). capture does not know calib's camera models, so the caller
+// wraps its own (e.g. calib::PixelToNormalized and calib::ProjectPoint).
 // Each returns false where it has no answer (outside the model's valid field).
 struct LensUndistortion {
   std::function<bool(const Eigen::Vector2d& pixel, Eigen::Vector2d* undistorted)> undistort;
@@ -48,7 +48,7 @@ struct CornerRefineOptions {
   double min_contrast = 20;
   // A side whose contrast is below this fraction of the strongest side's is refused: the printed
   // margin or ring beside it is hidden, and the edge found there is an occluder's or another
-  // card's (a flat tag is lit evenly: fully visible tags measure 0.90-1.00 with JPEG q90).
+  // card's (a flat tag is lit evenly, so the sides of a fully visible one nearly agree).
   double min_contrast_ratio = 0.8;
   // Edges whose crossings scatter about their line by more than this (RMS, px) are refused:
   // something (an arm, a specular spot) crosses the edge, so the line is not the tag's.

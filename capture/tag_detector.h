@@ -18,21 +18,19 @@ namespace hanimcap::capture {
 struct TagDetectorOptions {
   std::string family = "tag36h11";
   // apriltag's quad search runs on an image decimated by this factor (the decode always uses full
-  // resolution). apriltag's default of 2 loses tags under ~20 px: on the detection benchmark's
-  // frames (16-29 px tags) 2 found 77.6 % of the visible tags, 1.5 84.1 %, 1 85.1 % at twice 1.5's cost.
+  // resolution). apriltag's default of 2 loses tags under ~20 px; 1.5 finds nearly all that 1 finds,
+  // at half its cost (docs/BENCHMARKS.md).
   double quad_decimate = 1.5;
   // apriltag's quad search ignores edges weaker than this, DN. Its default of 5 makes it fit quads
-  // to every faint texture of the background: on the benchmark's frames 20 cuts the search from
-  // 25.9 to 6.5 ms without losing a tag. A tag whose black and white differ by less than 20 DN
+  // to every faint texture of the background: 20 makes the search several times faster without
+  // losing a tag (docs/BENCHMARKS.md). A tag whose black and white differ by less than 20 DN
   // would be refused by the corner refinement anyway (CornerRefineOptions::min_contrast).
   int min_white_black_diff = 20;
   double quad_sigma = 0;            // Gaussian blur before the quad search, px (0: none)
   double decode_sharpening = 0.25;  // apriltag's default
-  // Weak decodes are refused: apriltag's decision_margin below this, or more bits corrected.
-  // Measured on renders (walk, rom, wave; read noise 2-8 DN, JPEG q75-90, blur, 10-40 px tags):
-  // every detection at the true place had a margin of 50 or more (1st percentile 65); the
-  // detections below 30 were all of the right id at the wrong place (corners 16-44 px off, on
-  // small, partly hidden or smeared tags). No wrong id was decoded, even at hamming 2.
+  // Weak decodes are refused: apriltag's decision_margin below this, or more bits corrected. On
+  // renders every detection at the true place has a margin well above this, and the weak ones are
+  // the right id at the wrong place (small, partly hidden or smeared tags; docs/BENCHMARKS.md).
   double min_margin = 40;
   int max_hamming = 1;
   // A quad with any corner closer than this to the image edge is refused: apriltag reports tags cut

@@ -12,10 +12,9 @@
 
 namespace hanimcap::capture {
 
-// The defaults were chosen on the detection benchmark's arms-close4 frames (480 frames, 4 cameras,
-// docs/BENCHMARKS.md): searching the subject every 8th frame and the image every 32nd missed 158
-// tags the full search found (3 %) for 0.9 ms/frame; every 4th and 16th, with tracks held 6 frames,
-// misses 43 and finds 46 the full search does not, for 1.7 ms/frame against the full search's 7.9.
+// The defaults (the subject searched every 4th frame, the image every 16th, tracks held 6 frames)
+// miss about as many tags as they find beyond the full search, at a fraction of its cost, on the
+// detection benchmark's frames (docs/BENCHMARKS.md).
 struct TagTrackerOptions {
   TagDetectorOptions detector;
   bool tracking = true;  // false: a full detection in every frame

@@ -66,7 +66,7 @@ struct VideoFileSource::Stream {
   int width = 0, height = 0;
   // The timestamps always, and the frames unless passing through: in the raw mode OpenCV 4.6
   // reports no timestamps (CAP_PROP_POS_MSEC stays 0; measured), so a pass-through decodes twice,
-  // once here for the time only (measured under load: 4.9 ms a 640x480 frame of 30 KB).
+  // once here for the time only (a few ms a frame).
   cv::VideoCapture decoded;
   cv::VideoCapture raw;  // pass-through: the JPEG packets, in step with `decoded`
   VideoFileStats stats;

@@ -22,10 +22,9 @@ struct VideoFile {
 
 struct VideoFileSourceOptions {
   // Frames that are not MJPEG in the file are decoded and stored as baseline gray JPEGs of this
-  // quality (sessions hold MJPEG or raw gray). At 95 the re-encoding moves tag corners against the
-  // decoded frame by RMS 0.013 px, max 0.05 px (640x480 renders, tests/capture/
-  // video_file_source_test.cc), far below the video codec's own loss, at a sixth of the size of
-  // raw gray (47 KB a frame against 307 KB).
+  // quality (sessions hold MJPEG or raw gray). At 95 the re-encoding moves tag corners by hundredths
+  // of a pixel, far below the video codec's own loss, at a fraction of raw gray's size
+  // (tests/capture/video_file_source_test.cc).
   int jpeg_quality = 95;
   bool decode = true;  // Next() fills Frame::gray (the decoding of Frame::data)
 

@@ -79,8 +79,7 @@ TEST(CornerRefineLens, FisheyeCornersAreNotPushedOutward) {
   // Noise-free and uncompressed, so that what is left is the fit's own bias. Measured (two frames,
   // corners 40-60 degrees off the axis): without the lens 112 corners, radial bias +0.124 px, RMS
   // 0.137 px, 12 refinements refused (bent edges scatter about a straight line); with it 128
-  // corners, bias +0.00004 px, RMS 0.027 px, 8 refused. The s40 session rendered on calib's fisheye rig (noise and
-  // JPEG) measures +0.09-0.13 px without and |bias| <= 0.004 px with the lens at every 10 degrees.
+  // corners, bias +0.00004 px, RMS 0.027 px, 8 refused.
   const calib::RigCamera rc = SideFisheye();
   tag_test::Scene scene(rc, {0, 0, 1});
   CornerRefineOptions straight, bent;

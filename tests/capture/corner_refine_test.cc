@@ -1,4 +1,4 @@
-// RefineTagCorners against rendered truth (issue 4): accuracy from perturbed starting corners,
+// RefineTagCorners against rendered truth: accuracy from perturbed starting corners,
 // the refusals, the covariance's calibration and the cost per tag.
 #include "capture/corner_refine.h"
 
@@ -102,9 +102,11 @@ Stats RefinePerturbed(const std::vector<tag_test::RenderedFrame>& frames, double
   return stats;
 }
 
-// The issue's targets; the measured figures are in each test. Refusals among well visible tags are
-// tags whose refinement window leaves the image (a corner within ~4 px of the border) or whose
-// white margin is hidden on one side: 6 of 116 refinements in the front frames, none near.
+// The accuracy every set must reach: the RMS bound given, at most max_refused of the tags refused,
+// and a bias below 0.02 px on each axis (the measured figures are in each test). Refusals among
+// well visible tags are tags whose refinement window leaves the image (a corner within ~4 px of the
+// border) or whose white margin is hidden on one side: 6 of 116 refinements in the front frames,
+// none near.
 void ExpectWithin(const Stats& s, double max_rms, double max_refused = 0.08) {
   ASSERT_GT(s.corners, 100);
   EXPECT_LE(s.refused, max_refused * s.tags);
@@ -146,8 +148,8 @@ TEST(CornerRefine, ThreePixelsOffWithWiderSearch) {
 
 TEST(CornerRefine, CovarianceIsCalibrated) {
   // For a calibrated 2-D covariance the mean of e^T C^-1 e is 2. Measured over 4 sets of ~100 tags:
-  // 2.09 and 2.43 with JPEG, 2.37 and 2.21 raw with noise (1.29-2.17 noise-free). Without the
-  // correction for correlated neighbouring crossings it was 2.6-3.7, far from 2 with JPEG.
+  // 2.09 and 2.43 with JPEG, 2.37 and 2.21 raw with noise (1.29-2.17 noise-free). The correction
+  // for correlated neighbouring crossings is what brings JPEG's near 2.
   for (const tag_test::RenderSettings& settings : {kWebcam, kRawNoise}) {
     for (bool near : {false, true}) {
       const Stats s = RefinePerturbed(Frames(near, settings), 1.0, {});
@@ -162,8 +164,7 @@ TEST(CornerRefine, ReversedBorderOfTagStandard41h12) {
   // White ring inside the black one: the edge has the other polarity and 1 cell (1/5 of the tag)
   // on each side. Measured: RMS 0.038 px, bias (0.003, -0.002) over 11 tags; the 12th (id 37,
   // visibility 0.95) has its left side partly hidden by the arm, and is refused by
-  // min_contrast_ratio (its sides' contrasts 84 vs 111 DN; without the check a corner was 1.46 px
-  // off).
+  // min_contrast_ratio (without it, one of its corners is far off).
   const tag_test::RenderedFrame f = tag_test::Render(tag_test::FrontCamera(), {tag_test::MotionPose("walk", 0)},
                                                      tag_test::RenderSettings{.family = "tagStandard41h12"});
   CornerRefineOptions options;

@@ -14,10 +14,9 @@
 //   fake through its own Mmap, as a driver's buffers would be). The page cache keeps whatever
 //   was read, though, including read-ahead of buffers the fake was still filling: before replying
 //   to DQBUF the buffer's range is invalidated (which also zaps it from every mapping), so the
-//   client's next access faults in the new frame (measured: poll + DQBUF with invalidation + faulting
-//   in a 20-170 kB frame, 0.55-0.67 ms a frame; invalidating 612 kB alone 50-110 us). direct_io would not help: for
-//   shared mappings the kernel still goes through the page cache even with FUSE_DIRECT_IO_ALLOW_MMAP (and libfuse 3.14
-//   cannot negotiate that flag anyway).
+//   client's next access faults in the new frame (well under a millisecond a frame). direct_io would
+//   not help: for shared mappings the kernel still goes through the page cache even with
+//   FUSE_DIRECT_IO_ALLOW_MMAP (and libfuse 3.14 cannot negotiate that flag anyway).
 // - poll: the fake's Poll with timeout 0 answers; when the caller will wait (libfuse passes a poll
 //   handle), a waker thread waits in the fake's Poll (which is what moves a SimulatedClock to the
 //   next frame, or sleeps on a RealClock) and notifies the handle when the fd becomes ready.

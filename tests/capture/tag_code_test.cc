@@ -1,4 +1,4 @@
-// CheckTagCode against rendered tags whose ids and corners are known (issue 4): the orientation
+// CheckTagCode against rendered tags whose ids and corners are known: the orientation
 // of apriltag's corner order, wrong ids and rotations, tagStandard41h12, the cost.
 #include "capture/tag_code.h"
 
