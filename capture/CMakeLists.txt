@@ -1,6 +1,7 @@
 # Frames in (V4L2 cameras, a fake UVC device, video files, sessions), the session format, detection.
 add_library(hanimcap_capture
   frame_source.cc
+  fourcc.cc
   crc32c.cc
   gray_decoder.cc
   gray_encoder.cc
@@ -19,7 +20,10 @@ add_library(hanimcap_capture
   clock_alignment.cc
   v4l2_syscalls.cc
   v4l2_camera.cc
+  fake_clock.cc
   fake_uvc_device.cc
+  fake_frame_content.cc
+  fake_device_name.cc
   frame_sync.cc)
 target_include_directories(hanimcap_capture PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hanimcap_capture

@@ -4,59 +4,26 @@
 #include <linux/version.h>
 #include <linux/videodev2.h>
 #include <sys/mman.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <deque>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <new>
-#include <optional>
 #include <random>
 #include <stdexcept>
-#include <tuple>
-#include <type_traits>
+#include <string>
+#include <vector>
 
-#include "capture/frame.h"
-#include "capture/gray_encoder.h"
-#include "capture/session_reader.h"
+#include "capture/fourcc.h"
 #include "util/cpu_time.h"
 
 namespace hanimcap::capture {
-
-FakeClock::~FakeClock() = default;
-
-int64_t SimulatedClock::Now() {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return now_;
-}
-
-void SimulatedClock::SleepUntil(int64_t t_ns) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  now_ = std::max(now_, t_ns);
-}
-
-void SimulatedClock::Advance(int64_t dt_ns) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  now_ += std::max<int64_t>(dt_ns, 0);
-}
-
-int64_t RealClock::Now() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-void RealClock::SleepUntil(int64_t t_ns) {
-  const timespec ts{static_cast<time_t>(t_ns / 1'000'000'000), static_cast<long>(t_ns % 1'000'000'000)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
-
 namespace {
 
 constexpr uint32_t kCapture = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -128,12 +95,6 @@ uint32_t SizeImage(uint32_t fourcc, int width, int height) {
   return fourcc == V4L2_PIX_FMT_GREY ? width * height : 2 * width * height;
 }
 
-std::string FourccName(uint32_t fourcc) {
-  std::string s(4, ' ');
-  for (int i = 0; i < 4; ++i) s[i] = static_cast<char>((fourcc >> (8 * i)) & 0xff);
-  return s;
-}
-
 // Into a fixed, NUL-terminated char field of a V4L2 struct (some are in packed structs).
 void CopyString(void* dst, size_t capacity, const std::string& src) {
   std::memset(dst, 0, capacity);
@@ -145,20 +106,6 @@ timeval ToTimeval(int64_t ns) {
   int64_t rem = ns % 1'000'000'000;
   if (rem < 0) rem += 1'000'000'000, --sec;
   return timeval{static_cast<time_t>(sec), static_cast<suseconds_t>(rem / 1000)};
-}
-
-// A still image (checkerboard over a horizontal ramp) in the format's layout; the frame's
-// sequence number is stamped on per frame (see FrameContent).
-std::vector<uint8_t> TestPattern(uint32_t fourcc, int width, int height) {
-  std::vector<uint8_t> gray(static_cast<size_t>(width) * height);
-  for (int y = 0; y < height; ++y)
-    for (int x = 0; x < width; ++x)
-      gray[size_t(y) * width + x] = static_cast<uint8_t>(((x / 40 + y / 40) % 2 ? 150 : 40) + 60 * x / width);
-  if (fourcc == V4L2_PIX_FMT_MJPEG) return EncodeGrayJpeg(gray.data(), width, height, 85);
-  if (fourcc == V4L2_PIX_FMT_GREY) return gray;
-  std::vector<uint8_t> yuyv(gray.size() * 2, 128);
-  for (size_t i = 0; i < gray.size(); ++i) yuyv[2 * i] = gray[i];
-  return yuyv;
 }
 
 }  // namespace
@@ -190,7 +137,7 @@ struct FakeUvcDevice::State {
   std::mt19937_64 rng;
   std::normal_distribution<double> normal{0.0, 1.0};
   FakeUvcStats stats;
-  std::map<std::tuple<uint32_t, int, int>, std::vector<uint8_t>> patterns;
+  FakeTestPattern pattern;  // the frames when config.content is empty
 
   const FakeFormat& fmt() const { return config.formats[format]; }
   const FakeFrameSize& frame() const { return fmt().sizes[size]; }
@@ -233,21 +180,7 @@ struct FakeUvcDevice::State {
     const FakeFormat& f = fmt();
     const FakeFrameSize& s = frame();
     if (config.content) return config.content(f.fourcc, s.width, s.height, seq);
-    auto key = std::make_tuple(f.fourcc, s.width, s.height);
-    auto it = patterns.find(key);
-    if (it == patterns.end()) it = patterns.emplace(key, TestPattern(f.fourcc, s.width, s.height)).first;
-    std::vector<uint8_t> bytes = it->second;
-    if (f.fourcc == V4L2_PIX_FMT_MJPEG) {
-      // A COM segment right after SOI carries the sequence number, so each frame differs.
-      const std::string text = "hanimcap fake seq=" + std::to_string(seq);
-      const size_t len = text.size() + 2;
-      std::vector<uint8_t> com = {0xFF, 0xFE, static_cast<uint8_t>(len >> 8), static_cast<uint8_t>(len & 0xff)};
-      com.insert(com.end(), text.begin(), text.end());
-      bytes.insert(bytes.begin() + 2, com.begin(), com.end());
-    } else {
-      for (int i = 0; i < 8 && i < int(bytes.size()); ++i) bytes[i] = static_cast<uint8_t>(seq >> (8 * i));
-    }
-    return bytes;
+    return pattern.FrameBytes(f.fourcc, s.width, s.height, seq);
   }
 
   void Fill(Buffer& b, uint64_t seq, int64_t timestamp_ns) {
@@ -431,209 +364,257 @@ struct FakeUvcDevice::State {
     return 0;
   }
 
+  // VIDIOC_QUERYCAP: uvcvideo's name, the card and bus, capture by streaming.
+  int QueryCap(v4l2_capability& cap) const {
+    std::memset(&cap, 0, sizeof cap);
+    CopyString(cap.driver, sizeof cap.driver, "uvcvideo");
+    CopyString(cap.card, sizeof cap.card, config.card);
+    CopyString(cap.bus_info, sizeof cap.bus_info, config.bus_info);
+    cap.version = LINUX_VERSION_CODE;
+    cap.device_caps = V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_STREAMING;
+    cap.capabilities = cap.device_caps | V4L2_CAP_DEVICE_CAPS;
+    return 0;
+  }
+
+  // VIDIOC_ENUM_FMT: the formats in the configuration's order.
+  int EnumFormat(v4l2_fmtdesc& d) const {
+    if (d.type != kCapture || d.index >= config.formats.size()) return EINVAL;
+    const FakeFormat& f = config.formats[d.index];
+    const uint32_t index = d.index;
+    std::memset(&d, 0, sizeof d);
+    d.index = index;
+    d.type = kCapture;
+    d.flags = IsCompressed(f.fourcc) ? V4L2_FMT_FLAG_COMPRESSED : 0;
+    CopyString(d.description, sizeof d.description, f.description);
+    d.pixelformat = f.fourcc;
+    return 0;
+  }
+
+  // VIDIOC_ENUM_FRAMESIZES: a format's discrete frame sizes.
+  int EnumFrameSize(v4l2_frmsizeenum& e) const {
+    for (const FakeFormat& f : config.formats) {
+      if (f.fourcc != e.pixel_format) continue;
+      if (e.index >= f.sizes.size()) return EINVAL;
+      e.type = V4L2_FRMSIZE_TYPE_DISCRETE;
+      e.discrete.width = f.sizes[e.index].width;
+      e.discrete.height = f.sizes[e.index].height;
+      return 0;
+    }
+    return EINVAL;
+  }
+
+  // VIDIOC_ENUM_FRAMEINTERVALS: a frame size's discrete intervals, 1/fps each.
+  int EnumFrameInterval(v4l2_frmivalenum& e) const {
+    for (const FakeFormat& f : config.formats) {
+      if (f.fourcc != e.pixel_format) continue;
+      for (const FakeFrameSize& s : f.sizes) {
+        if (s.width != int(e.width) || s.height != int(e.height)) continue;
+        if (e.index >= s.fps.size()) return EINVAL;
+        e.type = V4L2_FRMIVAL_TYPE_DISCRETE;
+        e.discrete.numerator = 1;
+        e.discrete.denominator = s.fps[e.index];
+        return 0;
+      }
+    }
+    return EINVAL;
+  }
+
+  // VIDIOC_G_FMT: the format in use.
+  int GetFormat(v4l2_format& f) const {
+    if (f.type != kCapture) return EINVAL;
+    FillFormat(f.fmt.pix, fmt(), frame());
+    return 0;
+  }
+
+  // VIDIOC_TRY_FMT, and VIDIOC_S_FMT when `set` (which takes the stream and keeps the rate nearest
+  // the current one): the nearest format the device has, written back.
+  int NegotiateFormat(int fd, bool set, v4l2_format& f) {
+    if (set)
+      if (int err = Acquire(fd)) return err;
+    if (f.type != kCapture) return EINVAL;
+    const auto [fi, si] = TryFormat(f.fmt.pix);
+    FillFormat(f.fmt.pix, config.formats[fi], config.formats[fi].sizes[si]);
+    if (!set) return 0;
+    if (!buffers.empty()) return EBUSY;
+    format = fi;
+    size = si;
+    fps = NearestFps(frame(), 1.0 / fps);
+    return 0;
+  }
+
+  // VIDIOC_G_PARM, and VIDIOC_S_PARM when `set` (which takes the stream): the frame interval, set
+  // to the frame size's nearest.
+  int StreamParameters(int fd, bool set, v4l2_streamparm& p) {
+    if (set)
+      if (int err = Acquire(fd)) return err;
+    if (p.type != kCapture) return EINVAL;
+    if (set) {
+      if (streaming) return EBUSY;
+      const v4l2_fract& t = p.parm.capture.timeperframe;
+      // uvc_fraction_to_interval: a zero denominator means "as slow as there is".
+      const double interval =
+          t.denominator == 0 ? std::numeric_limits<double>::infinity() : double(t.numerator) / t.denominator;
+      fps = NearestFps(frame(), interval);
+    }
+    std::memset(&p.parm, 0, sizeof p.parm);
+    p.parm.capture.capability = V4L2_CAP_TIMEPERFRAME;
+    p.parm.capture.timeperframe = {1, static_cast<uint32_t>(fps)};
+    return 0;
+  }
+
+  // VIDIOC_QUERYMENU: the name of one entry of a menu control.
+  int QueryMenu(v4l2_querymenu& m) const {
+    const FakeControl* c = FindControl(m.id);
+    if (!c || c->type != V4L2_CTRL_TYPE_MENU) return EINVAL;
+    if (m.index > uint32_t(std::numeric_limits<int32_t>::max())) return EINVAL;
+    auto it = c->menu.find(static_cast<int32_t>(m.index));
+    if (it == c->menu.end()) return EINVAL;
+    CopyString(m.name, sizeof m.name, it->second);
+    m.reserved = 0;
+    return 0;
+  }
+
+  // VIDIOC_G_CTRL: a control's current value.
+  int GetCtrl(v4l2_control& c) const {
+    auto it = values.find(c.id);
+    if (it == values.end()) return EINVAL;
+    c.value = it->second;
+    return 0;
+  }
+
+  // VIDIOC_REQBUFS: frees the buffers and allocates r.count (clamped) for the current format; 0
+  // gives the stream up.
+  int RequestBuffers(int fd, v4l2_requestbuffers& r) {
+    if (r.type != kCapture || r.memory != V4L2_MEMORY_MMAP) return EINVAL;
+    if (int err = Acquire(fd)) return err;
+    if (streaming) return EBUSY;
+    FreeBuffers();
+    r.capabilities = V4L2_BUF_CAP_SUPPORTS_MMAP | V4L2_BUF_CAP_SUPPORTS_ORPHANED_BUFS;
+    if (r.count == 0) {
+      owner = -1;  // uvcvideo gives up the privileges with the buffers
+      return 0;
+    }
+    r.count = std::clamp(r.count, kMinBuffers, kMaxBuffers);
+    const uint32_t length = SizeImage(fmt().fourcc, frame().width, frame().height);
+    uint32_t offset = 0;
+    try {
+      for (uint32_t i = 0; i < r.count; ++i) {
+        Buffer b;
+        b.memory = std::make_shared<BufferMemory>(PageAlign(length));
+        b.offset = offset;
+        b.length = length;
+        buffers.push_back(std::move(b));
+        offset += static_cast<uint32_t>(PageAlign(length));
+      }
+    } catch (const std::bad_alloc&) {
+      buffers.clear();
+      return ENOMEM;
+    }
+    return 0;
+  }
+
+  // VIDIOC_QUERYBUF, and VIDIOC_QBUF when `queue` (the buffer goes to the driver): the buffer's
+  // state.
+  int QueryOrQueueBuffer(int fd, bool queue, v4l2_buffer& b) {
+    if (!Owns(fd)) return EBUSY;
+    if (b.type != kCapture || b.index >= buffers.size()) return EINVAL;
+    if (queue) {
+      if (b.memory != V4L2_MEMORY_MMAP || buffers[b.index].state != BufferState::kDequeued) return EINVAL;
+      buffers[b.index].state = BufferState::kQueued;
+      queued.push_back(b.index);
+      waiting_for_buffers = false;
+    }
+    FillBuffer(b, b.index);
+    return 0;
+  }
+
+  // VIDIOC_DQBUF: the oldest filled buffer back to the application, or EAGAIN.
+  int DequeueBuffer(int fd, v4l2_buffer& b) {
+    if (!Owns(fd)) return EBUSY;
+    if (b.type != kCapture || !streaming) return EINVAL;
+    if (done.empty()) return EAGAIN;
+    const size_t i = done.front();
+    done.pop_front();
+    FillBuffer(b, i);  // as vb2 does, while the buffer is still DONE
+    buffers[i].state = BufferState::kDequeued;
+    ++stats.delivered;
+    return 0;
+  }
+
+  // VIDIOC_STREAMON: the sensor starts, its first frame one period from `now` (or on the epoch's
+  // grid), the sequence and the jitters from the start.
+  int StreamOn(int fd, int type, int64_t now) {
+    if (!Owns(fd)) return EBUSY;
+    if (type != int(kCapture)) return EINVAL;
+    if (streaming) return 0;
+    if (buffers.empty()) return EINVAL;
+    if (config.faults.no_bandwidth) return ENOSPC;
+    streaming = true;
+    period_ns = 1e9 / fps * (1 + config.timing.drift_ppm * 1e-6);
+    t0_ns = now + std::llround(period_ns);
+    content_offset = 0;
+    if (config.timing.frame_epoch_ns >= 0) {
+      const int64_t k0 =
+          static_cast<int64_t>(std::ceil(static_cast<double>(t0_ns - config.timing.frame_epoch_ns) / period_ns));
+      content_offset = static_cast<uint64_t>(std::max<int64_t>(0, k0));
+      t0_ns = config.timing.frame_epoch_ns + std::llround(static_cast<double>(content_offset) * period_ns);
+    }
+    // uvcvideo restarts the sequence at every stream start; the jitters restart with it.
+    rng.seed(config.timing.seed);
+    normal.reset();
+    DrawFrame(0);
+    return 0;
+  }
+
+  // VIDIOC_STREAMOFF: the sensor stops and every buffer is the application's again.
+  int StreamOff(int fd, int type) {
+    if (!Owns(fd)) return EBUSY;
+    if (type != int(kCapture)) return EINVAL;
+    StopStreaming();
+    return 0;
+  }
+
   int Ioctl(int fd, unsigned long request, void* arg, int64_t now);
 };
 
+// One request on an open, plugged-in device, by the step that serves it.
 int FakeUvcDevice::State::Ioctl(int fd, unsigned long request, void* arg, int64_t now) {
   switch (request) {
-    case VIDIOC_QUERYCAP: {
-      auto& cap = *static_cast<v4l2_capability*>(arg);
-      std::memset(&cap, 0, sizeof cap);
-      CopyString(cap.driver, sizeof cap.driver, "uvcvideo");
-      CopyString(cap.card, sizeof cap.card, config.card);
-      CopyString(cap.bus_info, sizeof cap.bus_info, config.bus_info);
-      cap.version = LINUX_VERSION_CODE;
-      cap.device_caps = V4L2_CAP_VIDEO_CAPTURE | V4L2_CAP_STREAMING;
-      cap.capabilities = cap.device_caps | V4L2_CAP_DEVICE_CAPS;
-      return 0;
-    }
-    case VIDIOC_ENUM_FMT: {
-      auto& d = *static_cast<v4l2_fmtdesc*>(arg);
-      if (d.type != kCapture || d.index >= config.formats.size()) return EINVAL;
-      const FakeFormat& f = config.formats[d.index];
-      const uint32_t index = d.index;
-      std::memset(&d, 0, sizeof d);
-      d.index = index;
-      d.type = kCapture;
-      d.flags = IsCompressed(f.fourcc) ? V4L2_FMT_FLAG_COMPRESSED : 0;
-      CopyString(d.description, sizeof d.description, f.description);
-      d.pixelformat = f.fourcc;
-      return 0;
-    }
-    case VIDIOC_ENUM_FRAMESIZES: {
-      auto& e = *static_cast<v4l2_frmsizeenum*>(arg);
-      for (const FakeFormat& f : config.formats) {
-        if (f.fourcc != e.pixel_format) continue;
-        if (e.index >= f.sizes.size()) return EINVAL;
-        e.type = V4L2_FRMSIZE_TYPE_DISCRETE;
-        e.discrete.width = f.sizes[e.index].width;
-        e.discrete.height = f.sizes[e.index].height;
-        return 0;
-      }
-      return EINVAL;
-    }
-    case VIDIOC_ENUM_FRAMEINTERVALS: {
-      auto& e = *static_cast<v4l2_frmivalenum*>(arg);
-      for (const FakeFormat& f : config.formats) {
-        if (f.fourcc != e.pixel_format) continue;
-        for (const FakeFrameSize& s : f.sizes) {
-          if (s.width != int(e.width) || s.height != int(e.height)) continue;
-          if (e.index >= s.fps.size()) return EINVAL;
-          e.type = V4L2_FRMIVAL_TYPE_DISCRETE;
-          e.discrete.numerator = 1;
-          e.discrete.denominator = s.fps[e.index];
-          return 0;
-        }
-      }
-      return EINVAL;
-    }
-    case VIDIOC_G_FMT: {
-      auto& f = *static_cast<v4l2_format*>(arg);
-      if (f.type != kCapture) return EINVAL;
-      FillFormat(f.fmt.pix, fmt(), frame());
-      return 0;
-    }
+    case VIDIOC_QUERYCAP:
+      return QueryCap(*static_cast<v4l2_capability*>(arg));
+    case VIDIOC_ENUM_FMT:
+      return EnumFormat(*static_cast<v4l2_fmtdesc*>(arg));
+    case VIDIOC_ENUM_FRAMESIZES:
+      return EnumFrameSize(*static_cast<v4l2_frmsizeenum*>(arg));
+    case VIDIOC_ENUM_FRAMEINTERVALS:
+      return EnumFrameInterval(*static_cast<v4l2_frmivalenum*>(arg));
+    case VIDIOC_G_FMT:
+      return GetFormat(*static_cast<v4l2_format*>(arg));
     case VIDIOC_TRY_FMT:
-    case VIDIOC_S_FMT: {
-      auto& f = *static_cast<v4l2_format*>(arg);
-      if (request == VIDIOC_S_FMT)
-        if (int err = Acquire(fd)) return err;
-      if (f.type != kCapture) return EINVAL;
-      const auto [fi, si] = TryFormat(f.fmt.pix);
-      FillFormat(f.fmt.pix, config.formats[fi], config.formats[fi].sizes[si]);
-      if (request == VIDIOC_TRY_FMT) return 0;
-      if (!buffers.empty()) return EBUSY;
-      format = fi;
-      size = si;
-      fps = NearestFps(frame(), 1.0 / fps);
-      return 0;
-    }
+    case VIDIOC_S_FMT:
+      return NegotiateFormat(fd, request == VIDIOC_S_FMT, *static_cast<v4l2_format*>(arg));
     case VIDIOC_G_PARM:
-    case VIDIOC_S_PARM: {
-      auto& p = *static_cast<v4l2_streamparm*>(arg);
-      if (request == VIDIOC_S_PARM)
-        if (int err = Acquire(fd)) return err;
-      if (p.type != kCapture) return EINVAL;
-      if (request == VIDIOC_S_PARM) {
-        if (streaming) return EBUSY;
-        const v4l2_fract& t = p.parm.capture.timeperframe;
-        // uvc_fraction_to_interval: a zero denominator means "as slow as there is".
-        const double interval =
-            t.denominator == 0 ? std::numeric_limits<double>::infinity() : double(t.numerator) / t.denominator;
-        fps = NearestFps(frame(), interval);
-      }
-      std::memset(&p.parm, 0, sizeof p.parm);
-      p.parm.capture.capability = V4L2_CAP_TIMEPERFRAME;
-      p.parm.capture.timeperframe = {1, static_cast<uint32_t>(fps)};
-      return 0;
-    }
+    case VIDIOC_S_PARM:
+      return StreamParameters(fd, request == VIDIOC_S_PARM, *static_cast<v4l2_streamparm*>(arg));
     case VIDIOC_QUERYCTRL:
       return QueryCtrl(*static_cast<v4l2_queryctrl*>(arg));
-    case VIDIOC_QUERYMENU: {
-      auto& m = *static_cast<v4l2_querymenu*>(arg);
-      const FakeControl* c = FindControl(m.id);
-      if (!c || c->type != V4L2_CTRL_TYPE_MENU) return EINVAL;
-      if (m.index > uint32_t(std::numeric_limits<int32_t>::max())) return EINVAL;
-      auto it = c->menu.find(static_cast<int32_t>(m.index));
-      if (it == c->menu.end()) return EINVAL;
-      CopyString(m.name, sizeof m.name, it->second);
-      m.reserved = 0;
-      return 0;
-    }
-    case VIDIOC_G_CTRL: {
-      auto& c = *static_cast<v4l2_control*>(arg);
-      auto it = values.find(c.id);
-      if (it == values.end()) return EINVAL;
-      c.value = it->second;
-      return 0;
-    }
+    case VIDIOC_QUERYMENU:
+      return QueryMenu(*static_cast<v4l2_querymenu*>(arg));
+    case VIDIOC_G_CTRL:
+      return GetCtrl(*static_cast<v4l2_control*>(arg));
     case VIDIOC_S_CTRL:
       return SetCtrl(*static_cast<v4l2_control*>(arg));
-    case VIDIOC_REQBUFS: {
-      auto& r = *static_cast<v4l2_requestbuffers*>(arg);
-      if (r.type != kCapture || r.memory != V4L2_MEMORY_MMAP) return EINVAL;
-      if (int err = Acquire(fd)) return err;
-      if (streaming) return EBUSY;
-      FreeBuffers();
-      r.capabilities = V4L2_BUF_CAP_SUPPORTS_MMAP | V4L2_BUF_CAP_SUPPORTS_ORPHANED_BUFS;
-      if (r.count == 0) {
-        owner = -1;  // uvcvideo gives up the privileges with the buffers
-        return 0;
-      }
-      r.count = std::clamp(r.count, kMinBuffers, kMaxBuffers);
-      const uint32_t length = SizeImage(fmt().fourcc, frame().width, frame().height);
-      uint32_t offset = 0;
-      try {
-        for (uint32_t i = 0; i < r.count; ++i) {
-          Buffer b;
-          b.memory = std::make_shared<BufferMemory>(PageAlign(length));
-          b.offset = offset;
-          b.length = length;
-          buffers.push_back(std::move(b));
-          offset += static_cast<uint32_t>(PageAlign(length));
-        }
-      } catch (const std::bad_alloc&) {
-        buffers.clear();
-        return ENOMEM;
-      }
-      return 0;
-    }
+    case VIDIOC_REQBUFS:
+      return RequestBuffers(fd, *static_cast<v4l2_requestbuffers*>(arg));
     case VIDIOC_QUERYBUF:
-    case VIDIOC_QBUF: {
-      auto& b = *static_cast<v4l2_buffer*>(arg);
-      if (!Owns(fd)) return EBUSY;
-      if (b.type != kCapture || b.index >= buffers.size()) return EINVAL;
-      if (request == VIDIOC_QBUF) {
-        if (b.memory != V4L2_MEMORY_MMAP || buffers[b.index].state != BufferState::kDequeued) return EINVAL;
-        buffers[b.index].state = BufferState::kQueued;
-        queued.push_back(b.index);
-        waiting_for_buffers = false;
-      }
-      FillBuffer(b, b.index);
-      return 0;
-    }
-    case VIDIOC_DQBUF: {
-      auto& b = *static_cast<v4l2_buffer*>(arg);
-      if (!Owns(fd)) return EBUSY;
-      if (b.type != kCapture || !streaming) return EINVAL;
-      if (done.empty()) return EAGAIN;
-      const size_t i = done.front();
-      done.pop_front();
-      FillBuffer(b, i);  // as vb2 does, while the buffer is still DONE
-      buffers[i].state = BufferState::kDequeued;
-      ++stats.delivered;
-      return 0;
-    }
-    case VIDIOC_STREAMON: {
-      const auto type = *static_cast<const int*>(arg);
-      if (!Owns(fd)) return EBUSY;
-      if (type != int(kCapture)) return EINVAL;
-      if (streaming) return 0;
-      if (buffers.empty()) return EINVAL;
-      if (config.faults.no_bandwidth) return ENOSPC;
-      streaming = true;
-      period_ns = 1e9 / fps * (1 + config.timing.drift_ppm * 1e-6);
-      t0_ns = now + std::llround(period_ns);
-      content_offset = 0;
-      if (config.timing.frame_epoch_ns >= 0) {
-        const int64_t k0 =
-            static_cast<int64_t>(std::ceil(static_cast<double>(t0_ns - config.timing.frame_epoch_ns) / period_ns));
-        content_offset = static_cast<uint64_t>(std::max<int64_t>(0, k0));
-        t0_ns = config.timing.frame_epoch_ns + std::llround(static_cast<double>(content_offset) * period_ns);
-      }
-      // uvcvideo restarts the sequence at every stream start; the jitters restart with it.
-      rng.seed(config.timing.seed);
-      normal.reset();
-      DrawFrame(0);
-      return 0;
-    }
-    case VIDIOC_STREAMOFF: {
-      const auto type = *static_cast<const int*>(arg);
-      if (!Owns(fd)) return EBUSY;
-      if (type != int(kCapture)) return EINVAL;
-      StopStreaming();
-      return 0;
-    }
+    case VIDIOC_QBUF:
+      return QueryOrQueueBuffer(fd, request == VIDIOC_QBUF, *static_cast<v4l2_buffer*>(arg));
+    case VIDIOC_DQBUF:
+      return DequeueBuffer(fd, *static_cast<v4l2_buffer*>(arg));
+    case VIDIOC_STREAMON:
+      return StreamOn(fd, *static_cast<const int*>(arg), now);
+    case VIDIOC_STREAMOFF:
+      return StreamOff(fd, *static_cast<const int*>(arg));
     default:
       return ENOTTY;
   }
@@ -804,214 +785,6 @@ int32_t FakeUvcDevice::control(uint32_t id) const {
   auto it = state_->values.find(id);
   if (it == state_->values.end()) throw std::out_of_range("fake UVC device has no control " + std::to_string(id));
   return it->second;
-}
-
-// ---- configurations ---------------------------------------------------------------------------
-
-namespace {
-
-FakeControl Control(uint32_t id, const char* name, uint32_t type, int32_t min, int32_t max, int32_t def,
-                    std::map<int32_t, std::string> menu = {}) {
-  FakeControl c;
-  c.id = id;
-  c.name = name;
-  c.type = type;
-  c.minimum = min;
-  c.maximum = max;
-  c.default_value = def;
-  c.menu = std::move(menu);
-  return c;
-}
-
-// uvcvideo's names for the UVC controls motion capture cares about.
-std::vector<FakeControl> WebcamControls() {
-  return {
-      Control(V4L2_CID_EXPOSURE_AUTO, "Auto Exposure", V4L2_CTRL_TYPE_MENU, 1, 3, V4L2_EXPOSURE_APERTURE_PRIORITY,
-              {{V4L2_EXPOSURE_MANUAL, "Manual Mode"}, {V4L2_EXPOSURE_APERTURE_PRIORITY, "Aperture Priority Mode"}}),
-      Control(V4L2_CID_EXPOSURE_ABSOLUTE, "Exposure Time, Absolute", V4L2_CTRL_TYPE_INTEGER, 3, 2047, 156),
-      Control(V4L2_CID_EXPOSURE_AUTO_PRIORITY, "Exposure, Dynamic Framerate", V4L2_CTRL_TYPE_BOOLEAN, 0, 1, 1),
-      Control(V4L2_CID_GAIN, "Gain", V4L2_CTRL_TYPE_INTEGER, 0, 255, 0),
-      Control(V4L2_CID_FOCUS_AUTO, "Focus, Automatic Continuous", V4L2_CTRL_TYPE_BOOLEAN, 0, 1, 1),
-      Control(V4L2_CID_AUTO_WHITE_BALANCE, "White Balance, Automatic", V4L2_CTRL_TYPE_BOOLEAN, 0, 1, 1),
-      Control(V4L2_CID_BRIGHTNESS, "Brightness", V4L2_CTRL_TYPE_INTEGER, -64, 64, 0),
-  };
-}
-
-}  // namespace
-
-FakeUvcConfig DefaultFakeConfig() {
-  FakeUvcConfig config;
-  config.formats = {
-      {V4L2_PIX_FMT_MJPEG, "Motion-JPEG", {{1920, 1080, {30, 15}}, {1280, 720, {30, 15}}, {640, 480, {60, 30, 15}}}},
-      {V4L2_PIX_FMT_YUYV, "YUYV 4:2:2", {{640, 480, {30}}, {1280, 720, {10}}}},
-  };
-  config.controls = WebcamControls();
-  return config;
-}
-
-FakeUvcConfig FakeConfigFromSession(const std::string& session, const std::string& camera) {
-  SessionReaderOptions options;
-  options.decode = false;
-  SessionReader reader(session, options);
-  const int cam = reader.FindCamera(camera);
-  if (cam < 0) {
-    std::string names;
-    for (const CameraInfo& c : reader.cameras()) names += (names.empty() ? "" : ", ") + c.name;
-    throw std::invalid_argument(session + ": no camera '" + camera + "' (the session has " +
-                                (names.empty() ? std::string("none") : names) + ")");
-  }
-  const CameraInfo& info = reader.cameras()[cam];
-  auto frames = std::make_shared<std::vector<std::vector<uint8_t>>>();
-  for (size_t i = 0; i < reader.num_frames(cam); ++i) {
-    Frame f = reader.ReadFrame(cam, i, false);
-    if (!(f.flags & kFlagCrcError)) frames->push_back(std::move(f.data));
-  }
-  if (frames->empty()) throw SessionError(session + ": camera " + camera + " has no readable frames to play back");
-  const int fps = std::max(1, static_cast<int>(std::lround(info.fps)));
-  FakeUvcConfig config;
-  config.card = "Fake UVC Camera (" + camera + ")";
-  config.bus_info = "usb-fake-" + camera;
-  if (info.format == PixelFormat::kMjpeg)
-    config.formats = {{V4L2_PIX_FMT_MJPEG, "Motion-JPEG", {{info.width, info.height, {fps}}}}};
-  else
-    config.formats = {{V4L2_PIX_FMT_GREY, "8-bit Greyscale", {{info.width, info.height, {fps}}}}};
-  config.controls = WebcamControls();
-  config.content = [frames](uint32_t, int, int, uint64_t seq) { return (*frames)[seq % frames->size()]; };
-  return config;
-}
-
-// ---- device names ------------------------------------------------------------------------------
-
-bool IsFakeDeviceName(const std::string& device) { return device.rfind("fake:", 0) == 0; }
-
-namespace {
-
-constexpr char kFakeKeys[] =
-    "clock=real|sim, drop=S1:S2:..., error=..., truncate=..., unplug_at=N, busy, no_bandwidth, "
-    "slow_consumer_ms=X, drift_ppm=X, jitter_us=X, offset_ms=X, latency_ms=X, seed=N";
-
-template <typename T>
-std::optional<T> ParseNumber(const std::string& text) {
-  T value{};
-  const char* end = text.data() + text.size();
-  const auto [ptr, ec] = std::from_chars(text.data(), end, value);
-  if (text.empty() || ec != std::errc() || ptr != end) return std::nullopt;
-  if constexpr (std::is_floating_point_v<T>)
-    if (!std::isfinite(value)) return std::nullopt;
-  return value;
-}
-
-std::invalid_argument BadValue(const std::string& device, const std::string& key, const std::string& value,
-                               const char* expected) {
-  return std::invalid_argument("fake device '" + device + "': " + key + "=" + value + " is not " + expected);
-}
-
-double ParseDouble(const std::string& device, const std::string& key, const std::string& value) {
-  if (auto v = ParseNumber<double>(value)) return *v;
-  throw BadValue(device, key, value, "a number");
-}
-
-template <typename T>
-T ParseInteger(const std::string& device, const std::string& key, const std::string& value) {
-  if (auto v = ParseNumber<T>(value)) return *v;
-  throw BadValue(device, key, value, "a non-negative integer");
-}
-
-std::set<uint64_t> ParseSequenceList(const std::string& device, const std::string& key, const std::string& value) {
-  std::set<uint64_t> seqs;
-  for (size_t begin = 0;;) {
-    const size_t colon = value.find(':', begin);
-    const auto seq = ParseNumber<uint64_t>(value.substr(begin, colon - begin));
-    if (!seq) throw BadValue(device, key, value, "a list of sequence numbers (e.g. 3:17:40)");
-    seqs.insert(*seq);
-    if (colon == std::string::npos) return seqs;
-    begin = colon + 1;
-  }
-}
-
-int64_t Nanoseconds(double value, double unit_ns) { return std::llround(value * unit_ns); }
-
-}  // namespace
-
-FakeDeviceSpec ParseFakeDeviceName(const std::string& device) {
-  if (!IsFakeDeviceName(device))
-    throw std::invalid_argument("'" + device + "' is not a fake device name (fake:pattern or fake:SESSION@CAMERA)");
-  std::vector<std::string> parts;
-  for (size_t begin = 5;;) {
-    const size_t comma = device.find(',', begin);
-    parts.push_back(device.substr(begin, comma - begin));
-    if (comma == std::string::npos) break;
-    begin = comma + 1;
-  }
-  // The options first, so that a typo is reported before a session is loaded.
-  FakeFaults faults;
-  FakeTiming timing;
-  bool simulated = false;
-  for (size_t i = 1; i < parts.size(); ++i) {
-    const size_t eq = parts[i].find('=');
-    const std::string key = parts[i].substr(0, eq);
-    const bool has_value = eq != std::string::npos;
-    const std::string value = has_value ? parts[i].substr(eq + 1) : std::string();
-    const bool flag = key == "busy" || key == "no_bandwidth";
-    if (flag ? has_value : !has_value)
-      throw std::invalid_argument("fake device '" + device + "': '" + parts[i] +
-                                  "': " + (flag ? key + " takes no value" : "expected key=value") +
-                                  " (keys: " + kFakeKeys + ")");
-    if (key == "clock") {
-      if (value != "real" && value != "sim")
-        throw std::invalid_argument("fake device '" + device + "': clock=" + value +
-                                    ": expected clock=real or clock=sim");
-      simulated = value == "sim";
-    } else if (key == "drop") {
-      faults.drop = ParseSequenceList(device, key, value);
-    } else if (key == "error") {
-      faults.error = ParseSequenceList(device, key, value);
-    } else if (key == "truncate") {
-      faults.truncate = ParseSequenceList(device, key, value);
-    } else if (key == "unplug_at") {
-      faults.unplug_at = static_cast<int64_t>(ParseInteger<uint32_t>(device, key, value));
-    } else if (key == "busy") {
-      faults.busy = true;
-    } else if (key == "no_bandwidth") {
-      faults.no_bandwidth = true;
-    } else if (key == "slow_consumer_ms") {
-      faults.slow_consumer_ns = Nanoseconds(ParseDouble(device, key, value), 1e6);
-    } else if (key == "drift_ppm") {
-      timing.drift_ppm = ParseDouble(device, key, value);
-    } else if (key == "jitter_us") {
-      timing.timestamp_jitter_ns = Nanoseconds(ParseDouble(device, key, value), 1e3);
-    } else if (key == "offset_ms") {
-      timing.timestamp_offset_ns = Nanoseconds(ParseDouble(device, key, value), 1e6);
-    } else if (key == "latency_ms") {
-      timing.latency_ns = Nanoseconds(ParseDouble(device, key, value), 1e6);
-    } else if (key == "seed") {
-      timing.seed = ParseInteger<uint64_t>(device, key, value);
-    } else {
-      throw std::invalid_argument("fake device '" + device + "': unknown key '" + key + "' (keys: " + kFakeKeys + ")");
-    }
-  }
-  if (faults.slow_consumer_ns < 0 || timing.timestamp_jitter_ns < 0 || timing.latency_ns < 0)
-    throw std::invalid_argument("fake device '" + device +
-                                "': slow_consumer_ms, jitter_us and latency_ms cannot be negative");
-
-  FakeDeviceSpec spec;
-  const std::string& source = parts[0];
-  const size_t at = source.rfind('@');
-  if (source == "pattern") {
-    spec.config = DefaultFakeConfig();
-  } else if (at != std::string::npos && at > 0 && at + 1 < source.size()) {
-    spec.config = FakeConfigFromSession(source.substr(0, at), source.substr(at + 1));
-    spec.plays_recording = true;
-  } else {
-    throw std::invalid_argument("fake device '" + device + "': '" + source +
-                                "' is neither 'pattern' nor SESSION@CAMERA (e.g. fake:pattern,clock=sim or "
-                                "fake:recordings/walk3@cam0)");
-  }
-  spec.config.path = device;
-  spec.config.faults = faults;
-  spec.config.timing = timing;
-  spec.simulated_clock = simulated;
-  return spec;
 }
 
 }  // namespace hanimcap::capture

@@ -12,10 +12,9 @@
 
 namespace hanimcap::capture {
 
-// The defaults were chosen on the detection benchmark's arms-close4 frames (480 frames, 4 cameras,
-// docs/BENCHMARKS.md): searching the subject every 8th frame and the image every 32nd missed 158
-// tags the full search found (3 %) for 0.9 ms/frame; every 4th and 16th, with tracks held 6 frames,
-// misses 43 and finds 46 the full search does not, for 1.7 ms/frame against the full search's 7.9.
+// The defaults (the subject searched every 4th frame, the image every 16th, tracks held 6 frames)
+// miss about as many tags as they find beyond the full search, at a fraction of its cost, on the
+// detection benchmark's frames (docs/BENCHMARKS.md).
 struct TagTrackerOptions {
   TagDetectorOptions detector;
   bool tracking = true;  // false: a full detection in every frame
@@ -37,6 +36,12 @@ struct TagTrackerOptions {
   // A followed tag's code must read with at most this many wrong bits and this margin.
   int max_track_hamming = 1;
   double min_track_margin = 15;
+
+  // Check(): throws std::invalid_argument naming the field for a full_search_every,
+  // global_search_every or lost_after below 1, a subject_margin or region_growth that is negative
+  // or not a number, a track_search_px that is not positive and finite, and whatever the
+  // detector's Check() refuses.
+  void Check() const;
 };
 
 struct TagTrackerStats {
@@ -52,6 +57,7 @@ struct TagTrackerStats {
 // One camera's tags over time. Not thread-safe: one tracker (and its detector) per camera thread.
 class TagTracker {
  public:
+  // Throws std::invalid_argument for options that fail Check().
   explicit TagTracker(const TagTrackerOptions& options = {});
 
   // Detects the tags in `frame` (gray decoded; an empty gray or a decode-flagged frame gives
@@ -68,12 +74,30 @@ class TagTracker {
     uint64_t last_seq = 0;
   };
 
-  // Looks for the tag `id` of `track` in frame `seq` (prediction, then a region search), appending
-  // it to *found; false when it was not found.
+  // Throws std::invalid_argument for a frame that is not after the last one.
+  void CheckInOrder(const Frame& frame) const;
+  // The frames since the last one (1 for the first), and the tracks too old for frame `seq` gone.
+  uint64_t StartFrame(uint64_t seq);
+  // Whether this frame searches the whole image: no tracking, nothing followed, or its turn.
+  bool GlobalSearchDue(uint64_t gap) const;
+  // This frame's tags into *found: followed from their tracks, and a search (of the whole image
+  // when `global`, else of the subject) when one is due or too few tags followed, merged. Returns
+  // whether it searched.
+  bool FindTags(const cv::Mat& gray, uint64_t seq, uint64_t gap, bool global, std::vector<TagObservation>* found,
+                std::array<int, kNumRejections>* rejected);
+  // Follows every track whose id is not in `already`; returns how many were found.
+  int FollowTracks(const cv::Mat& gray, uint64_t seq, const std::vector<TagObservation>& already,
+                   std::vector<TagObservation>* found, std::array<int, kNumRejections>* rejected);
   // The box around every tracked tag, grown by subject_margin, inside the image.
   cv::Rect SubjectBox(const cv::Size& image) const;
+  // Looks for the tag `id` of `track` in frame `seq` (prediction, then a region search), appending
+  // it to *found; false when it was not found.
   bool Follow(const cv::Mat& gray, int id, const Track& track, uint64_t seq, std::vector<TagObservation>* found,
               std::array<int, kNumRejections>* rejected);
+  // The tracks moved to this frame's tags (new ones started); ids seen twice dropped.
+  void UpdateTracks(const FrameDetections& detections);
+  // The search schedule's counters after a frame that searched (`full`, `global`) or not.
+  void AdvanceSchedule(bool full, bool global, uint64_t gap, size_t found);
 
   TagTrackerOptions options_;
   TagDetector detector_;

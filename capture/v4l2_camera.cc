@@ -10,18 +10,15 @@
 #include <cmath>
 #include <cstring>
 
+#include "capture/fourcc.h"
+#include "util/option_check.h"
+
 namespace hanimcap::capture {
 namespace {
 
 constexpr int kMinBuffers = 4;
 constexpr int kMaxBuffers = 8;
 constexpr int kPollPeriodMs = 50;  // how soon Next() notices Stop()
-
-std::string FourccName(uint32_t fourcc) {
-  std::string s(4, ' ');
-  for (int i = 0; i < 4; ++i) s[i] = static_cast<char>((fourcc >> (8 * i)) & 0xff);
-  return s;
-}
 
 uint32_t Fourcc(PixelFormat format) { return format == PixelFormat::kMjpeg ? V4L2_PIX_FMT_MJPEG : V4L2_PIX_FMT_GREY; }
 
@@ -81,8 +78,20 @@ double IntervalFps(const v4l2_fract& f) {
 
 }  // namespace
 
+void V4L2CameraOptions::Check() const {
+  util::CheckOption(width >= 1, "V4L2CameraOptions::width", width, "must be at least 1");
+  util::CheckOption(height >= 1, "V4L2CameraOptions::height", height, "must be at least 1");
+  util::CheckOption(std::isfinite(fps) && fps > 0, "V4L2CameraOptions::fps", fps, "must be positive and finite");
+  if (exposure_us)
+    util::CheckOption(std::isfinite(*exposure_us) && *exposure_us > 0, "V4L2CameraOptions::exposure_us", *exposure_us,
+                      "must be positive and finite when set");
+  util::CheckOption(stall_timeout_ms >= 1, "V4L2CameraOptions::stall_timeout_ms", stall_timeout_ms,
+                    "must be at least 1");
+}
+
 V4L2Camera::V4L2Camera(V4L2Syscalls& sys, const std::string& device, V4L2CameraOptions options)
     : sys_(sys), device_(device), options_(std::move(options)) {
+  options_.Check();
   granted_.device = device;
   fd_ = sys_.Open(device.c_str(), O_RDWR | O_NONBLOCK);
   if (fd_ < 0) throw V4L2Error(device + ": cannot open: " + Advice(errno));

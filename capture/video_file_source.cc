@@ -10,8 +10,10 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "capture/fourcc.h"
 #include "capture/gray_decoder.h"
 #include "capture/gray_encoder.h"
+#include "util/option_check.h"
 
 namespace hanimcap::capture {
 namespace {
@@ -20,16 +22,6 @@ namespace fs = std::filesystem;
 
 // Frames read ahead at opening: enough intervals for a median that one late frame does not move.
 constexpr size_t kReadAhead = 9;
-
-std::string FourccName(double fourcc) {
-  const auto v = static_cast<uint32_t>(fourcc);
-  std::string s;
-  for (int k = 0; k < 4; ++k) {
-    const char c = static_cast<char>((v >> (8 * k)) & 0xff);
-    s += (c >= 32 && c < 127) ? c : '?';
-  }
-  return v ? s : "unknown";
-}
 
 bool WholeJpeg(const std::vector<uint8_t>& b) {
   return b.size() >= 4 && b[0] == 0xFF && b[1] == 0xD8 && b[b.size() - 2] == 0xFF && b[b.size() - 1] == 0xD9;
@@ -74,7 +66,7 @@ struct VideoFileSource::Stream {
   int width = 0, height = 0;
   // The timestamps always, and the frames unless passing through: in the raw mode OpenCV 4.6
   // reports no timestamps (CAP_PROP_POS_MSEC stays 0; measured), so a pass-through decodes twice,
-  // once here for the time only (measured under load: 4.9 ms a 640x480 frame of 30 KB).
+  // once here for the time only (a few ms a frame).
   cv::VideoCapture decoded;
   cv::VideoCapture raw;  // pass-through: the JPEG packets, in step with `decoded`
   VideoFileStats stats;
@@ -149,12 +141,15 @@ struct VideoFileSource::Stream {
   }
 };
 
+void VideoFileSourceOptions::Check() const {
+  util::CheckOption(jpeg_quality >= 1 && jpeg_quality <= 100, "VideoFileSourceOptions::jpeg_quality", jpeg_quality,
+                    "must be 1-100");
+}
+
 VideoFileSource::VideoFileSource(const std::vector<VideoFile>& files, VideoFileSourceOptions options)
     : options_(options) {
+  options.Check();
   if (files.empty()) throw std::invalid_argument("VideoFileSource: no video files");
-  if (options.jpeg_quality < 1 || options.jpeg_quality > 100)
-    throw std::invalid_argument("VideoFileSource: JPEG quality must be 1-100, got " +
-                                std::to_string(options.jpeg_quality));
   std::set<std::string> names;
   for (size_t i = 0; i < files.size(); ++i) {
     const VideoFile& file = files[i];
@@ -169,7 +164,7 @@ VideoFileSource::VideoFileSource(const std::vector<VideoFile>& files, VideoFileS
     s->offset_ns = std::llround(file.offset_s * 1e9);
 
     s->decoded = Open(file.path, false);
-    s->stats.codec = FourccName(s->decoded.get(cv::CAP_PROP_FOURCC));
+    s->stats.codec = OpenCvFourccName(s->decoded.get(cv::CAP_PROP_FOURCC));
     s->stats.fps_reported = s->decoded.get(cv::CAP_PROP_FPS);
     const double count = s->decoded.get(cv::CAP_PROP_FRAME_COUNT);
     s->estimated = std::isfinite(count) && count > 0 ? static_cast<uint64_t>(count) : 0;

@@ -22,12 +22,14 @@ struct VideoFile {
 
 struct VideoFileSourceOptions {
   // Frames that are not MJPEG in the file are decoded and stored as baseline gray JPEGs of this
-  // quality (sessions hold MJPEG or raw gray). At 95 the re-encoding moves tag corners against the
-  // decoded frame by RMS 0.013 px, max 0.05 px (640x480 renders, tests/capture/
-  // video_file_source_test.cc), far below the video codec's own loss, at a sixth of the size of
-  // raw gray (47 KB a frame against 307 KB).
+  // quality (sessions hold MJPEG or raw gray). At 95 the re-encoding moves tag corners by hundredths
+  // of a pixel, far below the video codec's own loss, at a fraction of raw gray's size
+  // (tests/capture/video_file_source_test.cc).
   int jpeg_quality = 95;
   bool decode = true;  // Next() fills Frame::gray (the decoding of Frame::data)
+
+  // Check(): throws std::invalid_argument naming the field for a jpeg_quality outside 1-100.
+  void Check() const;
 };
 
 // What became of one file.
@@ -46,7 +48,8 @@ class VideoFileSource : public FrameSource {
  public:
   // Opens every file (camera i = file i) and reads its first frames (to check that there are any
   // and that the reported frame rate is the real one). Throws std::runtime_error naming the file
-  // for a missing, unreadable or empty file or one without a video stream, saying what to do.
+  // for a missing, unreadable or empty file or one without a video stream, saying what to do;
+  // std::invalid_argument for options that fail Check().
   explicit VideoFileSource(const std::vector<VideoFile>& files, VideoFileSourceOptions options = {});
   ~VideoFileSource() override;
   VideoFileSource(const VideoFileSource&) = delete;

@@ -1,10 +1,11 @@
-// RefineTagCorners against rendered truth (issue 4): accuracy from perturbed starting corners,
+// RefineTagCorners against rendered truth: accuracy from perturbed starting corners,
 // the refusals, the covariance's calibration and the cost per tag.
 #include "capture/corner_refine.h"
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <random>
 #include <stdexcept>
@@ -14,6 +15,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include "tests/capture/option_check_test_util.h"
 #include "tests/capture/tag_test_util.h"
 
 namespace hanimcap {
@@ -100,9 +102,11 @@ Stats RefinePerturbed(const std::vector<tag_test::RenderedFrame>& frames, double
   return stats;
 }
 
-// The issue's targets; the measured figures are in each test. Refusals among well visible tags are
-// tags whose refinement window leaves the image (a corner within ~4 px of the border) or whose
-// white margin is hidden on one side: 6 of 116 refinements in the front frames, none near.
+// The accuracy every set must reach: the RMS bound given, at most max_refused of the tags refused,
+// and a bias below 0.02 px on each axis (the measured figures are in each test). Refusals among
+// well visible tags are tags whose refinement window leaves the image (a corner within ~4 px of the
+// border) or whose white margin is hidden on one side: 6 of 116 refinements in the front frames,
+// none near.
 void ExpectWithin(const Stats& s, double max_rms, double max_refused = 0.08) {
   ASSERT_GT(s.corners, 100);
   EXPECT_LE(s.refused, max_refused * s.tags);
@@ -144,8 +148,8 @@ TEST(CornerRefine, ThreePixelsOffWithWiderSearch) {
 
 TEST(CornerRefine, CovarianceIsCalibrated) {
   // For a calibrated 2-D covariance the mean of e^T C^-1 e is 2. Measured over 4 sets of ~100 tags:
-  // 2.09 and 2.43 with JPEG, 2.37 and 2.21 raw with noise (1.29-2.17 noise-free). Without the
-  // correction for correlated neighbouring crossings it was 2.6-3.7, far from 2 with JPEG.
+  // 2.09 and 2.43 with JPEG, 2.37 and 2.21 raw with noise (1.29-2.17 noise-free). The correction
+  // for correlated neighbouring crossings is what brings JPEG's near 2.
   for (const tag_test::RenderSettings& settings : {kWebcam, kRawNoise}) {
     for (bool near : {false, true}) {
       const Stats s = RefinePerturbed(Frames(near, settings), 1.0, {});
@@ -160,8 +164,7 @@ TEST(CornerRefine, ReversedBorderOfTagStandard41h12) {
   // White ring inside the black one: the edge has the other polarity and 1 cell (1/5 of the tag)
   // on each side. Measured: RMS 0.038 px, bias (0.003, -0.002) over 11 tags; the 12th (id 37,
   // visibility 0.95) has its left side partly hidden by the arm, and is refused by
-  // min_contrast_ratio (its sides' contrasts 84 vs 111 DN; without the check a corner was 1.46 px
-  // off).
+  // min_contrast_ratio (without it, one of its corners is far off).
   const tag_test::RenderedFrame f = tag_test::Render(tag_test::FrontCamera(), {tag_test::MotionPose("walk", 0)},
                                                      tag_test::RenderSettings{.family = "tagStandard41h12"});
   CornerRefineOptions options;
@@ -282,7 +285,7 @@ TEST(CornerRefine, CornerMovingTooFarIsRefused) {
   EXPECT_GE(tested, 5);
 }
 
-TEST(CornerRefine, BadOptionsThrow) {
+TEST(CornerRefine, BadOptionsThrowNamingTheField) {
   const cv::Mat gray(100, 100, CV_8UC1, cv::Scalar(128));
   const Corners square = {Eigen::Vector2d(30, 70), Eigen::Vector2d(70, 70), Eigen::Vector2d(70, 30),
                           Eigen::Vector2d(30, 30)};
@@ -292,6 +295,32 @@ TEST(CornerRefine, BadOptionsThrow) {
   options = {};
   options.end_margin = 0.5;
   EXPECT_THROW(RefineTagCorners(gray, square, options), std::invalid_argument);
+  EXPECT_EQ(capture::check_test::InvalidArgumentMessage([&] { RefineTagCorners(gray, square, options); }),
+            "CornerRefineOptions::end_margin = 0.5: must be at least 0 and below 0.5");
+}
+
+TEST(CornerRefineOptionsCheck, RefusesEachBadValueByName) {
+  using capture::check_test::CheckMessage;
+  EXPECT_EQ(CheckMessage(CornerRefineOptions{}), "no exception");
+  CornerRefineOptions options;
+  options.cells_across = 0;
+  EXPECT_EQ(CheckMessage(options), "CornerRefineOptions::cells_across = 0: must be at least 1");
+  options = {};
+  options.search_px = -1;
+  EXPECT_EQ(CheckMessage(options),
+            "CornerRefineOptions::search_px = -1: must be a finite number of pixels, at least 0");
+  options.search_px = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(CheckMessage(options),
+            "CornerRefineOptions::search_px = inf: must be a finite number of pixels, at least 0");
+  options = {};
+  options.end_margin = 0.5;
+  EXPECT_EQ(CheckMessage(options), "CornerRefineOptions::end_margin = 0.5: must be at least 0 and below 0.5");
+  options.end_margin = -0.1;
+  EXPECT_EQ(CheckMessage(options), "CornerRefineOptions::end_margin = -0.1: must be at least 0 and below 0.5");
+  options = {};
+  options.search_px = 0;
+  options.end_margin = 0;
+  EXPECT_EQ(CheckMessage(options), "no exception");
 }
 
 TEST(CornerRefine, CostPerTag) {
