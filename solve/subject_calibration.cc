@@ -14,23 +14,13 @@
 #include "solve/residual_terms.h"
 #include "solve/shared_covariance.h"
 #include "solve/subject_problem.h"
+#include "util/option_check.h"
 
 namespace hanimcap::solve {
 namespace {
 
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 constexpr char kWhere[] = "CalibrateSubject";
-
-void CheckOptions(const SubjectCalibrationOptions& o) {
-  if (!(o.scale_sigma > 0) || !(o.mount_position_sigma_m > 0) || !(o.mount_rotation_sigma_rad > 0) ||
-      !(o.time_offset_sigma_s > 0) || !(o.min_corner_sigma_px > 0) || !(o.huber_sigmas > 0)) {
-    throw std::invalid_argument("SubjectCalibrationOptions: every sigma and huber_sigmas must be positive");
-  }
-  if (o.max_frames < 5) {
-    throw std::invalid_argument("SubjectCalibrationOptions: max_frames is " + std::to_string(o.max_frames) +
-                                "; the calibration needs at least 5 frames");
-  }
-}
 
 void CheckOnePosePerFrame(const std::vector<FrameObservations>& frames, const std::vector<hanim::Pose>& poses) {
   if (frames.size() != poses.size()) {
@@ -172,11 +162,29 @@ void ReadTimeOffsets(const SubjectProblem& p, const EstimateCovariance& covarian
 
 }  // namespace
 
+void SubjectCalibrationOptions::Check() const {
+  util::CheckOption(scale_sigma > 0, "SubjectCalibrationOptions::scale_sigma", scale_sigma, "must be positive");
+  util::CheckOption(mount_position_sigma_m > 0, "SubjectCalibrationOptions::mount_position_sigma_m",
+                    mount_position_sigma_m, "must be positive");
+  util::CheckOption(mount_rotation_sigma_rad > 0, "SubjectCalibrationOptions::mount_rotation_sigma_rad",
+                    mount_rotation_sigma_rad, "must be positive");
+  util::CheckOption(time_offset_sigma_s > 0, "SubjectCalibrationOptions::time_offset_sigma_s", time_offset_sigma_s,
+                    "must be positive");
+  util::CheckOption(max_frames >= 5, "SubjectCalibrationOptions::max_frames", max_frames,
+                    "must be at least 5 (the calibration needs 5 frames)");
+  util::CheckOption(min_corner_sigma_px > 0, "SubjectCalibrationOptions::min_corner_sigma_px", min_corner_sigma_px,
+                    "must be positive");
+  util::CheckOption(huber_sigmas > 0, "SubjectCalibrationOptions::huber_sigmas", huber_sigmas, "must be positive");
+  util::CheckOption(max_iterations >= 0, "SubjectCalibrationOptions::max_iterations", max_iterations,
+                    "must not be negative");
+  util::CheckOption(num_threads >= 1, "SubjectCalibrationOptions::num_threads", num_threads, "must be at least 1");
+}
+
 SubjectCalibration CalibrateSubject(const hanim::Subject& nominal, const calib::Rig& rig,
                                     const std::vector<FrameObservations>& frames, const std::vector<hanim::Pose>& poses,
                                     const SubjectCalibrationOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
-  CheckOptions(options);
+  options.Check();
   CheckOnePosePerFrame(frames, poses);
   const hanim::Body nominal_body = hanim::MakeBody(nominal);
   const SubjectModel model = MakeSubjectModel(nominal_body, nominal.markers);

@@ -56,6 +56,10 @@ struct SubjectCalibrationOptions {
   double huber_sigmas = 3.0;
   int max_iterations = 100;
   int num_threads = 1;
+
+  // Throws std::invalid_argument naming the field for a sigma or huber_sigmas that is not positive,
+  // max_frames below 5, a negative max_iterations or num_threads below 1.
+  void Check() const;
 };
 
 struct SegmentScaleEstimate {
@@ -97,8 +101,8 @@ struct SubjectCalibration {
 
 // `frames` are consecutive instants (GroupObservations') and `poses` the nominal subject's pose solved
 // in each (PoseSolver, frame by frame), used as the start and, for the time offsets, for the
-// velocities. Throws std::invalid_argument when the sizes differ, and std::runtime_error saying what to
-// record when fewer than 5 frames have min_sightings sightings.
+// velocities. Throws std::invalid_argument for options that fail Check() or when the sizes differ, and
+// std::runtime_error saying what to record when fewer than 5 frames have min_sightings sightings.
 SubjectCalibration CalibrateSubject(const hanim::Subject& nominal, const calib::Rig& rig,
                                     const std::vector<FrameObservations>& frames, const std::vector<hanim::Pose>& poses,
                                     const SubjectCalibrationOptions& options = {});

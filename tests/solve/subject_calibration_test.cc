@@ -19,6 +19,7 @@
 #include "solve/subject_calibration.h"
 #include "synth/subject_variation.h"
 #include "tests/solve/projected_frame.h"
+#include "tests/synth/check_message.h"
 
 namespace hanimcap::solve {
 namespace {
@@ -310,6 +311,40 @@ TEST(SubjectCalibration, HeldScalesAndMountsStayNominal) {
   // With the subject held, the joint problem is the per-frame pose solves the start came from:
   // measured 3.891 px both (the subject's mounting errors; the noise is 0.3 px).
   EXPECT_NEAR(c.stats.rms_px_after, c.stats.rms_px_before, 1e-3 * c.stats.rms_px_before);
+}
+
+TEST(SubjectCalibrationOptions, CheckNamesTheFieldOfABadValue) {
+  using synth_test::CheckMessageWith;
+  EXPECT_EQ(synth_test::CheckMessage(SubjectCalibrationOptions{}), "");
+  EXPECT_EQ(CheckMessageWith<SubjectCalibrationOptions>([](auto& o) { o.scale_sigma = 0; }),
+            "SubjectCalibrationOptions::scale_sigma = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<SubjectCalibrationOptions>([](auto& o) { o.mount_position_sigma_m = -0.01; }),
+            "SubjectCalibrationOptions::mount_position_sigma_m = -0.01: must be positive");
+  EXPECT_EQ(CheckMessageWith<SubjectCalibrationOptions>([](auto& o) { o.mount_rotation_sigma_rad = 0; }),
+            "SubjectCalibrationOptions::mount_rotation_sigma_rad = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<SubjectCalibrationOptions>([](auto& o) { o.time_offset_sigma_s = 0; }),
+            "SubjectCalibrationOptions::time_offset_sigma_s = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<SubjectCalibrationOptions>([](auto& o) { o.max_frames = 4; }),
+            "SubjectCalibrationOptions::max_frames = 4: must be at least 5 (the calibration needs 5 frames)");
+  EXPECT_EQ(CheckMessageWith<SubjectCalibrationOptions>([](auto& o) { o.min_corner_sigma_px = 0; }),
+            "SubjectCalibrationOptions::min_corner_sigma_px = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<SubjectCalibrationOptions>([](auto& o) { o.huber_sigmas = 0; }),
+            "SubjectCalibrationOptions::huber_sigmas = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<SubjectCalibrationOptions>([](auto& o) { o.max_iterations = -1; }),
+            "SubjectCalibrationOptions::max_iterations = -1: must not be negative");
+  EXPECT_EQ(CheckMessageWith<SubjectCalibrationOptions>([](auto& o) { o.num_threads = 0; }),
+            "SubjectCalibrationOptions::num_threads = 0: must be at least 1");
+}
+
+TEST(SubjectCalibration, RefusesOptionsThatFailTheirCheckBeforeAnyWork) {
+  SubjectCalibrationOptions options;
+  options.huber_sigmas = 0;
+  try {
+    CalibrateSubject(Nominal(), calib::ExampleRig("studio4"), {}, {}, options);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "SubjectCalibrationOptions::huber_sigmas = 0: must be positive");
+  }
 }
 
 }  // namespace
