@@ -14,6 +14,7 @@
 #include "solve/joint_limits.h"
 #include "solve/residual_terms.h"
 #include "solve/sighting_cost.h"
+#include "util/option_check.h"
 
 namespace hanimcap::solve {
 namespace {
@@ -31,20 +32,38 @@ struct TranslationPriorCost {
 
 }  // namespace
 
+void PoseSolverOptions::Check() const {
+  util::CheckOption(min_corner_sigma_px > 0, "PoseSolverOptions::min_corner_sigma_px", min_corner_sigma_px,
+                    "must be positive");
+  util::CheckOption(huber_sigmas > 0, "PoseSolverOptions::huber_sigmas", huber_sigmas, "must be positive");
+  util::CheckOption(prior_rotation_sigma_rad > 0, "PoseSolverOptions::prior_rotation_sigma_rad",
+                    prior_rotation_sigma_rad, "must be positive");
+  util::CheckOption(prior_translation_sigma_m > 0, "PoseSolverOptions::prior_translation_sigma_m",
+                    prior_translation_sigma_m, "must be positive");
+  util::CheckOption(extra_joint_sigma_rad > 0, "PoseSolverOptions::extra_joint_sigma_rad", extra_joint_sigma_rad,
+                    "must be positive");
+  util::CheckOption(joint_limit_sigma_rad > 0, "PoseSolverOptions::joint_limit_sigma_rad", joint_limit_sigma_rad,
+                    "must be positive");
+  util::CheckOption(max_iterations >= 0, "PoseSolverOptions::max_iterations", max_iterations, "must not be negative");
+  util::CheckOption(function_tolerance >= 0, "PoseSolverOptions::function_tolerance", function_tolerance,
+                    "must not be negative");
+  util::CheckOption(gradient_tolerance >= 0, "PoseSolverOptions::gradient_tolerance", gradient_tolerance,
+                    "must not be negative");
+  util::CheckOption(parameter_tolerance >= 0, "PoseSolverOptions::parameter_tolerance", parameter_tolerance,
+                    "must not be negative");
+  util::CheckOption(num_threads >= 1, "PoseSolverOptions::num_threads", num_threads, "must be at least 1");
+}
+
 PoseSolver::PoseSolver(hanim::Body body, std::vector<hanim::PlacedTag> tags, calib::Rig rig,
                        const PoseSolverOptions& options)
     : body_(std::move(body)), tags_(std::move(tags)), rig_(std::move(rig)), options_(options) {
+  options_.Check();
   for (size_t t = 0; t < tags_.size(); ++t) {
     if (tags_[t].joint < 0 || tags_[t].joint >= body_.num_joints()) {
       throw std::invalid_argument("PoseSolver: tag " + std::to_string(t) + " rides on joint " +
                                   std::to_string(tags_[t].joint) + ", which the body (" +
                                   std::to_string(body_.num_joints()) + " joints) lacks; place the tags on this body");
     }
-  }
-  if (!(options_.min_corner_sigma_px > 0) || !(options_.huber_sigmas > 0) || !(options_.prior_rotation_sigma_rad > 0) ||
-      !(options_.prior_translation_sigma_m > 0) || !(options_.joint_limit_sigma_rad > 0) ||
-      !(options_.extra_joint_sigma_rad > 0)) {
-    throw std::invalid_argument("PoseSolverOptions: every sigma and huber_sigmas must be positive");
   }
   limits_ = DefaultJointLimits(body_.skeleton());
   const hanim::Skeleton loa1 = hanim::Skeleton::Build(1, body_.skeleton().table());

@@ -44,6 +44,10 @@ struct PoseSolverOptions {
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-8;
   int num_threads = 1;
+
+  // Throws std::invalid_argument naming the field for a sigma or huber_sigmas that is not positive,
+  // a negative max_iterations or tolerance, or num_threads below 1.
+  void Check() const;
 };
 
 struct PoseSolveStats {
@@ -71,7 +75,8 @@ struct ReprojectionStats {
 
 class PoseSolver {
  public:
-  // `tags` = hanim::PlaceTags(body, markers), indexed as TagSighting::tag.
+  // `tags` = hanim::PlaceTags(body, markers), indexed as TagSighting::tag. Throws
+  // std::invalid_argument for options that fail Check() or a tag on a joint the body lacks.
   PoseSolver(hanim::Body body, std::vector<hanim::PlacedTag> tags, calib::Rig rig,
              const PoseSolverOptions& options = {});
 

@@ -7,6 +7,7 @@
 #include <ctime>
 #include <functional>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,7 @@
 #include "synth/random.h"
 #include "synth/subject_variation.h"
 #include "tests/solve/projected_frame.h"
+#include "tests/synth/check_message.h"
 #include "util/cpu_time.h"
 
 namespace hanimcap::solve {
@@ -340,6 +342,40 @@ TEST(PoseSolver, TimePerFrameWarmStarted) {
   // Measured over 8 seeds: worst 1.4-2.1 mm over the 29 frames; CPU ms per frame min 1.4-2.3,
   // median 1.8-3.8 with the machine's other cores busy (load average ~10 on 2 cores).
   EXPECT_LT(worst_mm, 4.0);
+}
+
+TEST(PoseSolverOptions, CheckNamesTheFieldOfABadValue) {
+  using synth_test::CheckMessageWith;
+  EXPECT_EQ(synth_test::CheckMessage(PoseSolverOptions{}), "");
+  EXPECT_EQ(CheckMessageWith<PoseSolverOptions>([](auto& o) { o.min_corner_sigma_px = 0; }),
+            "PoseSolverOptions::min_corner_sigma_px = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<PoseSolverOptions>([](auto& o) { o.huber_sigmas = -1; }),
+            "PoseSolverOptions::huber_sigmas = -1: must be positive");
+  EXPECT_EQ(CheckMessageWith<PoseSolverOptions>([](auto& o) { o.prior_rotation_sigma_rad = 0; }),
+            "PoseSolverOptions::prior_rotation_sigma_rad = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<PoseSolverOptions>([](auto& o) { o.prior_translation_sigma_m = 0; }),
+            "PoseSolverOptions::prior_translation_sigma_m = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<PoseSolverOptions>([](auto& o) { o.extra_joint_sigma_rad = 0; }),
+            "PoseSolverOptions::extra_joint_sigma_rad = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<PoseSolverOptions>([](auto& o) { o.joint_limit_sigma_rad = 0; }),
+            "PoseSolverOptions::joint_limit_sigma_rad = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<PoseSolverOptions>([](auto& o) { o.max_iterations = -1; }),
+            "PoseSolverOptions::max_iterations = -1: must not be negative");
+  EXPECT_EQ(CheckMessageWith<PoseSolverOptions>([](auto& o) { o.function_tolerance = -1; }),
+            "PoseSolverOptions::function_tolerance = -1: must not be negative");
+  EXPECT_EQ(CheckMessageWith<PoseSolverOptions>([](auto& o) { o.gradient_tolerance = -1; }),
+            "PoseSolverOptions::gradient_tolerance = -1: must not be negative");
+  EXPECT_EQ(CheckMessageWith<PoseSolverOptions>([](auto& o) { o.parameter_tolerance = -1; }),
+            "PoseSolverOptions::parameter_tolerance = -1: must not be negative");
+  EXPECT_EQ(CheckMessageWith<PoseSolverOptions>([](auto& o) { o.num_threads = 0; }),
+            "PoseSolverOptions::num_threads = 0: must be at least 1");
+}
+
+TEST(PoseSolver, RefusesOptionsThatFailTheirCheck) {
+  const Scene scene = MakeScene("studio4");
+  PoseSolverOptions options;
+  options.huber_sigmas = 0;
+  EXPECT_THROW(PoseSolver(scene.body, scene.tags, scene.rig, options), std::invalid_argument);
 }
 
 }  // namespace
