@@ -123,9 +123,8 @@ void SmoothWindow(const PoseSolver& solver, const std::vector<FrameObservations>
 
 void SmoothMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames,
                   const SmoothingOptions& options, std::vector<hanim::Pose>* poses) {
+  options.Check();
   if (poses->size() != frames.size()) throw std::invalid_argument("SmoothMotion: one pose per frame expected");
-  if (options.window < 3 || !(options.rotation_accel_sigma_rad > 0) || !(options.translation_accel_sigma_m > 0))
-    throw std::invalid_argument("SmoothingOptions: window must be at least 3 and the sigmas positive");
   const int total = static_cast<int>(frames.size());
   if (total < 3) return;
   std::vector<int64_t> steps;

@@ -14,7 +14,8 @@ namespace hanimcap::solve {
 
 // `poses` (one per frame, the per-frame solution, bridged frames included) are refined in place.
 // Windows of options.window frames overlap by half; each frame keeps the result of the window in
-// which it lies farthest from an edge.
+// which it lies farthest from an edge. Throws std::invalid_argument for options that fail Check() or
+// a pose count other than the frames'.
 void SmoothMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames,
                   const SmoothingOptions& options, std::vector<hanim::Pose>* poses);
 

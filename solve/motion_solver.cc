@@ -8,6 +8,7 @@
 #include "solve/motion_smoothing.h"
 #include "solve/motion_tracker.h"
 #include "util/cpu_time.h"
+#include "util/option_check.h"
 
 namespace hanimcap::solve {
 namespace {
@@ -21,6 +22,24 @@ hanim::Pose Interpolate(const hanim::Pose& a, const hanim::Pose& b, double f) {
 }
 
 }  // namespace
+
+void SmoothingOptions::Check() const {
+  util::CheckOption(rotation_accel_sigma_rad > 0, "SmoothingOptions::rotation_accel_sigma_rad",
+                    rotation_accel_sigma_rad, "must be positive");
+  util::CheckOption(translation_accel_sigma_m > 0, "SmoothingOptions::translation_accel_sigma_m",
+                    translation_accel_sigma_m, "must be positive");
+  util::CheckOption(window >= 3, "SmoothingOptions::window", window, "must be at least 3 frames");
+}
+
+void MotionSolveOptions::Check() const {
+  solver.Check();
+  init.Check();
+  triangulation.Check();
+  fit.Check();
+  smoothing.Check();
+  util::CheckOption(lost_rms_px > 0, "MotionSolveOptions::lost_rms_px", lost_rms_px, "must be positive");
+  util::CheckOption(lost_rms_mm > 0, "MotionSolveOptions::lost_rms_mm", lost_rms_mm, "must be positive");
+}
 
 const char* FrameStatusName(FrameStatus status) {
   switch (status) {
@@ -36,6 +55,7 @@ const char* FrameStatusName(FrameStatus status) {
 
 MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames, double fps,
                            const MotionSolveOptions& options) {
+  options.Check();
   for (size_t i = 1; i < frames.size(); ++i) {
     if (frames[i].t_ns <= frames[i - 1].t_ns) {
       throw std::invalid_argument("SolveMotion: frame " + std::to_string(frames[i].frame) +

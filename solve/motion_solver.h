@@ -33,6 +33,10 @@ struct SmoothingOptions {
   double rotation_accel_sigma_rad = 0.02;
   double translation_accel_sigma_m = 0.003;
   int window = 60;  // frames per sliding window (overlapping by half)
+
+  // Throws std::invalid_argument naming the field for a window below 3 or a sigma that is not
+  // positive (whether or not enabled).
+  void Check() const;
 };
 
 enum class SolveMethod {
@@ -59,6 +63,11 @@ struct MotionSolveOptions {
   double lost_rms_mm = 20.0;
   // Called after every frame with the frames done and the total.
   std::function<void(int done, int total)> progress;
+
+  // Throws std::invalid_argument naming the field for a lost_rms_px or lost_rms_mm that is not
+  // positive, and for what the nested options' Check() refuse (solver, init, triangulation, fit,
+  // smoothing).
+  void Check() const;
 };
 
 struct SolvedFrame {
@@ -96,7 +105,7 @@ struct MotionSolution {
 // forward pass is solve::MotionTracker's (solve/motion_tracker.h), then the gaps are interpolated
 // and the sequence smoothed. The
 // motion's LOA and table are the solver body's skeleton's; fps is the nominal rate.
-// Throws std::invalid_argument for frames out of time order.
+// Throws std::invalid_argument for options that fail Check() and for frames out of time order.
 MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames, double fps,
                            const MotionSolveOptions& options = {});
 

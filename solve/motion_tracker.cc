@@ -68,6 +68,7 @@ double BridgedConfidence(double solved_confidence, int64_t gap_ns) {
 
 MotionTracker::MotionTracker(const PoseSolver& solver, const MotionSolveOptions& options)
     : solver_(solver), options_(options) {
+  options_.Check();
   options_.progress = nullptr;
 }
 

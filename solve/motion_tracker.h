@@ -23,7 +23,7 @@ double BridgedConfidence(double solved_confidence, int64_t gap_ns);
 class MotionTracker {
  public:
   // `solver` must outlive the tracker. options.smoothing and options.progress are not used (they
-  // belong to the whole sequence).
+  // belong to the whole sequence). Throws std::invalid_argument for options that fail Check().
   MotionTracker(const PoseSolver& solver, const MotionSolveOptions& options = {});
 
   // Solves the next frame, which must be later than the previous one (std::invalid_argument

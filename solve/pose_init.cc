@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 
 #include "hanim/rotation.h"
+#include "util/option_check.h"
 
 namespace hanimcap::solve {
 namespace {
@@ -219,8 +220,17 @@ void CheckSighting(const TagSighting& s, const calib::Rig& rig, const std::vecto
 
 }  // namespace
 
+void InitOptions::Check() const {
+  util::CheckOption(max_rotation_deg > 0, "InitOptions::max_rotation_deg", max_rotation_deg, "must be positive");
+  util::CheckOption(max_center_m > 0, "InitOptions::max_center_m", max_center_m, "must be positive");
+  util::CheckOption(max_joint_gap_m > 0, "InitOptions::max_joint_gap_m", max_joint_gap_m, "must be positive");
+  util::CheckOption(max_reprojection_px > 0, "InitOptions::max_reprojection_px", max_reprojection_px,
+                    "must be positive");
+}
+
 InitialPose EstimateInitialPose(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
                                 const calib::Rig& rig, const FrameObservations& frame, const InitOptions& options) {
+  options.Check();
   const int n = body.num_joints();
   const auto& joints = body.skeleton().joints();
   InitialPose result;

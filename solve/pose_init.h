@@ -30,6 +30,9 @@ struct InitOptions {
   double max_reprojection_px = 3.0;
   // Fewer tags used than this, or no seen segment at all, and the result is not ok.
   int min_tags = 3;
+
+  // Throws std::invalid_argument naming the field for a bound (max_*) that is not positive.
+  void Check() const;
 };
 
 struct InitialPose {
@@ -42,8 +45,8 @@ struct InitialPose {
   bool ok = false;        // tags_used >= min_tags
 };
 
-// `tags` = hanim::PlaceTags(body, markers), indexed as TagSighting::tag. Sightings whose camera or
-// tag index is out of range throw std::invalid_argument naming them.
+// `tags` = hanim::PlaceTags(body, markers), indexed as TagSighting::tag. Options that fail Check()
+// and sightings whose camera or tag index is out of range throw std::invalid_argument naming them.
 InitialPose EstimateInitialPose(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
                                 const calib::Rig& rig, const FrameObservations& frame, const InitOptions& options = {});
 

@@ -2,6 +2,7 @@
 
 #include "solve/joint_limits.h"
 #include "solve/residual_terms.h"
+#include "util/option_check.h"
 
 #include <cmath>
 #include <map>
@@ -62,8 +63,25 @@ class PointResidual {
 // The rotation vector of a joint's change from its start rotation, in sigmas.
 }  // namespace
 
+void TriangulationOptions::Check() const {
+  util::CheckOption(gauss_newton_steps >= 0, "TriangulationOptions::gauss_newton_steps", gauss_newton_steps,
+                    "must not be negative");
+  util::CheckOption(max_rms_px > 0, "TriangulationOptions::max_rms_px", max_rms_px, "must be positive");
+}
+
+void FitOptions::Check() const {
+  util::CheckOption(point_sigma_m > 0, "FitOptions::point_sigma_m", point_sigma_m, "must be positive");
+  util::CheckOption(huber_sigmas > 0, "FitOptions::huber_sigmas", huber_sigmas, "must be positive");
+  util::CheckOption(prior_rotation_sigma_rad > 0, "FitOptions::prior_rotation_sigma_rad", prior_rotation_sigma_rad,
+                    "must be positive");
+  util::CheckOption(joint_limit_sigma_rad > 0, "FitOptions::joint_limit_sigma_rad", joint_limit_sigma_rad,
+                    "must be positive");
+  util::CheckOption(max_iterations >= 0, "FitOptions::max_iterations", max_iterations, "must not be negative");
+}
+
 TriangulatedPoint TriangulatePoint(const calib::Rig& rig, const std::vector<PointObservation>& observations,
                                    const TriangulationOptions& options) {
+  options.Check();
   TriangulatedPoint out;
   std::vector<const PointObservation*> used;
   std::vector<Eigen::Vector2d> rays;
@@ -135,6 +153,7 @@ bool TagCenterPixel(const calib::Camera& camera, const std::array<Eigen::Vector2
 
 std::vector<TagPoint> TriangulateTagCenters(const calib::Rig& rig, const FrameObservations& frame,
                                             const TriangulationOptions& options) {
+  options.Check();
   std::vector<int> order;
   std::map<int, std::vector<PointObservation>> by_tag;
   for (const TagSighting& s : frame.sightings) {
@@ -161,6 +180,7 @@ std::vector<TagPoint> TriangulateTagCenters(const calib::Rig& rig, const FrameOb
 FitStats FitSkeletonToPoints(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
                              const std::vector<TagPoint>& points, const hanim::Pose& start, hanim::Pose* pose,
                              const FitOptions& options) {
+  options.Check();
   const int n = body.num_joints();
   if (static_cast<int>(start.rotations.size()) != n)
     throw std::invalid_argument("FitSkeletonToPoints: the start pose has " + std::to_string(start.rotations.size()) +

@@ -33,10 +33,15 @@ struct TriangulationOptions {
   int gauss_newton_steps = 5;  // after the DLT; each converges quadratically from it
   // A tag centre reprojecting worse than this is dropped (a wrong tag in one camera).
   double max_rms_px = 3.0;
+
+  // Throws std::invalid_argument naming the field for negative gauss_newton_steps or a max_rms_px
+  // that is not positive.
+  void Check() const;
 };
 
 // DLT over the undistorted rays, then Gauss-Newton on the pixel reprojection error through each
-// camera's lens model. Throws std::invalid_argument for a camera index outside the rig.
+// camera's lens model. Throws std::invalid_argument for options that fail Check() or a camera index
+// outside the rig.
 TriangulatedPoint TriangulatePoint(const calib::Rig& rig, const std::vector<PointObservation>& observations,
                                    const TriangulationOptions& options = {});
 
@@ -52,7 +57,7 @@ struct TagPoint {
 };
 
 // The centre of every tag seen by two cameras or more, in the order of first sighting; points that
-// fail or reproject worse than max_rms_px are left out.
+// fail or reproject worse than max_rms_px are left out. Throws as TriangulatePoint.
 std::vector<TagPoint> TriangulateTagCenters(const calib::Rig& rig, const FrameObservations& frame,
                                             const TriangulationOptions& options = {});
 
@@ -67,6 +72,10 @@ struct FitOptions {
   double prior_rotation_sigma_rad = 1.0;
   double joint_limit_sigma_rad = 0.05;  // as PoseSolverOptions'
   int max_iterations = 100;
+
+  // Throws std::invalid_argument naming the field for a sigma or huber_sigmas that is not positive
+  // or a negative max_iterations.
+  void Check() const;
 };
 
 struct FitStats {
@@ -79,7 +88,8 @@ struct FitStats {
 // Least-squares fit of the root translation and every joint rotation to the triangulated tag centres
 // (the centre of tag i rides on its segment at tags[i].T_rest_tag's translation), from `start`.
 // `tags` = hanim::PlaceTags(body, markers). Writes the fit to *pose (which may be `start`).
-// Throws std::invalid_argument for a tag index outside `tags` or a start pose of the wrong size.
+// Throws std::invalid_argument for options that fail Check(), a tag index outside `tags` or a start
+// pose of the wrong size.
 FitStats FitSkeletonToPoints(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
                              const std::vector<TagPoint>& points, const hanim::Pose& start, hanim::Pose* pose,
                              const FitOptions& options = {});

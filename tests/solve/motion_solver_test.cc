@@ -2,10 +2,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
+#include "solve/motion_smoothing.h"
 #include "tests/solve/projected_frame.h"
+#include "tests/synth/check_message.h"
 
 namespace hanimcap {
 
@@ -189,6 +192,45 @@ TEST(SolveMotion, FramesOutOfTimeOrderAreRefused) {
   frames[0].t_ns = 10;
   frames[1].t_ns = 10;
   EXPECT_THROW(solve::SolveMotion(MakeSolver(scene), frames, kFps), std::invalid_argument);
+}
+
+TEST(SmoothingOptions, CheckNamesTheFieldOfABadValue) {
+  using synth_test::CheckMessageWith;
+  EXPECT_EQ(synth_test::CheckMessage(solve::SmoothingOptions{}), "");
+  EXPECT_EQ(CheckMessageWith<solve::SmoothingOptions>([](auto& o) { o.rotation_accel_sigma_rad = 0; }),
+            "SmoothingOptions::rotation_accel_sigma_rad = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::SmoothingOptions>([](auto& o) { o.translation_accel_sigma_m = -1; }),
+            "SmoothingOptions::translation_accel_sigma_m = -1: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::SmoothingOptions>([](auto& o) { o.window = 2; }),
+            "SmoothingOptions::window = 2: must be at least 3 frames");
+}
+
+TEST(MotionSolveOptions, CheckNamesTheFieldOfABadValueAndChecksTheNestedOptions) {
+  using synth_test::CheckMessageWith;
+  EXPECT_EQ(synth_test::CheckMessage(solve::MotionSolveOptions{}), "");
+  EXPECT_EQ(CheckMessageWith<solve::MotionSolveOptions>([](auto& o) { o.lost_rms_px = 0; }),
+            "MotionSolveOptions::lost_rms_px = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::MotionSolveOptions>([](auto& o) { o.lost_rms_mm = 0; }),
+            "MotionSolveOptions::lost_rms_mm = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::MotionSolveOptions>([](auto& o) { o.solver.huber_sigmas = 0; }),
+            "PoseSolverOptions::huber_sigmas = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::MotionSolveOptions>([](auto& o) { o.init.max_center_m = 0; }),
+            "InitOptions::max_center_m = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::MotionSolveOptions>([](auto& o) { o.triangulation.max_rms_px = 0; }),
+            "TriangulationOptions::max_rms_px = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::MotionSolveOptions>([](auto& o) { o.fit.point_sigma_m = 0; }),
+            "FitOptions::point_sigma_m = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::MotionSolveOptions>([](auto& o) { o.smoothing.window = 0; }),
+            "SmoothingOptions::window = 0: must be at least 3 frames");
+}
+
+TEST(SolveMotion, RefusesOptionsThatFailTheirCheck) {
+  const Scene scene;
+  solve::MotionSolveOptions options;
+  options.smoothing.window = 1;
+  EXPECT_THROW(solve::SolveMotion(MakeSolver(scene), {}, kFps, options), std::invalid_argument);
+  std::vector<hanim::Pose> poses;
+  EXPECT_THROW(solve::SmoothMotion(MakeSolver(scene), {}, options.smoothing, &poses), std::invalid_argument);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "solve/motion_tracker.h"
 
 #include <cmath>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
@@ -119,6 +120,14 @@ TEST(MotionTracker, BeforeAnySolvedFrameTheDefaultPoseWithZeroConfidence) {
   EXPECT_EQ(f.t_ns, 0);
   ExpectSamePose(pose, hanim::Pose::Identity(scene.body.skeleton().num_joints()), 0);
   EXPECT_THROW(tracker.Step(empty, &pose), std::invalid_argument);  // not later than the last
+}
+
+TEST(MotionTracker, RefusesOptionsThatFailTheirCheck) {
+  const Scene scene;
+  const solve::PoseSolver solver(scene.body, scene.tags, scene.rig);
+  solve::MotionSolveOptions options;
+  options.lost_rms_px = 0;
+  EXPECT_THROW(solve::MotionTracker(solver, options), std::invalid_argument);
 }
 
 }  // namespace

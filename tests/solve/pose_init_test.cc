@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
 #include "hanim/rotation.h"
 #include "tests/solve/projected_frame.h"
+#include "tests/synth/check_message.h"
 
 namespace hanimcap {
 
@@ -142,6 +144,26 @@ TEST(EstimateInitialPose, NothingSeenIsNotOkAndBadIndicesThrow) {
   frame.sightings[0].camera = 0;
   frame.sightings[0].tag = -1;
   EXPECT_THROW(solve::EstimateInitialPose(scene.body, scene.tags, scene.rig, frame), std::invalid_argument);
+}
+
+TEST(InitOptions, CheckNamesTheFieldOfABadValue) {
+  using synth_test::CheckMessageWith;
+  EXPECT_EQ(synth_test::CheckMessage(solve::InitOptions{}), "");
+  EXPECT_EQ(CheckMessageWith<solve::InitOptions>([](auto& o) { o.max_rotation_deg = 0; }),
+            "InitOptions::max_rotation_deg = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::InitOptions>([](auto& o) { o.max_center_m = -0.1; }),
+            "InitOptions::max_center_m = -0.1: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::InitOptions>([](auto& o) { o.max_joint_gap_m = 0; }),
+            "InitOptions::max_joint_gap_m = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::InitOptions>([](auto& o) { o.max_reprojection_px = 0; }),
+            "InitOptions::max_reprojection_px = 0: must be positive");
+}
+
+TEST(EstimateInitialPose, RefusesOptionsThatFailTheirCheck) {
+  const Scene scene;
+  solve::InitOptions options;
+  options.max_center_m = 0;
+  EXPECT_THROW(solve::EstimateInitialPose(scene.body, scene.tags, scene.rig, {}, options), std::invalid_argument);
 }
 
 }  // namespace

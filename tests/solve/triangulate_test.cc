@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
 #include "hanim/rotation.h"
 #include "solve/pose_init.h"
 #include "tests/solve/projected_frame.h"
+#include "tests/synth/check_message.h"
 
 namespace hanimcap {
 
@@ -157,6 +159,44 @@ TEST(FitSkeletonToPoints, OneWrongPointDoesNotPullTheSkeleton) {
   // Under the Huber loss the wrong point pulls with a constant force of 3 sigmas (6 mm) instead of
   // 75 sigmas.
   EXPECT_LT(shift.max_m, 0.005);
+}
+
+TEST(TriangulationOptions, CheckNamesTheFieldOfABadValue) {
+  using synth_test::CheckMessageWith;
+  EXPECT_EQ(synth_test::CheckMessage(solve::TriangulationOptions{}), "");
+  EXPECT_EQ(CheckMessageWith<solve::TriangulationOptions>([](auto& o) { o.gauss_newton_steps = -1; }),
+            "TriangulationOptions::gauss_newton_steps = -1: must not be negative");
+  EXPECT_EQ(CheckMessageWith<solve::TriangulationOptions>([](auto& o) { o.max_rms_px = 0; }),
+            "TriangulationOptions::max_rms_px = 0: must be positive");
+}
+
+TEST(FitOptions, CheckNamesTheFieldOfABadValue) {
+  using synth_test::CheckMessageWith;
+  EXPECT_EQ(synth_test::CheckMessage(solve::FitOptions{}), "");
+  EXPECT_EQ(CheckMessageWith<solve::FitOptions>([](auto& o) { o.point_sigma_m = 0; }),
+            "FitOptions::point_sigma_m = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::FitOptions>([](auto& o) { o.huber_sigmas = 0; }),
+            "FitOptions::huber_sigmas = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::FitOptions>([](auto& o) { o.prior_rotation_sigma_rad = -1; }),
+            "FitOptions::prior_rotation_sigma_rad = -1: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::FitOptions>([](auto& o) { o.joint_limit_sigma_rad = 0; }),
+            "FitOptions::joint_limit_sigma_rad = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::FitOptions>([](auto& o) { o.max_iterations = -1; }),
+            "FitOptions::max_iterations = -1: must not be negative");
+}
+
+TEST(TriangulateThenFit, RefuseOptionsThatFailTheirCheck) {
+  const Scene scene;
+  solve::TriangulationOptions triangulation;
+  triangulation.max_rms_px = 0;
+  EXPECT_THROW(solve::TriangulatePoint(scene.rig, {}, triangulation), std::invalid_argument);
+  EXPECT_THROW(solve::TriangulateTagCenters(scene.rig, {}, triangulation), std::invalid_argument);
+  solve::FitOptions fit;
+  fit.point_sigma_m = 0;
+  hanim::Pose pose;
+  EXPECT_THROW(solve::FitSkeletonToPoints(scene.body, scene.tags, {}, hanim::Pose::Identity(scene.body.num_joints()),
+                                          &pose, fit),
+               std::invalid_argument);
 }
 
 }  // namespace
