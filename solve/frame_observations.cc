@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "capture/frame_sync.h"
+#include "util/option_check.h"
 
 namespace hanimcap::solve {
 namespace {
@@ -21,10 +22,18 @@ const capture::TagObservation* FindTag(const capture::FrameDetections& d, const 
 
 }  // namespace
 
+void GroupingOptions::Check() const {
+  util::CheckOption(sync_tolerance_ns >= 0, "GroupingOptions::sync_tolerance_ns", sync_tolerance_ns,
+                    "must not be negative");
+  util::CheckOption(min_interpolation_dt_ns >= 0, "GroupingOptions::min_interpolation_dt_ns", min_interpolation_dt_ns,
+                    "must not be negative");
+}
+
 std::vector<InstantFrames> GroupInstants(const std::vector<capture::FrameDetections>& detections,
                                          const std::vector<std::string>& camera_names, const calib::Rig& rig,
                                          const GroupingOptions& options, GroupingStats* stats,
                                          int64_t* reference_shift_ns) {
+  options.Check();
   if (!options.clock_shift_ns.empty() && options.clock_shift_ns.size() != camera_names.size())
     throw std::invalid_argument("GroupObservations: " + std::to_string(options.clock_shift_ns.size()) +
                                 " clock shifts for " + std::to_string(camera_names.size()) +
@@ -134,6 +143,7 @@ std::vector<FrameObservations> GroupObservations(const std::vector<capture::Fram
                                                  const std::vector<std::string>& camera_names, const calib::Rig& rig,
                                                  const hanim::MarkerSet& markers, const GroupingOptions& options,
                                                  GroupingStats* stats) {
+  options.Check();
   GroupingStats counts;
   int64_t reference_shift = 0;
   const std::vector<InstantFrames> instants =

@@ -50,6 +50,10 @@ struct GroupingOptions {
   // a sighting by them adds more noise than it takes away (measured on synchronised renders: the
   // reprojection RMS rose from 0.125 to 0.138 px when every offset was interpolated).
   int64_t min_interpolation_dt_ns = 2'000'000;
+
+  // Throws std::invalid_argument naming the field for a negative sync_tolerance_ns or
+  // min_interpolation_dt_ns.
+  void Check() const;
 };
 
 struct GroupingStats {
@@ -68,8 +72,8 @@ struct GroupingStats {
 // `camera_names` maps FrameDetections::camera (session index) to a name, matched against the rig.
 // Undecoded frames and frames without subject tags still mark their instant, with no sightings
 // (the solver flags such frames instead of losing them). Tags not in the marker set and cameras not
-// in the rig are counted in `stats`, not errors. Throws std::invalid_argument for a camera index
-// outside `camera_names` or a clock_shift_ns of another size.
+// in the rig are counted in `stats`, not errors. Throws std::invalid_argument for options that fail
+// Check(), a camera index outside `camera_names` or a clock_shift_ns of another size.
 std::vector<FrameObservations> GroupObservations(const std::vector<capture::FrameDetections>& detections,
                                                  const std::vector<std::string>& camera_names, const calib::Rig& rig,
                                                  const hanim::MarkerSet& markers, const GroupingOptions& options = {},

@@ -9,6 +9,7 @@
 
 #include "hanim/rotation.h"
 #include "hanim/skeleton.h"
+#include "util/option_check.h"
 
 namespace hanimcap::solve {
 namespace {
@@ -84,8 +85,14 @@ std::string TimeRange(const hanim::Motion& m) {
 
 }  // namespace
 
+void EvaluationOptions::Check() const {
+  util::CheckOption(time_tolerance_ns >= 0, "EvaluationOptions::time_tolerance_ns", time_tolerance_ns,
+                    "must not be negative (0: half the truth's frame period)");
+}
+
 MotionError EvaluateMotion(const hanim::Body& truth_body, const hanim::Motion& truth, const hanim::Body& est_body,
                            const hanim::Motion& estimate, const EvaluationOptions& options) {
+  options.Check();
   CheckFits(truth_body, truth, "truth");
   CheckFits(est_body, estimate, "estimate");
   const hanim::Skeleton loa1 = hanim::Skeleton::Build(1, truth.table);

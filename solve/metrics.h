@@ -30,6 +30,9 @@ struct EvaluationOptions {
   // An estimate frame is scored against the truth frame nearest in t_ns, if within this; 0: half
   // the truth's frame period (so each estimate frame can only mean one truth frame).
   int64_t time_tolerance_ns = 0;
+
+  // Throws std::invalid_argument naming the field for a negative time_tolerance_ns.
+  void Check() const;
 };
 
 // Compares the LOA 1 joints (HumanoidRoot, the spine, limbs and head joints present at LOA 1) of
@@ -38,8 +41,9 @@ struct EvaluationOptions {
 // is taken relative to its LOA 1 parent's segment (for the root: in the world), from the global
 // rotations in the motion's own skeleton; for an LOA 1 motion that is exactly its Pose rotation,
 // and an LOA 2 estimate is scored against an LOA 1 truth on the same footing. Throws
-// std::invalid_argument when a body does not fit its motion (LOA, table; see hanim::CheckMotion),
-// a skeleton lacks LOA 1 joints (LOA 0), or no estimate frame matches a truth frame in time.
+// std::invalid_argument for options that fail Check(), when a body does not fit its motion (LOA,
+// table; see hanim::CheckMotion), a skeleton lacks LOA 1 joints (LOA 0), or no estimate frame matches
+// a truth frame in time.
 MotionError EvaluateMotion(const hanim::Body& truth_body, const hanim::Motion& truth, const hanim::Body& est_body,
                            const hanim::Motion& estimate, const EvaluationOptions& options = {});
 

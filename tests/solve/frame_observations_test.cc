@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/synth/check_message.h"
+
 namespace hanimcap {
 
 namespace {
@@ -215,6 +217,23 @@ TEST(GroupObservations, RejectsInconsistentInput) {
   EXPECT_THROW(solve::GroupObservations({Frame(3, 0, 0, 0, {3})}, kSessionCameras, ThreeCameraRig(), TwoTags()),
                std::invalid_argument);
   EXPECT_TRUE(solve::GroupObservations({}, kSessionCameras, ThreeCameraRig(), TwoTags()).empty());
+}
+
+TEST(GroupingOptions, CheckNamesTheFieldOfABadValue) {
+  using synth_test::CheckMessageWith;
+  EXPECT_EQ(synth_test::CheckMessage(solve::GroupingOptions{}), "");
+  EXPECT_EQ(CheckMessageWith<solve::GroupingOptions>([](auto& o) { o.sync_tolerance_ns = -1; }),
+            "GroupingOptions::sync_tolerance_ns = -1: must not be negative");
+  EXPECT_EQ(CheckMessageWith<solve::GroupingOptions>([](auto& o) { o.min_interpolation_dt_ns = -1; }),
+            "GroupingOptions::min_interpolation_dt_ns = -1: must not be negative");
+}
+
+TEST(GroupObservations, RefusesOptionsThatFailTheirCheck) {
+  solve::GroupingOptions options;
+  options.sync_tolerance_ns = -1;
+  EXPECT_THROW(solve::GroupObservations({}, kSessionCameras, ThreeCameraRig(), TwoTags(), options),
+               std::invalid_argument);
+  EXPECT_THROW(solve::GroupInstants({}, kSessionCameras, ThreeCameraRig(), options), std::invalid_argument);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "hanim/builtin_motions.h"
+#include "tests/synth/check_message.h"
 
 namespace hanimcap {
 
@@ -137,6 +138,19 @@ TEST(EvaluateMotion, RejectsABodyThatDoesNotFitItsMotion) {
   const hanim::Body body0{hanim::Skeleton::Build(0)};
   EXPECT_THROW(solve::EvaluateMotion(body0, hanim::HoldMotion(body0.skeleton(), 0.2, 10), kBody1, m),
                std::invalid_argument);
+}
+
+TEST(EvaluationOptions, CheckNamesTheFieldOfABadValue) {
+  EXPECT_EQ(synth_test::CheckMessage(solve::EvaluationOptions{}), "");
+  EXPECT_EQ(synth_test::CheckMessageWith<solve::EvaluationOptions>([](auto& o) { o.time_tolerance_ns = -1; }),
+            "EvaluationOptions::time_tolerance_ns = -1: must not be negative (0: half the truth's frame period)");
+}
+
+TEST(EvaluateMotion, RefusesOptionsThatFailTheirCheck) {
+  const hanim::Motion m = Wave();
+  solve::EvaluationOptions options;
+  options.time_tolerance_ns = -1;
+  EXPECT_THROW(solve::EvaluateMotion(kBody1, m, kBody1, m, options), std::invalid_argument);
 }
 
 }  // namespace
