@@ -218,25 +218,13 @@ void CheckSighting(const TagSighting& s, const calib::Rig& rig, const std::vecto
                                 " tags); the observations were grouped with another marker set");
 }
 
-}  // namespace
-
-void InitOptions::Check() const {
-  util::CheckOption(max_rotation_deg > 0, "InitOptions::max_rotation_deg", max_rotation_deg, "must be positive");
-  util::CheckOption(max_center_m > 0, "InitOptions::max_center_m", max_center_m, "must be positive");
-  util::CheckOption(max_joint_gap_m > 0, "InitOptions::max_joint_gap_m", max_joint_gap_m, "must be positive");
-  util::CheckOption(max_reprojection_px > 0, "InitOptions::max_reprojection_px", max_reprojection_px,
-                    "must be positive");
-}
-
-InitialPose EstimateInitialPose(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
-                                const calib::Rig& rig, const FrameObservations& frame, const InitOptions& options) {
-  options.Check();
-  const int n = body.num_joints();
-  const auto& joints = body.skeleton().joints();
-  InitialPose result;
-  result.pose = hanim::Pose::Identity(n);
-
-  std::vector<std::vector<SegmentSighting>> by_segment(n);
+// Per segment, the sightings of its tags as candidate poses of the segment: those whose better IPPE
+// solution reprojects within options.max_reprojection_px. Throws for a sighting out of range.
+std::vector<std::vector<SegmentSighting>> SightingsBySegment(const hanim::Body& body,
+                                                             const std::vector<hanim::PlacedTag>& tags,
+                                                             const calib::Rig& rig, const FrameObservations& frame,
+                                                             const InitOptions& options) {
+  std::vector<std::vector<SegmentSighting>> by_segment(body.num_joints());
   for (const TagSighting& s : frame.sightings) {
     CheckSighting(s, rig, tags, frame.frame);
     const hanim::PlacedTag& tag = tags[s.tag];
@@ -251,68 +239,90 @@ InitialPose EstimateInitialPose(const hanim::Body& body, const std::vector<hanim
     }
     if (best_rms <= options.max_reprojection_px) by_segment[tag.joint].push_back(std::move(seg));
   }
+  return by_segment;
+}
 
-  // Parents come before their children in the skeleton, so a segment's parent is settled first.
-  std::vector<bool> seen(n, false);
-  std::vector<hanim::Rigid> world(n);
-  std::vector<int> used(n, 0);
+// The segments whose pose their own tags gave.
+struct SeenSegments {
+  std::vector<bool> seen;
+  std::vector<hanim::Rigid> world;  // segment rest coordinates -> world, where seen (and the root)
+  std::vector<int> used;            // sightings in each seen segment's consensus
+};
+
+// Segment j's links: to its parent, when seen, and to every child with sightings.
+std::vector<Link> SegmentLinks(const hanim::Body& body, const std::vector<std::vector<SegmentSighting>>& by_segment,
+                               const SeenSegments& settled, int j) {
+  const int p = body.skeleton().joints()[j].parent;
+  std::vector<Link> links;
+  if (p >= 0 && settled.seen[p]) links.push_back({body.center(j), {settled.world[p]}});
+  for (int k : body.skeleton().Children(j)) {
+    Link l{body.center(k), {}};
+    for (const SegmentSighting& s : by_segment[k])
+      for (const Candidate& c : s.candidates) l.neighbour.push_back(c.world);
+    if (!l.neighbour.empty()) links.push_back(std::move(l));
+  }
+  return links;
+}
+
+// Each segment with sightings settled on their consensus, unless that puts its joint centre more than
+// max_joint_gap_m from where its seen parent puts it. Parents come before their children in the
+// skeleton, so a segment's parent is settled first.
+SeenSegments SettleSegments(const hanim::Body& body, const std::vector<std::vector<SegmentSighting>>& by_segment,
+                            const InitOptions& options) {
+  const int n = body.num_joints();
+  SeenSegments out{std::vector<bool>(n, false), std::vector<hanim::Rigid>(n), std::vector<int>(n, 0)};
   for (int j = 0; j < n; ++j) {
     if (by_segment[j].empty()) continue;
-    const int p = joints[j].parent;
-    const bool parent_seen = p >= 0 && seen[p];
-    std::vector<Link> links;
-    if (parent_seen) links.push_back({body.center(j), {world[p]}});
-    for (int k : body.skeleton().Children(j)) {
-      Link l{body.center(k), {}};
-      for (const SegmentSighting& s : by_segment[k])
-        for (const Candidate& c : s.candidates) l.neighbour.push_back(c.world);
-      if (!l.neighbour.empty()) links.push_back(std::move(l));
-    }
-    const Consensus c = SegmentConsensus(by_segment[j], body.center(j), links, options);
-    if (parent_seen && ((c.world * body.center(j)) - (world[p] * body.center(j))).norm() > options.max_joint_gap_m)
+    const int p = body.skeleton().joints()[j].parent;
+    const bool parent_seen = p >= 0 && out.seen[p];
+    const Consensus c =
+        SegmentConsensus(by_segment[j], body.center(j), SegmentLinks(body, by_segment, out, j), options);
+    if (parent_seen && ((c.world * body.center(j)) - (out.world[p] * body.center(j))).norm() > options.max_joint_gap_m)
       continue;
-    seen[j] = true;
-    world[j] = c.world;
-    used[j] = c.used;
-    result.tags_used += c.used;
-    ++result.segments_seen;
+    out.seen[j] = true;
+    out.world[j] = c.world;
+    out.used[j] = c.used;
   }
-  result.tags_rejected = static_cast<int>(frame.sightings.size()) - result.tags_used;
-  if (result.segments_seen == 0) return result;
+  return out;
+}
 
-  // An unseen root (the default set has no tag on the sacrum): its "anchors" are the seen segments
-  // reached from it through unseen ones only, each ideally an identity rotation away from it.
-  const int root = 0;
-  if (!seen[root]) {
-    std::vector<int> anchors;
-    for (int k = 1; k < n; ++k) {
-      if (!seen[k]) continue;
-      int a = joints[k].parent;
-      while (a != root && !seen[a]) a = joints[a].parent;
-      if (a == root) anchors.push_back(k);
-    }
-    world[root] = RootFromAnchors(body, anchors, world, used);
+// An unseen root (the default set has no tag on the sacrum): its "anchors" are the seen segments
+// reached from it through unseen ones only, each ideally an identity rotation away from it.
+std::vector<int> RootAnchors(const hanim::Skeleton& skeleton, const std::vector<bool>& seen) {
+  const auto& joints = skeleton.joints();
+  std::vector<int> anchors;
+  for (int k = 1; k < skeleton.num_joints(); ++k) {
+    if (!seen[k]) continue;
+    int a = joints[k].parent;
+    while (a != 0 && !seen[a]) a = joints[a].parent;
+    if (a == 0) anchors.push_back(k);
   }
+  return anchors;
+}
 
-  // Joint rotations from consecutive segments' orientations. An unseen segment follows its parent,
-  // swung (by the smallest rotation) to point at where its seen children put their joint centres:
-  // an upper arm without a tag still reaches the seen forearm's elbow. `chain` is the pose's
-  // forward kinematics so far, which places the unseen segment's own centre.
+// Joint rotations from consecutive segments' orientations. An unseen segment follows its parent,
+// swung (by the smallest rotation) to point at where its seen children put their joint centres:
+// an upper arm without a tag still reaches the seen forearm's elbow. `chain` is the pose's
+// forward kinematics so far, which places the unseen segment's own centre.
+void JointRotations(const hanim::Body& body, const SeenSegments& segments, hanim::Pose* pose) {
+  const int n = body.num_joints();
+  const auto& joints = body.skeleton().joints();
+  const std::vector<hanim::Rigid>& world = segments.world;
   std::vector<hanim::Rigid> chain(n);
   for (int j = 0; j < n; ++j) {
     const int p = joints[j].parent;
     if (p < 0) {
       chain[j] = world[j];
-      result.pose.rotations[j] = world[j].rotation;
+      pose->rotations[j] = world[j].rotation;
       continue;
     }
     const Eigen::Vector3d origin = chain[p] * body.center(j);
     Eigen::Quaterniond global = world[j].rotation;
-    if (!seen[j]) {
+    if (!segments.seen[j]) {
       global = chain[p].rotation;
       Eigen::Vector3d rest = Eigen::Vector3d::Zero(), target = Eigen::Vector3d::Zero();
       for (int k : body.skeleton().Children(j)) {
-        if (!seen[k]) continue;
+        if (!segments.seen[k]) continue;
         rest += body.center(k) - body.center(j);
         target += world[k] * body.center(k) - origin;
       }
@@ -320,10 +330,40 @@ InitialPose EstimateInitialPose(const hanim::Body& body, const std::vector<hanim
         global = (Eigen::Quaterniond::FromTwoVectors(global * rest, target) * global).normalized();
     }
     chain[j] = {global, origin - global * body.center(j)};
-    result.pose.rotations[j] = (chain[p].rotation.conjugate() * chain[j].rotation).normalized();
+    pose->rotations[j] = (chain[p].rotation.conjugate() * chain[j].rotation).normalized();
   }
+}
+
+}  // namespace
+
+void InitOptions::Check() const {
+  util::CheckOption(max_rotation_deg > 0, "InitOptions::max_rotation_deg", max_rotation_deg, "must be positive");
+  util::CheckOption(max_center_m > 0, "InitOptions::max_center_m", max_center_m, "must be positive");
+  util::CheckOption(max_joint_gap_m > 0, "InitOptions::max_joint_gap_m", max_joint_gap_m, "must be positive");
+  util::CheckOption(max_reprojection_px > 0, "InitOptions::max_reprojection_px", max_reprojection_px,
+                    "must be positive");
+}
+
+InitialPose EstimateInitialPose(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
+                                const calib::Rig& rig, const FrameObservations& frame, const InitOptions& options) {
+  options.Check();
+  InitialPose result;
+  result.pose = hanim::Pose::Identity(body.num_joints());
+  const std::vector<std::vector<SegmentSighting>> by_segment = SightingsBySegment(body, tags, rig, frame, options);
+  SeenSegments segments = SettleSegments(body, by_segment, options);
+  result.segments_seen = static_cast<int>(std::count(segments.seen.begin(), segments.seen.end(), true));
+  for (int used : segments.used) result.tags_used += used;
+  result.tags_rejected = static_cast<int>(frame.sightings.size()) - result.tags_used;
+  if (result.segments_seen == 0) return result;
+
+  const int root = 0;
+  if (!segments.seen[root]) {
+    segments.world[root] =
+        RootFromAnchors(body, RootAnchors(body.skeleton(), segments.seen), segments.world, segments.used);
+  }
+  JointRotations(body, segments, &result.pose);
   // SegmentTransforms puts the root at T + C0 - R0 C0, so T makes the root's centre land where seen.
-  result.pose.root_translation = world[root] * body.center(root) - body.center(root);
+  result.pose.root_translation = segments.world[root] * body.center(root) - body.center(root);
   result.ok = result.tags_used >= options.min_tags;
   return result;
 }
