@@ -92,76 +92,98 @@ SolvedFrame MotionTracker::Step(const FrameObservations& frame, hanim::Pose* pos
   SolvedFrame f;
   f.frame = frame.frame;
   f.t_ns = frame.t_ns - *first_t_ns_;
-  auto bridge = [&] {
-    *pose = last_ ? last_->pose : hanim::Pose::Identity(solver_.body().skeleton().num_joints());
-    f.confidence = last_ ? BridgedConfidence(last_->confidence, frame.t_ns - last_->t_ns) : 0;
-    Count(f);
-    return f;
-  };
-  if (static_cast<int>(frame.sightings.size()) < options_.min_sightings) return bridge();
+  if (static_cast<int>(frame.sightings.size()) < options_.min_sightings) return Bridge(frame, f, pose);
 
   const double cpu0 = util::ThreadCpuSeconds();
   std::vector<bool> seen = solver_.MovedJoints(frame);
   const bool tracking = last_ && frame.t_ns - last_->t_ns <= kMaxGapNs;
   hanim::Pose prediction;
-  if (tracking) {
-    prediction = before_last_ && last_->t_ns - before_last_->t_ns <= kMaxGapNs
-                     ? Predict(before_last_->pose, before_last_->t_ns, before_last_->seen, last_->pose, last_->t_ns,
-                               last_->seen, frame.t_ns)
-                     : last_->pose;
-  }
-  auto initial_pose = [&] {
-    const InitialPose init = EstimateInitialPose(solver_.body(), solver_.tags(), solver_.rig(), frame, options_.init);
-    // Without a usable initial pose, start from the last solved one (or the default pose).
-    return init.ok || !last_ ? init.pose : last_->pose;
-  };
+  if (tracking) prediction = Prediction(frame.t_ns);
   hanim::Pose solved;
   if (options_.method == SolveMethod::kTriangulateThenFit) {
-    const std::vector<TagPoint> points = TriangulateTagCenters(solver_.rig(), frame, options_.triangulation);
-    if (static_cast<int>(points.size()) < options_.min_sightings) return bridge();
-    FitStats fit = FitSkeletonToPoints(solver_.body(), solver_.tags(), points, tracking ? prediction : initial_pose(),
-                                       &solved, options_.fit);
-    f.status = tracking ? FrameStatus::kSolved : FrameStatus::kInitialised;
-    if (tracking && fit.rms_mm > options_.lost_rms_mm) {  // lost, as the corner solver's case below
-      hanim::Pose again;
-      const FitStats s =
-          FitSkeletonToPoints(solver_.body(), solver_.tags(), points, initial_pose(), &again, options_.fit);
-      if (s.rms_mm < fit.rms_mm) {
-        fit = s;
-        solved = std::move(again);
-        f.status = FrameStatus::kInitialised;
-      }
-    }
-    f.stats.sightings = fit.points;
-    f.stats.iterations = fit.iterations;
-    f.stats.converged = fit.converged;
-    f.stats.cameras = static_cast<int>(solver_.rig().cameras.size());
-    f.rms_mm = fit.rms_mm;
-  } else if (tracking) {
-    f.stats = solver_.Solve(frame, prediction, &prediction, &solved);
-    f.status = FrameStatus::kSolved;
-    if (LostTrack(f.stats, options_.lost_rms_px)) {
-      hanim::Pose again;
-      const PoseSolveStats s = solver_.Solve(frame, initial_pose(), nullptr, &again);
-      if (Better(s, f.stats)) {
-        f.stats = s;
-        solved = std::move(again);
-        f.status = FrameStatus::kInitialised;
-      }
-    }
+    if (!FitPoints(frame, tracking, prediction, &f, &solved)) return Bridge(frame, f, pose);
   } else {
-    f.stats = solver_.Solve(frame, initial_pose(), nullptr, &solved);
-    f.status = FrameStatus::kInitialised;
+    SolveCorners(frame, tracking, prediction, &f, &solved);
   }
   summary_.solve_seconds += util::ThreadCpuSeconds() - cpu0;
-  f.confidence = SolvedConfidence(f.stats);
-  sum_sq_px_ += f.stats.rms_px * f.stats.rms_px * f.stats.corners;
-  corners_ += f.stats.corners;
-  *pose = solved;
-  before_last_ = std::move(last_);
-  last_ = Solved{std::move(solved), frame.t_ns, std::move(seen), f.confidence};
+  Keep(frame, std::move(seen), std::move(solved), &f, pose);
   Count(f);
   return f;
+}
+
+SolvedFrame MotionTracker::Bridge(const FrameObservations& frame, SolvedFrame f, hanim::Pose* pose) {
+  *pose = last_ ? last_->pose : hanim::Pose::Identity(solver_.body().skeleton().num_joints());
+  f.confidence = last_ ? BridgedConfidence(last_->confidence, frame.t_ns - last_->t_ns) : 0;
+  Count(f);
+  return f;
+}
+
+hanim::Pose MotionTracker::Prediction(int64_t t_ns) const {
+  return before_last_ && last_->t_ns - before_last_->t_ns <= kMaxGapNs
+             ? Predict(before_last_->pose, before_last_->t_ns, before_last_->seen, last_->pose, last_->t_ns,
+                       last_->seen, t_ns)
+             : last_->pose;
+}
+
+hanim::Pose MotionTracker::StartFromTags(const FrameObservations& frame) const {
+  const InitialPose init = EstimateInitialPose(solver_.body(), solver_.tags(), solver_.rig(), frame, options_.init);
+  // Without a usable initial pose, start from the last solved one (or the default pose).
+  return init.ok || !last_ ? init.pose : last_->pose;
+}
+
+bool MotionTracker::FitPoints(const FrameObservations& frame, bool tracking, const hanim::Pose& prediction,
+                              SolvedFrame* f, hanim::Pose* solved) const {
+  const std::vector<TagPoint> points = TriangulateTagCenters(solver_.rig(), frame, options_.triangulation);
+  if (static_cast<int>(points.size()) < options_.min_sightings) return false;
+  FitStats fit = FitSkeletonToPoints(solver_.body(), solver_.tags(), points,
+                                     tracking ? prediction : StartFromTags(frame), solved, options_.fit);
+  f->status = tracking ? FrameStatus::kSolved : FrameStatus::kInitialised;
+  if (tracking && fit.rms_mm > options_.lost_rms_mm) {  // lost, as the corner solver's case in SolveCorners
+    hanim::Pose again;
+    const FitStats s =
+        FitSkeletonToPoints(solver_.body(), solver_.tags(), points, StartFromTags(frame), &again, options_.fit);
+    if (s.rms_mm < fit.rms_mm) {
+      fit = s;
+      *solved = std::move(again);
+      f->status = FrameStatus::kInitialised;
+    }
+  }
+  f->stats.sightings = fit.points;
+  f->stats.iterations = fit.iterations;
+  f->stats.converged = fit.converged;
+  f->stats.cameras = static_cast<int>(solver_.rig().cameras.size());
+  f->rms_mm = fit.rms_mm;
+  return true;
+}
+
+void MotionTracker::SolveCorners(const FrameObservations& frame, bool tracking, const hanim::Pose& prediction,
+                                 SolvedFrame* f, hanim::Pose* solved) const {
+  if (!tracking) {
+    f->stats = solver_.Solve(frame, StartFromTags(frame), nullptr, solved);
+    f->status = FrameStatus::kInitialised;
+    return;
+  }
+  f->stats = solver_.Solve(frame, prediction, &prediction, solved);
+  f->status = FrameStatus::kSolved;
+  if (LostTrack(f->stats, options_.lost_rms_px)) {
+    hanim::Pose again;
+    const PoseSolveStats s = solver_.Solve(frame, StartFromTags(frame), nullptr, &again);
+    if (Better(s, f->stats)) {
+      f->stats = s;
+      *solved = std::move(again);
+      f->status = FrameStatus::kInitialised;
+    }
+  }
+}
+
+void MotionTracker::Keep(const FrameObservations& frame, std::vector<bool> seen, hanim::Pose solved, SolvedFrame* f,
+                         hanim::Pose* pose) {
+  f->confidence = SolvedConfidence(f->stats);
+  sum_sq_px_ += f->stats.rms_px * f->stats.rms_px * f->stats.corners;
+  corners_ += f->stats.corners;
+  *pose = solved;
+  before_last_ = std::move(last_);
+  last_ = Solved{std::move(solved), frame.t_ns, std::move(seen), f->confidence};
 }
 
 }  // namespace hanimcap::solve

@@ -44,6 +44,23 @@ class MotionTracker {
   };
 
   void Count(const SolvedFrame& f);
+  // Step's parts. Bridge: `f` held at the last solved pose (kBridged), counted.
+  SolvedFrame Bridge(const FrameObservations& frame, SolvedFrame f, hanim::Pose* pose);
+  // The pose at t_ns from the last two solved frames (constant velocity), or the last one's.
+  hanim::Pose Prediction(int64_t t_ns) const;
+  // The frame's initial pose from its own tags, or the last solved one where they give none.
+  hanim::Pose StartFromTags(const FrameObservations& frame) const;
+  // kTriangulateThenFit: the skeleton fitted to the frame's tag centres, again from StartFromTags
+  // when the prediction's fit is lost; false (to bridge) with too few triangulated tags.
+  bool FitPoints(const FrameObservations& frame, bool tracking, const hanim::Pose& prediction, SolvedFrame* f,
+                 hanim::Pose* solved) const;
+  // kReprojection: the pose solver from the prediction, or from StartFromTags when not tracking
+  // or the track was lost (the better of both kept).
+  void SolveCorners(const FrameObservations& frame, bool tracking, const hanim::Pose& prediction, SolvedFrame* f,
+                    hanim::Pose* solved) const;
+  // A solved frame's confidence and reprojection sums; its pose becomes the last solved one.
+  void Keep(const FrameObservations& frame, std::vector<bool> seen, hanim::Pose solved, SolvedFrame* f,
+            hanim::Pose* pose);
 
   const PoseSolver& solver_;
   MotionSolveOptions options_;
