@@ -313,6 +313,141 @@ std::vector<std::vector<Token>> FrameLines(const TokenStream& ts) {
   return lines;
 }
 
+// The HIERARCHY section: the file's joints in file order.
+std::vector<FileJoint> ParseHierarchy(TokenStream& ts, const Skeleton& loa3) {
+  ts.Expect("HIERARCHY", " at the start of a BVH file");
+  const Token root = ts.Next("ROOT");
+  if (root.text != "ROOT") ts.Fail(root.line, "unknown keyword " + Quoted(root.text) + " (expected ROOT)");
+  std::vector<FileJoint> joints;
+  ParseJoint(ts, loa3, root, -1, &joints);
+  return joints;
+}
+
+// Per file joint, its index in `sk`; fails where a joint hangs off one that is not its H-Anim ancestor.
+std::vector<int> SkeletonIndices(const TokenStream& ts, const std::vector<FileJoint>& joints, const Skeleton& sk) {
+  std::vector<int> index;  // file joint -> skeleton joint
+  for (const FileJoint& j : joints) index.push_back(sk.JointIndex(j.name));
+  for (size_t f = 1; f < joints.size(); ++f) {
+    const FileJoint& j = joints[f];
+    if (!IsAncestor(sk, index[j.parent], index[f])) {
+      ts.Fail(j.line, "joint " + j.name + " hangs off " + joints[j.parent].name + ", which is not its H-Anim ancestor");
+    }
+  }
+  return index;
+}
+
+// "MOTION Frames: n Frame Time: t", with the tokens its errors name.
+struct MotionHeader {
+  Token frames_keyword;
+  int num_frames = 0;
+  Token time_token;
+  double frame_time = 0;
+};
+
+MotionHeader ParseMotionHeader(TokenStream& ts) {
+  if (ts.AtEnd()) ts.Fail(ts.LastLine(), "missing MOTION section");
+  const Token motion_keyword = ts.Next("MOTION");
+  if (motion_keyword.text != "MOTION") {
+    ts.Fail(motion_keyword.line, "unknown keyword " + Quoted(motion_keyword.text) + " (expected MOTION)");
+  }
+  MotionHeader h;
+  h.frames_keyword = ts.Expect("Frames:", " after MOTION");
+  const Token frames_token = ts.Next("a frame count");
+  const auto num_frames = ParseCount(frames_token.text);
+  if (!num_frames) ts.Fail(frames_token.line, "bad frame count " + Quoted(frames_token.text));
+  h.num_frames = *num_frames;
+  ts.Expect("Frame", " (Frame Time:)");
+  ts.Expect("Time:", " after Frame");
+  h.time_token = ts.Next("a frame time");
+  const auto frame_time = ParseDouble(h.time_token.text);
+  if (!frame_time) ts.Fail(h.time_token.line, "non-numeric frame time " + Quoted(h.time_token.text));
+  if (!(*frame_time > 0)) {
+    ts.Fail(h.time_token.line, "frame time must be positive, found " + Quoted(h.time_token.text));
+  }
+  if (!ts.AtEnd() && ts.Peek().line == h.time_token.line) {
+    ts.Fail(h.time_token.line, "unexpected " + Quoted(ts.Peek().text) + " after the frame time");
+  }
+  h.frame_time = *frame_time;
+  return h;
+}
+
+// Checks that the file has as many frame lines as Frames: says and a frame time that nanosecond
+// timestamps can hold; returns the frame rate.
+double FrameRate(const TokenStream& ts, const MotionHeader& h, const std::vector<std::vector<Token>>& lines) {
+  if (static_cast<int>(lines.size()) > h.num_frames) {
+    ts.Fail(lines[h.num_frames].front().line, "more frame lines than Frames: " + std::to_string(h.num_frames));
+  }
+  if (static_cast<int>(lines.size()) < h.num_frames) {
+    ts.Fail(h.frames_keyword.line, "Frames: " + std::to_string(h.num_frames) + " but the file has " +
+                                       std::to_string(lines.size()) + " frame lines");
+  }
+  // FrameTimes counts in int64 nanoseconds.
+  if (h.num_frames > 1 && (h.num_frames - 1) * h.frame_time * 1e9 > 9e18) {
+    ts.Fail(h.time_token.line, "frame time " + Quoted(h.time_token.text) + " is too long for nanosecond timestamps");
+  }
+  const double fps = 1.0 / h.frame_time;
+  if (!std::isfinite(fps)) ts.Fail(h.time_token.line, "frame time " + Quoted(h.time_token.text) + " is too small");
+  return fps;
+}
+
+// The file without its frames: the motion's LOA, table, rate and times, the joints' names and offsets.
+BvhFile FileWithoutFrames(const TokenStream& ts, const std::vector<FileJoint>& joints, int loa, const MotionHeader& h,
+                          double fps) {
+  BvhFile file;
+  Motion& motion = file.motion;
+  motion.loa = loa;
+  motion.table = Table::kCorrected;
+  motion.fps = fps;
+  motion.t_ns = FrameTimes(h.num_frames, fps);
+  if (h.num_frames > 1 && motion.t_ns[1] <= motion.t_ns[0]) {
+    ts.Fail(h.time_token.line, "frame time " + Quoted(h.time_token.text) + " is shorter than a nanosecond");
+  }
+  for (const FileJoint& j : joints) {
+    file.joint_names.push_back(j.name);
+    file.offsets.push_back(j.offset);
+  }
+  return file;
+}
+
+// Frame f's pose from its line's values, one per channel of every joint in file order.
+Pose ParseFrame(const TokenStream& ts, const std::vector<Token>& line, int f, const std::vector<FileJoint>& joints,
+                const std::vector<int>& index, const Skeleton& sk, size_t num_values) {
+  const int line_no = line.front().line;
+  std::vector<double> values;
+  for (const Token& t : line) {
+    const auto v = ParseDouble(t.text);
+    if (!v) ts.Fail(line_no, "non-numeric value " + Quoted(t.text) + " in frame " + std::to_string(f));
+    values.push_back(*v);
+  }
+  if (values.size() != num_values) {
+    ts.Fail(line_no, "frame " + std::to_string(f) + " has " + std::to_string(values.size()) +
+                         " values, the hierarchy has " + std::to_string(num_values) + " channels");
+  }
+  Pose pose = Pose::Identity(sk.num_joints());
+  size_t next = 0;
+  for (size_t fj = 0; fj < joints.size(); ++fj) {
+    const FileJoint& j = joints[fj];
+    Eigen::Vector3d position = j.offset;  // a root without position channels stays at its offset
+    Eigen::Vector3d angles;
+    int r = 0;
+    for (const Channel& c : j.channels) {
+      const double v = values[next++];
+      if (c.position) {
+        position[c.axis] = v;
+      } else {
+        angles[r++] = v / kDegPerRad;
+      }
+    }
+    // A rotation-only skeleton cannot honour a joint that moves its own offset.
+    if (fj > 0 && (position - j.offset).cwiseAbs().maxCoeff() > 1e-6) {
+      ts.Fail(line_no, "position channels of joint " + j.name + " differ from its OFFSET; only the root may translate");
+    }
+    if (fj == 0) pose.root_translation = position - sk.joints()[0].center;
+    pose.rotations[index[fj]] = FromEuler(angles, j.order).normalized();
+  }
+  return pose;
+}
+
 }  // namespace
 
 void WriteBvh(std::ostream& out, const Body& body, const Motion& motion, const BvhOptions& options) {
@@ -340,115 +475,19 @@ BvhFile ReadBvh(std::istream& in, const std::string& source_name) {
 
   std::vector<Skeleton> skeletons;
   for (int loa = 0; loa <= 3; ++loa) skeletons.push_back(Skeleton::Build(loa, Table::kCorrected));
-
-  // HIERARCHY
-  ts.Expect("HIERARCHY", " at the start of a BVH file");
-  const Token root = ts.Next("ROOT");
-  if (root.text != "ROOT") ts.Fail(root.line, "unknown keyword " + Quoted(root.text) + " (expected ROOT)");
-  std::vector<FileJoint> joints;
-  ParseJoint(ts, skeletons[3], root, -1, &joints);
-
+  const std::vector<FileJoint> joints = ParseHierarchy(ts, skeletons[3]);
   const int loa = LowestLoa(joints, skeletons);
   const Skeleton& sk = skeletons[loa];
-  std::vector<int> index;  // file joint -> skeleton joint
-  for (const FileJoint& j : joints) index.push_back(sk.JointIndex(j.name));
-  for (size_t f = 1; f < joints.size(); ++f) {
-    const FileJoint& j = joints[f];
-    if (!IsAncestor(sk, index[j.parent], index[f])) {
-      ts.Fail(j.line, "joint " + j.name + " hangs off " + joints[j.parent].name + ", which is not its H-Anim ancestor");
-    }
-  }
+  const std::vector<int> index = SkeletonIndices(ts, joints, sk);
 
-  // MOTION
-  if (ts.AtEnd()) ts.Fail(ts.LastLine(), "missing MOTION section");
-  const Token motion_keyword = ts.Next("MOTION");
-  if (motion_keyword.text != "MOTION") {
-    ts.Fail(motion_keyword.line, "unknown keyword " + Quoted(motion_keyword.text) + " (expected MOTION)");
-  }
-  const Token frames_keyword = ts.Expect("Frames:", " after MOTION");
-  const Token frames_token = ts.Next("a frame count");
-  const auto num_frames = ParseCount(frames_token.text);
-  if (!num_frames) ts.Fail(frames_token.line, "bad frame count " + Quoted(frames_token.text));
-  ts.Expect("Frame", " (Frame Time:)");
-  ts.Expect("Time:", " after Frame");
-  const Token time_token = ts.Next("a frame time");
-  const auto frame_time = ParseDouble(time_token.text);
-  if (!frame_time) ts.Fail(time_token.line, "non-numeric frame time " + Quoted(time_token.text));
-  if (!(*frame_time > 0)) ts.Fail(time_token.line, "frame time must be positive, found " + Quoted(time_token.text));
-  if (!ts.AtEnd() && ts.Peek().line == time_token.line) {
-    ts.Fail(time_token.line, "unexpected " + Quoted(ts.Peek().text) + " after the frame time");
-  }
-
+  const MotionHeader header = ParseMotionHeader(ts);
   const std::vector<std::vector<Token>> lines = FrameLines(ts);
-  if (static_cast<int>(lines.size()) > *num_frames) {
-    ts.Fail(lines[*num_frames].front().line, "more frame lines than Frames: " + std::to_string(*num_frames));
-  }
-  if (static_cast<int>(lines.size()) < *num_frames) {
-    ts.Fail(frames_keyword.line, "Frames: " + std::to_string(*num_frames) + " but the file has " +
-                                     std::to_string(lines.size()) + " frame lines");
-  }
-  // FrameTimes counts in int64 nanoseconds.
-  if (*num_frames > 1 && (*num_frames - 1) * *frame_time * 1e9 > 9e18) {
-    ts.Fail(time_token.line, "frame time " + Quoted(time_token.text) + " is too long for nanosecond timestamps");
-  }
-  const double fps = 1.0 / *frame_time;
-  if (!std::isfinite(fps)) ts.Fail(time_token.line, "frame time " + Quoted(time_token.text) + " is too small");
-
+  const double fps = FrameRate(ts, header, lines);
   size_t num_values = 0;
   for (const FileJoint& j : joints) num_values += j.channels.size();
-
-  BvhFile file;
-  Motion& motion = file.motion;
-  motion.loa = loa;
-  motion.table = Table::kCorrected;
-  motion.fps = fps;
-  motion.t_ns = FrameTimes(*num_frames, fps);
-  if (*num_frames > 1 && motion.t_ns[1] <= motion.t_ns[0]) {
-    ts.Fail(time_token.line, "frame time " + Quoted(time_token.text) + " is shorter than a nanosecond");
-  }
-  for (const FileJoint& j : joints) {
-    file.joint_names.push_back(j.name);
-    file.offsets.push_back(j.offset);
-  }
-
-  std::vector<double> values;
-  for (int f = 0; f < *num_frames; ++f) {
-    const std::vector<Token>& line = lines[f];
-    const int line_no = line.front().line;
-    values.clear();
-    for (const Token& t : line) {
-      const auto v = ParseDouble(t.text);
-      if (!v) ts.Fail(line_no, "non-numeric value " + Quoted(t.text) + " in frame " + std::to_string(f));
-      values.push_back(*v);
-    }
-    if (values.size() != num_values) {
-      ts.Fail(line_no, "frame " + std::to_string(f) + " has " + std::to_string(values.size()) +
-                           " values, the hierarchy has " + std::to_string(num_values) + " channels");
-    }
-    Pose pose = Pose::Identity(sk.num_joints());
-    size_t next = 0;
-    for (size_t fj = 0; fj < joints.size(); ++fj) {
-      const FileJoint& j = joints[fj];
-      Eigen::Vector3d position = j.offset;  // a root without position channels stays at its offset
-      Eigen::Vector3d angles;
-      int r = 0;
-      for (const Channel& c : j.channels) {
-        const double v = values[next++];
-        if (c.position) {
-          position[c.axis] = v;
-        } else {
-          angles[r++] = v / kDegPerRad;
-        }
-      }
-      // A rotation-only skeleton cannot honour a joint that moves its own offset.
-      if (fj > 0 && (position - j.offset).cwiseAbs().maxCoeff() > 1e-6) {
-        ts.Fail(line_no,
-                "position channels of joint " + j.name + " differ from its OFFSET; only the root may translate");
-      }
-      if (fj == 0) pose.root_translation = position - sk.joints()[0].center;
-      pose.rotations[index[fj]] = FromEuler(angles, j.order).normalized();
-    }
-    motion.frames.push_back(std::move(pose));
+  BvhFile file = FileWithoutFrames(ts, joints, loa, header, fps);
+  for (int f = 0; f < header.num_frames; ++f) {
+    file.motion.frames.push_back(ParseFrame(ts, lines[f], f, joints, index, sk, num_values));
   }
   return file;
 }
