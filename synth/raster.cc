@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 
 namespace hanimcap::synth {
@@ -10,6 +11,121 @@ namespace {
 
 // 0 for "nothing but the room", else object + 1 and the region within it.
 uint32_t RegionId(const Hit& hit) { return hit.object < 0 ? 0 : (uint32_t(hit.object + 1) << 20) | hit.region; }
+
+// Grows `all` to hold `box`.
+void Grow(const NormBox& box, NormBox* all) {
+  all->x0 = std::min(all->x0, box.x0), all->y0 = std::min(all->y0, box.y0);
+  all->x1 = std::max(all->x1, box.x1), all->y1 = std::max(all->y1, box.y1);
+}
+
+// The whole figure's bounds: most tiles are far from it.
+NormBox SceneBounds(const CameraScene& scene) {
+  NormBox all = NormBox::Empty();
+  for (const SolidView& s : scene.solids) Grow(s.box, &all);
+  for (const TagView& t : scene.tags) Grow(t.box, &all);
+  for (const CardView& c : scene.cards) Grow(c.box, &all);
+  return all;
+}
+
+// The objects (solids, then tags, then cards, numbered in that order) whose bounds overlap `tile`.
+void TileObjects(const CameraScene& scene, const NormBox& tile, std::vector<int>* objects) {
+  const int num_solids = static_cast<int>(scene.solids.size());
+  const int num_tags = static_cast<int>(scene.tags.size());
+  objects->clear();
+  for (int k = 0; k < num_solids; ++k) {
+    if (scene.solids[k].box.Overlaps(tile)) objects->push_back(k);
+  }
+  for (int k = 0; k < num_tags; ++k) {
+    if (scene.tags[k].box.Overlaps(tile)) objects->push_back(num_solids + k);
+  }
+  for (int k = 0; k < static_cast<int>(scene.cards.size()); ++k) {
+    if (scene.cards[k].box.Overlaps(tile)) objects->push_back(num_solids + num_tags + k);
+  }
+}
+
+// A pixel inside one tag, across its cells (most of the pixels that need samples): only that tag's
+// plane needs tracing, and its face has two shades. `bg`: the room behind it.
+float ShadeInsideTag(const RayMap& map, const CameraScene& scene, const std::vector<Eigen::Vector2d>& samples, int tag,
+                     int x, int y, float bg) {
+  const Hit probe = Trace(scene, InterpolateRay(map, x, y, 0.5, 0.5).normalized(), &tag, 1);
+  int white = 0, hits = 0;
+  for (const Eigen::Vector2d& s : samples) {
+    const Hit hit = Trace(scene, InterpolateRay(map, x, y, s.x(), s.y()), &tag, 1);
+    hits += hit.object >= 0;
+    white += hit.object >= 0 && hit.white;
+  }
+  Hit shade = probe;
+  shade.object = tag;
+  shade.white = true;
+  const double w = Shade(scene, shade);
+  shade.white = false;
+  const double b = Shade(scene, shade);
+  return static_cast<float>((w * white + b * (hits - white) + bg * (int(samples.size()) - hits)) / samples.size());
+}
+
+// A pixel an edge crosses: the mean of its samples over `objects` and the room (`bg`).
+float ShadeSampled(const RayMap& map, const CameraScene& scene, const std::vector<Eigen::Vector2d>& samples,
+                   const std::vector<int>& objects, int x, int y, float bg) {
+  const int n = static_cast<int>(objects.size());
+  double sum = 0;
+  for (const Eigen::Vector2d& s : samples) {
+    const Hit hit = Trace(scene, InterpolateRay(map, x, y, s.x(), s.y()).normalized(), objects.data(), n);
+    sum += hit.object < 0 ? bg : Shade(scene, hit);
+  }
+  return static_cast<float>(sum / samples.size());
+}
+
+// Pixel (x, y) from the regions its corners see (c0: its top corners, c1: its bottom ones): shaded
+// once at its centre where they agree, else sampled; nullopt where all four see only the room.
+std::optional<float> ShadePixel(const RayMap& map, const CameraScene& scene,
+                                const std::vector<Eigen::Vector2d>& samples, const std::vector<int>& objects, int x,
+                                int y, const uint32_t* c0, const uint32_t* c1, float bg) {
+  const int num_solids = static_cast<int>(scene.solids.size());
+  const int num_tags = static_cast<int>(scene.tags.size());
+  if (c0[0] == c0[1] && c0[0] == c1[0] && c0[0] == c1[1]) {
+    if (c0[0] == 0) return std::nullopt;
+    const Hit hit = Trace(scene, InterpolateRay(map, x, y, 0.5, 0.5).normalized(), objects.data(),
+                          static_cast<int>(objects.size()));
+    return hit.object < 0 ? bg : Shade(scene, hit);
+  }
+  if ((c0[0] >> 20) == (c0[1] >> 20) && (c0[0] >> 20) == (c1[0] >> 20) && (c0[0] >> 20) == (c1[1] >> 20) &&
+      int(c0[0] >> 20) - 1 >= num_solids && int(c0[0] >> 20) - 1 < num_solids + num_tags) {
+    return ShadeInsideTag(map, scene, samples, int(c0[0] >> 20) - 1, x, y, bg);
+  }
+  return ShadeSampled(map, scene, samples, objects, x, y, bg);
+}
+
+// Tile (tx, ty) of `image` where `objects` (those whose bounds overlap it) cover it.
+void RenderTile(const RayMap& map, const std::vector<float>& background, const CameraScene& scene,
+                const std::vector<Eigen::Vector2d>& samples, const std::vector<int>& objects, int tx, int ty,
+                std::vector<float>* image) {
+  const int W = map.width, H = map.height, T = RayMap::kTile;
+  const int n = static_cast<int>(objects.size());
+  const int x0 = tx * T, y0 = ty * T;
+  const int x1 = std::min(W, x0 + T), y1 = std::min(H, y0 + T);
+  const int cw = x1 - x0 + 1;
+  uint32_t ids[(T + 1) * (T + 1)];
+  bool any = false;
+  for (int j = y0; j <= y1; ++j) {
+    for (int i = x0; i <= x1; ++i) {
+      const Eigen::Vector3f& r = map.Corner(i, j);
+      const uint32_t id = std::isfinite(r.x()) ? RegionId(Trace(scene, r.cast<double>(), objects.data(), n)) : 0;
+      ids[(j - y0) * cw + (i - x0)] = id;
+      any = any || id != 0;
+    }
+  }
+  // Nothing at any corner: the objects at most graze the tile between its corners, and a
+  // sub-pixel sliver is not worth supersampling every pixel for.
+  if (!any) return;
+  for (int y = y0; y < y1; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      const uint32_t* c0 = &ids[(y - y0) * cw + (x - x0)];
+      const std::optional<float> value =
+          ShadePixel(map, scene, samples, objects, x, y, c0, c0 + cw, background[static_cast<size_t>(y) * W + x]);
+      if (value) (*image)[static_cast<size_t>(y) * W + x] = *value;
+    }
+  }
+}
 
 }  // namespace
 
@@ -82,103 +198,17 @@ std::vector<float> RenderRoom(const RayMap& map, const calib::RigCamera& camera,
 
 void RenderScene(const RayMap& map, const std::vector<float>& background, const CameraScene& scene,
                  const RasterOptions& options, std::vector<float>* image) {
-  const int W = map.width, H = map.height, T = RayMap::kTile;
   image->assign(background.begin(), background.end());
   const std::vector<Eigen::Vector2d> samples = PixelSamples(options.edge_samples);
-  const int num_solids = static_cast<int>(scene.solids.size());
+  const NormBox all = SceneBounds(scene);
   std::vector<int> objects;
   objects.reserve(scene.num_objects());
-  uint32_t ids[(T + 1) * (T + 1)];
-
-  // The whole figure's bounds first: most tiles are far from it.
-  NormBox all = NormBox::Empty();
-  for (const SolidView& s : scene.solids) {
-    all.x0 = std::min(all.x0, s.box.x0), all.y0 = std::min(all.y0, s.box.y0);
-    all.x1 = std::max(all.x1, s.box.x1), all.y1 = std::max(all.y1, s.box.y1);
-  }
-  for (const TagView& t : scene.tags) {
-    all.x0 = std::min(all.x0, t.box.x0), all.y0 = std::min(all.y0, t.box.y0);
-    all.x1 = std::max(all.x1, t.box.x1), all.y1 = std::max(all.y1, t.box.y1);
-  }
-  for (const CardView& c : scene.cards) {
-    all.x0 = std::min(all.x0, c.box.x0), all.y0 = std::min(all.y0, c.box.y0);
-    all.x1 = std::max(all.x1, c.box.x1), all.y1 = std::max(all.y1, c.box.y1);
-  }
-  const int num_tags = static_cast<int>(scene.tags.size());
-
   for (int ty = 0; ty < map.tiles_y; ++ty) {
     for (int tx = 0; tx < map.tiles_x; ++tx) {
       const NormBox& tile = map.tile_bounds[static_cast<size_t>(ty) * map.tiles_x + tx];
       if (!tile.Overlaps(all)) continue;
-      objects.clear();
-      for (int k = 0; k < num_solids; ++k) {
-        if (scene.solids[k].box.Overlaps(tile)) objects.push_back(k);
-      }
-      for (int k = 0; k < num_tags; ++k) {
-        if (scene.tags[k].box.Overlaps(tile)) objects.push_back(num_solids + k);
-      }
-      for (int k = 0; k < static_cast<int>(scene.cards.size()); ++k) {
-        if (scene.cards[k].box.Overlaps(tile)) objects.push_back(num_solids + num_tags + k);
-      }
-      if (objects.empty()) continue;
-      const int n = static_cast<int>(objects.size());
-      const int x0 = tx * T, y0 = ty * T;
-      const int x1 = std::min(W, x0 + T), y1 = std::min(H, y0 + T);
-      const int cw = x1 - x0 + 1;
-      bool any = false;
-      for (int j = y0; j <= y1; ++j) {
-        for (int i = x0; i <= x1; ++i) {
-          const Eigen::Vector3f& r = map.Corner(i, j);
-          const uint32_t id = std::isfinite(r.x()) ? RegionId(Trace(scene, r.cast<double>(), objects.data(), n)) : 0;
-          ids[(j - y0) * cw + (i - x0)] = id;
-          any = any || id != 0;
-        }
-      }
-      // Nothing at any corner: the objects at most graze the tile between its corners, and a
-      // sub-pixel sliver is not worth supersampling every pixel for.
-      if (!any) continue;
-      for (int y = y0; y < y1; ++y) {
-        for (int x = x0; x < x1; ++x) {
-          const uint32_t* c0 = &ids[(y - y0) * cw + (x - x0)];
-          const uint32_t* c1 = c0 + cw;
-          const float bg = background[static_cast<size_t>(y) * W + x];
-          float value;
-          if (c0[0] == c0[1] && c0[0] == c1[0] && c0[0] == c1[1]) {
-            if (c0[0] == 0) continue;
-            const Hit hit = Trace(scene, InterpolateRay(map, x, y, 0.5, 0.5).normalized(), objects.data(), n);
-            value = hit.object < 0 ? bg : Shade(scene, hit);
-          } else if ((c0[0] >> 20) == (c0[1] >> 20) && (c0[0] >> 20) == (c1[0] >> 20) &&
-                     (c0[0] >> 20) == (c1[1] >> 20) && int(c0[0] >> 20) - 1 >= num_solids &&
-                     int(c0[0] >> 20) - 1 < num_solids + num_tags) {
-            // Inside one tag, across its cells (most of the pixels that need samples): only that
-            // tag's plane needs tracing, and its face has two shades.
-            const int tag = int(c0[0] >> 20) - 1;
-            const Hit probe = Trace(scene, InterpolateRay(map, x, y, 0.5, 0.5).normalized(), &tag, 1);
-            int white = 0, hits = 0;
-            for (const Eigen::Vector2d& s : samples) {
-              const Hit hit = Trace(scene, InterpolateRay(map, x, y, s.x(), s.y()), &tag, 1);
-              hits += hit.object >= 0;
-              white += hit.object >= 0 && hit.white;
-            }
-            Hit shade = probe;
-            shade.object = tag;
-            shade.white = true;
-            const double w = Shade(scene, shade);
-            shade.white = false;
-            const double b = Shade(scene, shade);
-            value = static_cast<float>((w * white + b * (hits - white) + bg * (int(samples.size()) - hits)) /
-                                       samples.size());
-          } else {
-            double sum = 0;
-            for (const Eigen::Vector2d& s : samples) {
-              const Hit hit = Trace(scene, InterpolateRay(map, x, y, s.x(), s.y()).normalized(), objects.data(), n);
-              sum += hit.object < 0 ? bg : Shade(scene, hit);
-            }
-            value = static_cast<float>(sum / samples.size());
-          }
-          (*image)[static_cast<size_t>(y) * W + x] = value;
-        }
-      }
+      TileObjects(scene, tile, &objects);
+      if (!objects.empty()) RenderTile(map, background, scene, samples, objects, tx, ty, image);
     }
   }
 }
