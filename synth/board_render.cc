@@ -45,6 +45,111 @@ const char* PurposeName(BoardKey::Purpose p) {
   return "waypoint";
 }
 
+// `options` with frames 0 meaning the whole motion (duration * fps + 1 frames), checked.
+SessionRenderOptions WholeMotionOptions(const BoardMotion& motion, const SessionRenderOptions& options) {
+  SessionRenderOptions o = options;
+  if (motion.keys.empty()) throw std::invalid_argument("the board motion has no poses");
+  if (o.frames == 0 && o.fps > 0) o.frames = static_cast<int>(std::floor(motion.duration * o.fps + 1e-9)) + 1;
+  CheckRenderOptions(o);
+  return o;
+}
+
+// The truth files written as the session starts (the board's, truth/render.json) and the two
+// written frame by frame: the board's lines (BoardSessionTruth::lines_path) and its poses.
+struct TruthStreams {
+  fs::path truth_dir;
+  std::ofstream lines, poses;
+};
+
+TruthStreams StartTruth(const std::string& folder, const BoardSessionTruth& truth, const SessionRenderOptions& o,
+                        const std::vector<CameraTimeline>& timelines, const calib::Rig& rig) {
+  const fs::path dir(folder);
+  TruthStreams out;
+  out.truth_dir = dir / "truth";
+  for (const auto& [path, text] : truth.files) WriteTextFile((dir / path).string(), text);
+  WriteRenderJson((out.truth_dir / "render.json").string(), o, timelines, rig);
+  out.lines.open(dir / truth.lines_path, std::ios::binary);
+  out.poses.open(out.truth_dir / "board_poses.jsonl", std::ios::binary);
+  if (!out.lines || !out.poses)
+    throw capture::SessionError("cannot write the truth files in " + out.truth_dir.string());
+  return out;
+}
+
+// The line of truth/board_poses.jsonl of frame k: the board at T_world_board, held at `key` (-1:
+// moving).
+std::string PoseLine(const BoardMotion& motion, int k, int64_t t_ns, const Eigen::Isometry3d& T_world_board, int key) {
+  json pose_line = {{"seq", k}, {"t_true_ns", t_ns}, {"T_world_board", Rows(T_world_board)}};
+  pose_line["held"] = key >= 0;
+  pose_line["purpose"] = key >= 0 ? PurposeName(motion.keys[key].purpose) : "moving";
+  return pose_line.dump();
+}
+
+// The board poses a frame's image averages: its pose at `t`, or with motion blur one per sub-frame
+// over the exposure.
+std::vector<Eigen::Isometry3d> ExposurePoses(const BoardMotion& motion, double t,
+                                             const Eigen::Isometry3d& T_world_board, const SessionRenderOptions& o) {
+  std::vector<Eigen::Isometry3d> subframes;
+  if (o.blur_samples == 1) {
+    subframes.push_back(T_world_board);
+  } else {
+    for (int s = 0; s < o.blur_samples; ++s)
+      subframes.push_back(motion.PoseAt(t + ((s + 0.5) / o.blur_samples - 0.5) * o.exposure));
+  }
+  return subframes;
+}
+
+// What every camera's frame k is rendered from.
+struct BoardFrame {
+  int k = 0;
+  Eigen::Isometry3d T_world_board;
+  std::vector<Eigen::Isometry3d> subframes;  // ExposurePoses
+};
+
+// Frame k of every camera: its truth line and, unless the camera dropped it, its image.
+void RenderBoardFrame(const BoardPrint& print, const BoardSessionTruth& truth, const calib::Rig& rig,
+                      const RoomViews& views, const std::vector<CameraTimeline>& timelines,
+                      const SessionRenderOptions& o, const BoardFrame& frame, capture::SessionWriter* writer,
+                      std::ofstream* lines_out, SessionRenderSummary* summary, std::vector<uint8_t>* gray) {
+  const int k = frame.k;
+  for (size_t c = 0; c < rig.cameras.size(); ++c) {
+    const calib::RigCamera& camera = rig.cameras[c];
+    const FrameTiming& ft = timelines[c].frames[k];
+    const CameraScene scene = MakeBoardScene(print, frame.T_world_board, camera, o.studio.lighting, o.studio.materials);
+    *lines_out << truth.line(camera, k, ft, frame.T_world_board, scene, views.rays[c]) << "\n";
+    if (ft.dropped) {
+      ++summary->images_dropped;
+      continue;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<CameraScene> scenes;
+    if (o.blur_samples == 1) {
+      scenes.push_back(scene);
+    } else {
+      for (const Eigen::Isometry3d& T : frame.subframes)
+        scenes.push_back(MakeBoardScene(print, T, camera, o.studio.lighting, o.studio.materials));
+    }
+    WriteImage(writer, camera, static_cast<int>(c), k, ft,
+               RenderScenes(views.rays[c], views.backgrounds[c], scenes, o.studio.raster), o, gray);
+    summary->render_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ++summary->images_written;
+  }
+}
+
+// truth/floor.json: the frames in which the board lay on the floor and, if it did, its pose there
+// (`floor_key`) and the cameras that saw it.
+void WriteFloorJson(const fs::path& truth_dir, const BoardMotion& motion, const calib::Rig& rig,
+                    const json& floor_frames, int floor_key) {
+  json floor = {{"format", "hanimcap-board-floor"}, {"version", 1}, {"frames", floor_frames}};
+  if (floor_key >= 0) {
+    const BoardKey& fk = motion.keys[floor_key];
+    json cams = json::array();
+    for (int c : fk.cameras) cams.push_back(rig.cameras[c].camera.name);
+    floor["T_world_board"] = Rows(fk.T_world_board);
+    floor["cameras"] = cams;
+  }
+  WriteTextFile((truth_dir / "floor.json").string(), floor.dump(2) + "\n");
+}
+
 }  // namespace
 
 BoardPrint MakeBoardPrint(const calib::Board& board) {
@@ -110,24 +215,14 @@ std::vector<TagTruth> BoardTruth(const BoardPrint& print, const Eigen::Isometry3
 SessionRenderSummary RenderPrintSession(const std::string& folder, const BoardPrint& print,
                                         const BoardSessionTruth& truth, const calib::Rig& rig,
                                         const BoardMotion& motion, const SessionRenderOptions& options) {
-  SessionRenderOptions o = options;
-  if (motion.keys.empty()) throw std::invalid_argument("the board motion has no poses");
-  if (o.frames == 0 && o.fps > 0) o.frames = static_cast<int>(std::floor(motion.duration * o.fps + 1e-9)) + 1;
-  CheckRenderOptions(o);
+  const SessionRenderOptions o = WholeMotionOptions(motion, options);
   CheckNewSession(folder);
   if (rig.cameras.empty()) throw std::invalid_argument("the rig has no cameras");
   const RoomViews views = MakeRoomViews(rig, o.seed, o.studio);
   const int num_cameras = static_cast<int>(rig.cameras.size());
   const std::vector<CameraTimeline> timelines = PlanFrames(num_cameras, o.frames, o.fps, o.timing, o.seed);
   const std::unique_ptr<capture::SessionWriter> writer = OpenRenderedSession(folder, rig, o, "");
-
-  const fs::path dir(folder);
-  const fs::path truth_dir = dir / "truth";
-  for (const auto& [path, text] : truth.files) WriteTextFile((dir / path).string(), text);
-  WriteRenderJson((truth_dir / "render.json").string(), o, timelines, rig);
-  std::ofstream lines_out(dir / truth.lines_path, std::ios::binary);
-  std::ofstream poses_out(truth_dir / "board_poses.jsonl", std::ios::binary);
-  if (!lines_out || !poses_out) throw capture::SessionError("cannot write the truth files in " + truth_dir.string());
+  TruthStreams out = StartTruth(folder, truth, o, timelines, rig);
 
   SessionRenderSummary summary;
   summary.frames = o.frames;
@@ -141,62 +236,24 @@ SessionRenderSummary RenderPrintSession(const std::string& folder, const BoardPr
       continue;
     const int64_t t_ns = timelines[0].frames[k].t_true_ns;
     const double t = t_ns * 1e-9;
-    const Eigen::Isometry3d T_world_board = motion.PoseAt(t);
+    BoardFrame frame{k, motion.PoseAt(t), {}};
     const int key = motion.KeyAt(t);
-    const bool on_floor = key >= 0 && motion.keys[key].purpose == BoardKey::Purpose::kFloor;
-    if (on_floor) {
+    if (key >= 0 && motion.keys[key].purpose == BoardKey::Purpose::kFloor) {
       floor_frames.push_back(k);
       floor_key = key;
     }
-    json pose_line = {{"seq", k}, {"t_true_ns", t_ns}, {"T_world_board", Rows(T_world_board)}};
-    pose_line["held"] = key >= 0;
-    pose_line["purpose"] = key >= 0 ? PurposeName(motion.keys[key].purpose) : "moving";
-    poses_out << pose_line.dump() << "\n";
-    std::vector<Eigen::Isometry3d> subframes;
-    if (o.blur_samples == 1) {
-      subframes.push_back(T_world_board);
-    } else {
-      for (int s = 0; s < o.blur_samples; ++s)
-        subframes.push_back(motion.PoseAt(t + ((s + 0.5) / o.blur_samples - 0.5) * o.exposure));
-    }
-    for (int c = 0; c < num_cameras; ++c) {
-      const calib::RigCamera& camera = rig.cameras[c];
-      const FrameTiming& ft = timelines[c].frames[k];
-      const CameraScene scene = MakeBoardScene(print, T_world_board, camera, o.studio.lighting, o.studio.materials);
-      lines_out << truth.line(camera, k, ft, T_world_board, scene, views.rays[c]) << "\n";
-      if (ft.dropped) {
-        ++summary.images_dropped;
-        continue;
-      }
-      const auto start = std::chrono::steady_clock::now();
-      std::vector<CameraScene> scenes;
-      if (o.blur_samples == 1) {
-        scenes.push_back(scene);
-      } else {
-        for (const Eigen::Isometry3d& T : subframes)
-          scenes.push_back(MakeBoardScene(print, T, camera, o.studio.lighting, o.studio.materials));
-      }
-      WriteImage(writer.get(), camera, c, k, ft,
-                 RenderScenes(views.rays[c], views.backgrounds[c], scenes, o.studio.raster), o, &gray);
-      summary.render_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      ++summary.images_written;
-    }
-    lines_out.flush();
-    poses_out.flush();
+    out.poses << PoseLine(motion, k, t_ns, frame.T_world_board, key) << "\n";
+    frame.subframes = ExposurePoses(motion, t, frame.T_world_board, o);
+    RenderBoardFrame(print, truth, rig, views, timelines, o, frame, writer.get(), &out.lines, &summary, &gray);
+    out.lines.flush();
+    out.poses.flush();
     if (o.progress) o.progress(k + 1, o.frames);
   }
-  json floor = {{"format", "hanimcap-board-floor"}, {"version", 1}, {"frames", floor_frames}};
-  if (floor_key >= 0) {
-    const BoardKey& fk = motion.keys[floor_key];
-    json cams = json::array();
-    for (int c : fk.cameras) cams.push_back(rig.cameras[c].camera.name);
-    floor["T_world_board"] = Rows(fk.T_world_board);
-    floor["cameras"] = cams;
-  }
-  WriteTextFile((truth_dir / "floor.json").string(), floor.dump(2) + "\n");
-  lines_out.close();
-  poses_out.close();
-  if (!lines_out || !poses_out) throw capture::SessionError("cannot write the truth files in " + truth_dir.string());
+  WriteFloorJson(out.truth_dir, motion, rig, floor_frames, floor_key);
+  out.lines.close();
+  out.poses.close();
+  if (!out.lines || !out.poses)
+    throw capture::SessionError("cannot write the truth files in " + out.truth_dir.string());
   if (!writer->Close()) throw capture::SessionError(writer->error());
   if (summary.images_written > 0) summary.ms_per_image = 1e3 * summary.render_seconds / summary.images_written;
   return summary;
