@@ -50,7 +50,7 @@ SessionRenderOptions WholeMotionOptions(const BoardMotion& motion, const Session
   SessionRenderOptions o = options;
   if (motion.keys.empty()) throw std::invalid_argument("the board motion has no poses");
   if (o.frames == 0 && o.fps > 0) o.frames = static_cast<int>(std::floor(motion.duration * o.fps + 1e-9)) + 1;
-  CheckRenderOptions(o);
+  o.Check();
   return o;
 }
 

@@ -6,6 +6,8 @@
 #include <optional>
 #include <stdexcept>
 
+#include "util/option_check.h"
+
 namespace hanimcap::synth {
 namespace {
 
@@ -128,6 +130,10 @@ void RenderTile(const RayMap& map, const std::vector<float>& background, const C
 }
 
 }  // namespace
+
+void RasterOptions::Check() const {
+  util::CheckOption(edge_samples >= 1, "RasterOptions::edge_samples", edge_samples, "must be at least 1");
+}
 
 std::vector<Eigen::Vector2d> PixelSamples(int n) {
   if (n < 1) throw std::invalid_argument("need at least one sample per pixel");

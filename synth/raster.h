@@ -26,6 +26,9 @@ struct RasterOptions {
   // rows or columns is then off by up to 1/(2N) px along its whole length: 32 samples keep that
   // at 0.016 px (16 would allow 0.031), for about 10 ms more per 1280x720 image.
   int edge_samples = 32;
+
+  // Throws std::invalid_argument naming the field for edge_samples below 1.
+  void Check() const;
 };
 
 // Sample offsets within a pixel, in [0, 1)^2 from its top-left corner: the rank-1 lattice of n

@@ -3,7 +3,6 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
@@ -17,18 +16,6 @@ namespace hanimcap::synth {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
-
-void CheckRenderOptions(const SessionRenderOptions& o) {
-  if (!(o.fps > 0)) throw std::invalid_argument("the frame rate must be positive");
-  if (o.frames < 1) throw std::invalid_argument("nothing to render: the number of frames must be positive");
-  if (o.blur_samples < 1) throw std::invalid_argument("motion blur needs at least 1 sub-frame");
-  if (!(o.exposure >= 0) || o.exposure * o.fps > 1) {
-    throw std::invalid_argument("the exposure must be between 0 and one frame period");
-  }
-  if (o.format == capture::PixelFormat::kMjpeg && (o.jpeg_quality < 1 || o.jpeg_quality > 100)) {
-    throw std::invalid_argument("JPEG quality must be 1-100");
-  }
-}
 
 void CheckNewSession(const std::string& folder) {
   if (fs::exists(fs::path(folder) / capture::kManifestFileName)) {

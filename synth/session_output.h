@@ -17,10 +17,6 @@
 
 namespace hanimcap::synth {
 
-// Throws std::invalid_argument for settings that cannot be rendered (frame rate, frames, blur,
-// exposure, JPEG quality).
-void CheckRenderOptions(const SessionRenderOptions& options);
-
 // Throws capture::SessionError when `folder` holds a session already: before a render's setup,
 // which takes a while, as the writer would refuse the folder only after it.
 void CheckNewSession(const std::string& folder);

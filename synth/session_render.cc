@@ -12,14 +12,15 @@
 #include "hanim/motion_json.h"
 #include "synth/motion_sampling.h"
 #include "synth/session_output.h"
+#include "util/option_check.h"
 
 namespace hanimcap::synth {
 namespace {
 
 namespace fs = std::filesystem;
 
-void Check(const SessionRenderOptions& o, const hanim::Motion& motion, const hanim::Subject& subject) {
-  CheckRenderOptions(o);
+// The motion fits the subject and has frames.
+void CheckMotion(const hanim::Motion& motion, const hanim::Subject& subject) {
   if (motion.frames.empty()) throw std::invalid_argument("the motion has no frames");
   if (motion.loa != subject.loa || motion.table != subject.table) {
     throw std::invalid_argument("the motion is for LOA " + std::to_string(motion.loa) + " (" +
@@ -30,10 +31,23 @@ void Check(const SessionRenderOptions& o, const hanim::Motion& motion, const han
 
 }  // namespace
 
+void SessionRenderOptions::Check() const {
+  util::CheckOption(fps > 0, "SessionRenderOptions::fps", fps, "must be positive");
+  util::CheckOption(frames >= 1, "SessionRenderOptions::frames", frames, "must be at least 1 (nothing to render)");
+  util::CheckOption(blur_samples >= 1, "SessionRenderOptions::blur_samples", blur_samples,
+                    "must be at least 1 (1: no motion blur)");
+  util::CheckOption(exposure >= 0 && exposure * fps <= 1, "SessionRenderOptions::exposure", exposure,
+                    "must be between 0 and one frame period (1 / fps s)");
+  util::CheckOption(format != capture::PixelFormat::kMjpeg || (jpeg_quality >= 1 && jpeg_quality <= 100),
+                    "SessionRenderOptions::jpeg_quality", jpeg_quality, "must be 1-100");
+  studio.Check();
+}
+
 SessionRenderSummary RenderSession(const std::string& folder, const hanim::Motion& motion, const calib::Rig& rig,
                                    const hanim::MarkerSet& nominal, const hanim::Subject& subject,
                                    const SessionRenderOptions& o) {
-  Check(o, motion, subject);
+  o.Check();
+  CheckMotion(motion, subject);
   CheckNewSession(folder);
   const Studio studio = MakeStudio(rig, subject, o.seed, o.studio);
   const int num_cameras = static_cast<int>(rig.cameras.size());

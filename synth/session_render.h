@@ -32,6 +32,11 @@ struct SessionRenderOptions {
   std::string created_by = "hanimcap render";
   // Called after every frame (all cameras) with the frames done and the total.
   std::function<void(int done, int total)> progress;
+
+  // Throws std::invalid_argument naming the field for settings that cannot be rendered: fps not
+  // positive, frames or blur_samples below 1, an exposure outside 0 .. one frame period, a JPEG
+  // quality outside 1-100 (MJPEG), and what studio's Check() refuses.
+  void Check() const;
 };
 
 struct SessionRenderSummary {
@@ -46,8 +51,8 @@ struct SessionRenderSummary {
 // Renders `motion` (from its first frame on) as worn by `subject` into a new session folder
 // `folder`. `nominal` is the marker set as specified (stored as the session's markers.yaml; the
 // subject carries the tags as mounted). Throws capture::SessionError if the folder holds a session
-// already or cannot be written, std::invalid_argument for inputs that do not fit together (the
-// motion's LOA and the subject's, an unknown tag family).
+// already or cannot be written, std::invalid_argument for options that fail Check() and inputs that
+// do not fit together (the motion's LOA and the subject's, an unknown tag family).
 SessionRenderSummary RenderSession(const std::string& folder, const hanim::Motion& motion, const calib::Rig& rig,
                                    const hanim::MarkerSet& nominal, const hanim::Subject& subject,
                                    const SessionRenderOptions& options);

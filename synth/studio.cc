@@ -16,7 +16,13 @@ std::vector<hanim::Rigid> Transforms(const Figure& figure, const hanim::Pose& po
 
 }  // namespace
 
+void StudioOptions::Check() const {
+  raster.Check();
+  truth.Check();
+}
+
 RoomViews MakeRoomViews(const calib::Rig& rig, uint64_t seed, const StudioOptions& options) {
+  options.Check();
   RoomViews v{MakeRoom(options.room, rig, seed, options.lighting), {}, {}};
   for (const calib::RigCamera& c : rig.cameras) {
     if (c.camera.width <= 0 || c.camera.height <= 0) {
@@ -44,6 +50,7 @@ std::vector<float> RenderScenes(const RayMap& rays, const std::vector<float>& ba
 }
 
 Studio MakeStudio(const calib::Rig& rig, const hanim::Subject& subject, uint64_t seed, const StudioOptions& options) {
+  options.Check();
   if (rig.cameras.empty()) throw std::invalid_argument("the rig has no cameras");
   Figure figure = MakeFigure(subject, options.print, options.surface);
   RoomViews views = MakeRoomViews(rig, seed, options);

@@ -28,6 +28,9 @@ struct StudioOptions {
   RoomOptions room;
   RasterOptions raster;
   TruthOptions truth;
+
+  // Throws std::invalid_argument naming the field for what raster's and truth's Check() refuse.
+  void Check() const;
 };
 
 struct Studio {
@@ -47,7 +50,8 @@ struct RoomViews {
   std::vector<std::vector<float>> backgrounds;
 };
 
-// `seed` draws the room's texture. Throws std::invalid_argument for a camera without an image size.
+// `seed` draws the room's texture. Throws std::invalid_argument for options that fail Check() or a
+// camera without an image size.
 RoomViews MakeRoomViews(const calib::Rig& rig, uint64_t seed, const StudioOptions& options = {});
 
 // A camera's radiance image of `scenes` in front of its room, averaged: one scene is an instant,
@@ -55,8 +59,8 @@ RoomViews MakeRoomViews(const calib::Rig& rig, uint64_t seed, const StudioOption
 std::vector<float> RenderScenes(const RayMap& rays, const std::vector<float>& background,
                                 const std::vector<CameraScene>& scenes, const RasterOptions& options);
 
-// `seed` draws the room's texture. Throws std::invalid_argument for a rig without cameras or a
-// subject that cannot be built.
+// `seed` draws the room's texture. Throws std::invalid_argument for options that fail Check(), a rig
+// without cameras or a subject that cannot be built.
 Studio MakeStudio(const calib::Rig& rig, const hanim::Subject& subject, uint64_t seed,
                   const StudioOptions& options = {});
 

@@ -2,6 +2,7 @@
 
 #include "calib/camera.h"
 #include "hanim/markers.h"
+#include "util/option_check.h"
 
 namespace hanimcap::synth {
 namespace {
@@ -19,6 +20,10 @@ bool InImage(const calib::RigCamera& camera, const RayMap& map, const Eigen::Vec
 }
 
 }  // namespace
+
+void TruthOptions::Check() const {
+  util::CheckOption(visibility_grid >= 1, "TruthOptions::visibility_grid", visibility_grid, "must be at least 1");
+}
 
 double TagVisibility(const CameraScene& scene, const calib::RigCamera& camera, const RayMap& map, int tag, int grid) {
   const TagView& v = scene.tags[tag];

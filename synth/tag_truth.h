@@ -24,6 +24,9 @@ struct TagTruth {
 
 struct TruthOptions {
   int visibility_grid = 16;  // the black square is sampled at grid x grid points
+
+  // Throws std::invalid_argument naming the field for a visibility_grid below 1.
+  void Check() const;
 };
 
 // TagTruth::visibility of tag `tag` (an index into scene.tags) of `scene`, seen from `camera`,
