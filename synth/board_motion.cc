@@ -9,6 +9,7 @@
 
 #include "capture/apriltag_family.h"
 #include "synth/random.h"
+#include "util/option_check.h"
 
 namespace hanimcap::synth {
 namespace {
@@ -331,20 +332,25 @@ int BoardMotion::KeyAt(double t) const {
   return t >= it->start && it->end > it->start ? static_cast<int>(it - keys.begin()) : -1;
 }
 
+void BoardMotionOptions::Check() const {
+  util::CheckOption(views_per_camera >= 1, "BoardMotionOptions::views_per_camera", views_per_camera,
+                    "must be at least 1 (each camera needs a view of the board)");
+  util::CheckOption(views_per_pair >= 0, "BoardMotionOptions::views_per_pair", views_per_pair, "must not be negative");
+  util::CheckOption(max_tilt_deg >= 0 && max_tilt_deg < kMaxViewAngleDeg, "BoardMotionOptions::max_tilt_deg",
+                    max_tilt_deg, "must be at least 0 and below 80 (degrees)");
+  util::CheckOption(near_fill > 0 && near_fill <= 1, "BoardMotionOptions::near_fill", near_fill, "must be in (0, 1]");
+  util::CheckOption(far_fill > 0 && far_fill <= 1, "BoardMotionOptions::far_fill", far_fill, "must be in (0, 1]");
+  util::CheckOption(hold_seconds >= 0, "BoardMotionOptions::hold_seconds", hold_seconds, "must not be negative");
+  util::CheckOption(floor_seconds >= 0, "BoardMotionOptions::floor_seconds", floor_seconds, "must not be negative");
+  util::CheckOption(speed > 0, "BoardMotionOptions::speed", speed, "must be positive");
+  util::CheckOption(turn_speed_deg > 0, "BoardMotionOptions::turn_speed_deg", turn_speed_deg, "must be positive");
+  util::CheckOption(min_move_seconds > 0, "BoardMotionOptions::min_move_seconds", min_move_seconds, "must be positive");
+}
+
 BoardMotion PlanBoardMotion(const calib::Board& board, const calib::Rig& rig, const BoardMotionOptions& o) {
+  o.Check();
   if (rig.cameras.empty()) throw std::invalid_argument("the rig has no cameras");
   if (calib::NumTags(board) < 1 || !(board.tag_size > 0)) throw std::invalid_argument("the board has no tags");
-  if (o.views_per_camera < 1) throw std::invalid_argument("each camera needs at least one view of the board");
-  if (o.views_per_pair < 0) throw std::invalid_argument("the views per pair of cameras cannot be negative");
-  if (!(o.max_tilt_deg >= 0 && o.max_tilt_deg < kMaxViewAngleDeg)) {
-    throw std::invalid_argument("the board's tilt must be 0 to " + std::to_string(int(kMaxViewAngleDeg)) + " degrees");
-  }
-  if (!(o.near_fill > 0 && o.far_fill > 0 && o.near_fill <= 1 && o.far_fill <= 1)) {
-    throw std::invalid_argument("the board's fill of the image must be in (0, 1]");
-  }
-  if (!(o.hold_seconds >= 0 && o.floor_seconds >= 0 && o.speed > 0 && o.turn_speed_deg > 0 && o.min_move_seconds > 0)) {
-    throw std::invalid_argument("hold times must be zero or more, speeds and the shortest move positive");
-  }
   std::vector<BoardKey> keys;
   for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
     std::vector<BoardKey> views = CameraViews(board, rig, c, o);

@@ -37,6 +37,11 @@ struct BoardMotionOptions {
   // side, px): apriltag finds few smaller tags (docs/BENCHMARKS.md).
   double floor_min_tag_px = 10;
   uint64_t seed = 1;  // tilts, rolls, distances
+
+  // Throws std::invalid_argument naming the field for views_per_camera below 1, negative
+  // views_per_pair, a max_tilt_deg not in [0, 80), a fill outside (0, 1], a negative hold time, or a
+  // speed or min_move_seconds that is not positive (the moves would never end).
+  void Check() const;
 };
 
 struct BoardKey {
@@ -59,8 +64,8 @@ struct BoardMotion {
   int KeyAt(double t) const;
 };
 
-// Throws std::invalid_argument for a rig without cameras, a board without tags or options out of
-// range, and std::runtime_error naming the camera when it cannot be given any view.
+// Throws std::invalid_argument for options that fail Check(), a rig without cameras or a board
+// without tags, and std::runtime_error naming the camera when it cannot be given any view.
 BoardMotion PlanBoardMotion(const calib::Board& board, const calib::Rig& rig, const BoardMotionOptions& options = {});
 
 // For TimingOptions::recorded: the last frame of each held pose at `fps`, as a recorder keeps when it

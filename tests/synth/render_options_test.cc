@@ -1,5 +1,6 @@
 // The render options' Check(): a value that cannot be rendered (no frame rate, no frames, no
-// samples per pixel) is refused with its field named, before a session folder is written.
+// samples per pixel, moves that never end) is refused with its field named, before a session
+// folder is written.
 #include <filesystem>
 #include <stdexcept>
 
@@ -8,6 +9,7 @@
 #include "calib/board.h"
 #include "calib/example_rigs.h"
 #include "hanim/builtin_motions.h"
+#include "synth/board_motion.h"
 #include "synth/board_render.h"
 #include "synth/session_render.h"
 #include "tests/synth/check_message.h"
@@ -18,6 +20,7 @@ namespace hanimcap {
 namespace {
 
 using synth_test::CheckMessage;
+using synth_test::CheckMessageWith;
 
 synth::SessionRenderOptions OneFrame() {
   synth::SessionRenderOptions o;
@@ -51,6 +54,30 @@ TEST(SessionRenderOptions, CheckNamesTheFieldOfABadValue) {
             "TruthOptions::visibility_grid = 0: must be at least 1");
 }
 
+TEST(BoardMotionOptions, CheckNamesTheFieldOfABadValue) {
+  using Options = synth::BoardMotionOptions;
+  EXPECT_EQ(CheckMessage(Options{}), "");
+  EXPECT_EQ(CheckMessageWith<Options>([](auto& o) { o.views_per_camera = 0; }),
+            "BoardMotionOptions::views_per_camera = 0: must be at least 1 (each camera needs a view of the board)");
+  EXPECT_EQ(CheckMessageWith<Options>([](auto& o) { o.views_per_pair = -1; }),
+            "BoardMotionOptions::views_per_pair = -1: must not be negative");
+  EXPECT_EQ(CheckMessageWith<Options>([](auto& o) { o.max_tilt_deg = 80; }),
+            "BoardMotionOptions::max_tilt_deg = 80: must be at least 0 and below 80 (degrees)");
+  EXPECT_EQ(CheckMessageWith<Options>([](auto& o) { o.near_fill = 0; }),
+            "BoardMotionOptions::near_fill = 0: must be in (0, 1]");
+  EXPECT_EQ(CheckMessageWith<Options>([](auto& o) { o.far_fill = 1.5; }),
+            "BoardMotionOptions::far_fill = 1.5: must be in (0, 1]");
+  EXPECT_EQ(CheckMessageWith<Options>([](auto& o) { o.hold_seconds = -1; }),
+            "BoardMotionOptions::hold_seconds = -1: must not be negative");
+  EXPECT_EQ(CheckMessageWith<Options>([](auto& o) { o.floor_seconds = -1; }),
+            "BoardMotionOptions::floor_seconds = -1: must not be negative");
+  EXPECT_EQ(CheckMessageWith<Options>([](auto& o) { o.speed = 0; }), "BoardMotionOptions::speed = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<Options>([](auto& o) { o.turn_speed_deg = 0; }),
+            "BoardMotionOptions::turn_speed_deg = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<Options>([](auto& o) { o.min_move_seconds = 0; }),
+            "BoardMotionOptions::min_move_seconds = 0: must be positive");
+}
+
 class RenderOptions : public synth_test::ScratchTest {};
 
 TEST_F(RenderOptions, ARenderRefusesOptionsThatFailTheirCheckBeforeWritingTheSession) {
@@ -69,6 +96,9 @@ TEST_F(RenderOptions, ARenderRefusesOptionsThatFailTheirCheckBeforeWritingTheSes
   held.duration = 1;
   EXPECT_THROW(synth::RenderBoardSession((dir_ / "b").string(), board, rig, held, options), std::invalid_argument);
   EXPECT_FALSE(std::filesystem::exists(dir_ / "b"));
+  synth::BoardMotionOptions motion_options;
+  motion_options.speed = 0;
+  EXPECT_THROW(synth::PlanBoardMotion(board, rig, motion_options), std::invalid_argument);
 }
 
 }  // namespace
