@@ -47,8 +47,8 @@ struct GroupingOptions {
   bool interpolate_to_instant = true;
   // Only for |dt| over this: smaller offsets are within what the timestamps can tell (a UVC
   // timestamp jitters by tenths of a millisecond, the clocks' alignment leaves as much), and moving
-  // a sighting by them adds more noise than it takes away (measured on synchronised renders: the
-  // reprojection RMS rose from 0.125 to 0.138 px when every offset was interpolated).
+  // a sighting by them adds more noise than it takes away (on synchronised renders the reprojection
+  // RMS rose when every offset was interpolated).
   int64_t min_interpolation_dt_ns = 2'000'000;
 
   // Throws std::invalid_argument naming the field for a negative sync_tolerance_ns or

@@ -212,8 +212,7 @@ PoseSolveStats PoseSolver::Solve(const FrameObservations& frame, const hanim::Po
   stats.corners = 4 * stats.sightings;
   stats.cameras = static_cast<int>(cameras.size());
   if (!frame.sightings.empty()) {
-    // Sparse normal equations are 2.5x faster than dense ones here (measured 0.13 against 0.33 ms per
-    // iteration, 4 cameras, ~110 sightings).
+    // Sparse normal equations: faster than dense ones here (a sighting touches few blocks).
     const ceres::Solver::Options solver_options =
         PoseSolverCeresOptions(options_, options_.max_iterations, options_.num_threads);
     ceres::Solver::Summary summary;

@@ -48,8 +48,8 @@ struct RotationPriorCost {
 // Levenberg-Marquardt on sparse normal equations (a sighting touches few of the parameter blocks:
 // 3-7 of a frame's 19, and a frame's sightings none of the other frames'), with the tolerances of
 // `o`. The start is close (the previous frame, or a first solve per frame), close enough for
-// Gauss-Newton steps: Ceres' default first trust region (1e4) damps them and took 10 iterations
-// from the previous frame where this takes 4; a failed step still shrinks the region.
+// Gauss-Newton steps: Ceres' default first trust region (1e4) damps them and takes more than twice
+// the iterations from the previous frame; a failed step still shrinks the region.
 inline ceres::Solver::Options PoseSolverCeresOptions(const PoseSolverOptions& o, int max_iterations, int num_threads) {
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;

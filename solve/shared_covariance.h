@@ -1,8 +1,8 @@
 // The covariance of the parameters many frames share (subject calibration's scales, mount
 // corrections and time offsets) at a least-squares solution, marginalised over the per-frame ones
 // (the poses). No residual touches two frames' poses, so they are eliminated from the normal
-// equations J^T J frame by frame (the Schur complement) and only the shared part is inverted:
-// ceres::Covariance's sparse QR of the whole Jacobian took 1.0 s for 30 frames and 3.4 s for 60.
+// equations J^T J frame by frame (the Schur complement) and only the shared part is inverted: far
+// faster than ceres::Covariance's sparse QR of the whole Jacobian.
 #pragma once
 
 #include <vector>

@@ -6,10 +6,9 @@
 // The Jacobian is written out rather than left to automatic differentiation: a corner's derivative
 // with respect to a joint's rotation is the rigid-body one, (rotation axis) x (corner - joint centre),
 // so forward kinematics runs once in doubles and only the lens model (3 -> 2) goes through ceres::Jet.
-// Autodiff through the whole chain (up to 27 derivatives, 6 joints deep, per sighting) measured
-// 15-25x slower (2-4 ms against 0.15 ms per Jacobian of ~110 sightings), and the solver's budget
-// is 2 ms per frame. tests/solve/sighting_cost_test.cc checks
-// this Jacobian against numeric differentiation.
+// Autodiff through the whole chain (up to 27 derivatives, 6 joints deep, per sighting) is an order
+// of magnitude slower, beyond the solver's budget of 2 ms per frame. tests/solve/sighting_cost_test.cc
+// checks this Jacobian against numeric differentiation.
 #pragma once
 
 #include <array>

@@ -32,9 +32,8 @@ struct SubjectCalibrationOptions {
   // A segment's scale places its child joints' centres, which only the tags on both sides of a joint
   // show: it is estimated only from this many frames, among those used, in which tags were seen below
   // one of its children and elsewhere on the body (for a segment without children, hand, foot or
-  // head: two of its own tags, whose spread it scales). Otherwise it keeps its nominal value: from a few frames the
-  // scale would follow the mounts and the noise (measured on a rendered range of motion whose right
-  // shank showed one tag and its foot almost none: calf 0.79 against a true 0.97).
+  // head: two of its own tags, whose spread it scales). Otherwise it keeps its nominal value: from a
+  // few frames the scale would follow the mounts and the noise.
   int min_scale_frames = 10;
   bool estimate_mounts = true;
   // Per camera (but the first) a time offset in seconds, at this prior sigma; off for a
@@ -47,9 +46,8 @@ struct SubjectCalibrationOptions {
   int min_sightings = 8;
   // Sightings of tags shorter than this on a side are left out (0: none). The depth a small tag's
   // size gives is biased by the slightest bias of its corners, and the joint solve carries that into
-  // the scales and mounts. Worth it only where most tags are larger: on the bundled walk (front3, tags
-  // of 6-22 px) 14 px lowers the solve's MPJPE from 39.5 to 30.8 mm, in the studio4 bench (most tags
-  // 8-16 px) it leaves too few and raises it from 24.6 to 30.6 mm (11 px: 39.2 and 26.1 mm).
+  // the scales and mounts. Worth it only where most tags are larger than the bound: where most are
+  // near it, it leaves too few.
   double min_tag_side_px = 0;
   // The reprojection residuals are whitened and robust as in the pose solver.
   double min_corner_sigma_px = 0.05;

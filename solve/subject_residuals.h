@@ -134,8 +134,8 @@ struct SubjectSightingResidual {
   }
 };
 
-// A sighting has 20-40 parameters; derivatives 4 at a time measured fastest (0.6-0.9 s of Jacobians
-// for 30 frames against 1.0 s at 8 and 1.7 s at 20: short Jets stay in registers).
+// A sighting has 20-40 parameters; derivatives 4 at a time are the fastest (short Jets stay in
+// registers).
 using SubjectSightingCost = ceres::DynamicAutoDiffCostFunction<SubjectSightingResidual, 4>;
 
 // A scalar's prior: (x - centre) / sigma.

@@ -60,7 +60,6 @@ class PointResidual {
   double sigma_;
 };
 
-// The rotation vector of a joint's change from its start rotation, in sigmas.
 }  // namespace
 
 void TriangulationOptions::Check() const {

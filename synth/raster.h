@@ -24,7 +24,7 @@ struct RasterOptions {
   // its own column of an N x N grid, so an edge at any angle changes the pixel in steps of 1/N (a
   // plain 4 x 4 grid would give steps of 1/4 for edges along the pixel rows). An edge along the
   // rows or columns is then off by up to 1/(2N) px along its whole length: 32 samples keep that
-  // at 0.016 px (16 would allow 0.031), for about 10 ms more per 1280x720 image.
+  // at 0.016 px (16 would allow 0.031), at a small cost per image.
   int edge_samples = 32;
 
   // Throws std::invalid_argument naming the field for edge_samples below 1.

@@ -54,8 +54,8 @@ struct RayMap {
 };
 
 // Pinhole-radtan cameras whose whole image border unprojects are inverted by a warm-started
-// Newton iteration (about 60 ms at 1280x720); anything else pixel by pixel with
-// calib::UnprojectPixel (exact, about 2 s at 1280x720).
+// Newton iteration (fast); anything else pixel by pixel with calib::UnprojectPixel (exact, far
+// slower).
 RayMap MakeRayMap(const calib::Camera& camera);
 
 // The ray at fraction (fx, fy) in [0, 1]^2 across pixel (px, py) from its top-left corner, not
