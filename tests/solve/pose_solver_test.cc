@@ -126,7 +126,7 @@ void Print(const char* what, const PoseSolveStats& s, const Errors& e) {
       e.max_angle_deg, e.worst_angle_joint.c_str(), e.rms_angle_deg);
 }
 
-constexpr double kSigmaPx = 0.3;  // about what refined corners of 20-40 px tags reach (issue 4)
+constexpr double kSigmaPx = 0.3;  // about what the detector's refined corners of 20-40 px tags reach
 
 // Solves `frame` from a perturbed start without a prior; prints and returns the errors.
 Errors SolvePerturbed(const Scene& scene, const FrameObservations& frame, const hanim::Pose& truth, const char* what,
@@ -311,7 +311,7 @@ TEST(PoseSolver, JointLimitsDoNotMoveAPoseInsideThem) {
 }
 
 // A walk solved frame after frame, each from the previous solution with it as the prior: the
-// time per frame the issue's target (2 ms, 4 cameras, one core) is about.
+// time per frame the solver's budget (2 ms, 4 cameras, one core) is about.
 TEST(PoseSolver, TimePerFrameWarmStarted) {
   const Scene scene = MakeScene("studio4");
   const hanim::Motion walk = hanim::BuiltinMotion("walk", scene.body.skeleton(), 1, 30);

@@ -1,5 +1,5 @@
-// Acceptance 1, second half: on a noise-free, uncompressed render, a simple edge fit finds every
-// edge of every fully visible tag within 0.05 px of the true line. The camera has no distortion,
+// The rendered edges lie where the truth says: on a noise-free, uncompressed render, a simple edge
+// fit finds every edge of every fully visible tag within 0.05 px of the true line. The camera has no distortion,
 // so the true edges are straight lines between the true corners.
 #include <cmath>
 #include <vector>

@@ -1,5 +1,5 @@
-// `hanimcap render` (acceptance 4, second half): 2 s of walking seen by the shipped 4-camera rig,
-// and the command line's errors.
+// `hanimcap render`: 2 s of walking seen by the shipped 4-camera rig written as a complete session
+// with its truth, and the command line's errors.
 #include <sys/wait.h>
 
 #include <cstdio>

@@ -1,5 +1,5 @@
-// A rendered session's truth agrees with itself (acceptance 1, first half) and a seed fixes every
-// byte (acceptance 4, first half).
+// A rendered session's truth agrees with itself (its true corners are the projections of its true
+// tags) and a seed fixes every byte of the session.
 #include <fstream>
 #include <map>
 #include <string>
@@ -60,7 +60,7 @@ Rendered Render(const fs::path& folder, uint64_t seed, const calib::Rig& rig, in
 
 class SessionTruth : public ScratchTest {};
 
-// Acceptance 1: the true corners in truth/tags.jsonl are the projections of the true 3-D corners,
+// The true corners in truth/tags.jsonl are the projections of the true 3-D corners,
 // computed here from nothing but the other truth files (rig, subject, motion).
 TEST_F(SessionTruth, CornersAreTheProjectionsOfTheTrueTags) {
   const calib::Rig rig = calib::ExampleRig("studio4");  // distortion on every camera
@@ -143,8 +143,8 @@ std::map<std::string, std::string> FolderBytes(const fs::path& root) {
   return out;
 }
 
-// Acceptance 4: the same seed gives the same bytes in every file; another seed, other frames and
-// another subject.
+// The same seed gives the same bytes in every file; another seed, other frames and another
+// subject.
 TEST_F(SessionTruth, SameSeedSameBytes) {
   const calib::Rig rig = SmallRig("desk2", 2);
   Render(dir_ / "a", 5, rig, 3, capture::PixelFormat::kMjpeg);

@@ -1,5 +1,5 @@
-// Acceptance 2: a tag on the back of the torso is invisible from a camera in front; a tag that the
-// forearm half covers is partly visible; the image agrees with the truth.
+// The truth's visibility: a tag on the back of the torso is invisible from a camera in front; a tag
+// that the forearm half covers is partly visible; the image agrees with the truth.
 #include <cmath>
 #include <numbers>
 
