@@ -64,10 +64,9 @@ TEST(EstimateInitialPose, RecoversPosesFromFourCameras) {
     EXPECT_EQ(init.tags_used + init.tags_rejected, static_cast<int>(frame.sightings.size()));
     const Errors e = Compare(scene, truth, init, frame);
     // Coarse by design: one 4-6 cm tag 2-3 m away fixes its distance to ~1-2 cm, and the chain
-    // adds each segment's error to its children. Measured on these three frames (seed 7): mean
-    // 5.0-11.3 mm, max 9.8-21.8 mm, seen segments' orientation within 1.9-6.1 deg. Over 45
-    // frame x seed combinations of walk/squat/wave the mean stayed below 18.3 mm and the max below
-    // 58 mm, except where a limb had no tag of 8 px or more (walk frame 80: means up to 63 mm).
+    // adds each segment's error to its children. Measured on these three frames: mean 11.3 mm, max
+    // 21.8 mm, orientation 6.1 deg at worst; the bounds hold on other frames and seeds of these
+    // motions where every limb has a tag of 8 px or more.
     EXPECT_LT(e.mean_center_m, 0.020) << motion;
     EXPECT_LT(e.max_center_m, 0.060) << motion;
     EXPECT_LT(e.max_seen_angle_deg, 10) << motion;

@@ -156,10 +156,8 @@ TEST(PoseSolver, RecoversWalkPoseFromPerturbedStartWithFourCameras) {
   // 57 fitted parameters among ~860 coordinates (measured 0.403).
   EXPECT_NEAR(stats.rms_px, std::sqrt(2.0) * kSigmaPx, 0.04);
   EXPECT_LE(stats.outliers, NoiseOutliers(stats.corners));
-  // Measured at sigma 0.3 px over 8 noise and start seeds: joint centres max 0.67-1.02 mm (rms
-  // 0.30-0.52); joint angles rms 0.32-1.06 deg, max 0.71-3.57 deg, nearly always a wrist or a
-  // midtarsal (two 4 cm tags on the hand or the toes). This seed: 0.95 mm, 0.59 / 1.72 deg.
-  // Tolerances 2x the worst.
+  // Tolerances 2x the worst over 8 noise and start seeds (joint centres 1.02 mm; angles rms 1.06,
+  // max 3.57 deg, nearly always a wrist or a midtarsal: two 4 cm tags on the hand or the toes).
   EXPECT_LT(e.max_joint_mm, 2.0);
   EXPECT_LT(e.rms_angle_deg, 2.0);
   EXPECT_LT(e.max_angle_deg, 7.0);
@@ -189,8 +187,8 @@ TEST(PoseSolver, WrongIdTagIsAbsorbedByTheRobustLoss) {
   EXPECT_TRUE(stats.converged);
   EXPECT_GE(stats.outliers, 4);
   EXPECT_LE(stats.outliers, 4 + NoiseOutliers(stats.corners));
-  // The same tolerances as without the wrong tag. Measured over 8 seeds: within 0.07 mm and 0.13 deg
-  // of the same frame without it (this seed: 0.95 mm, 0.61 / 1.84 deg); outliers 5-9.
+  // The same tolerances as without the wrong tag: over 8 seeds the pose stays within 0.07 mm and
+  // 0.13 deg of the same frame's without it.
   EXPECT_LT(e.max_joint_mm, 2.0);
   EXPECT_LT(e.rms_angle_deg, 2.0);
   EXPECT_LT(e.max_angle_deg, 7.0);
@@ -204,10 +202,9 @@ TEST(PoseSolver, RecoversPoseWithHalfTheTagsOccluded) {
   const Errors e = SolvePerturbed(scene, frame, truth, "squat, 4 cameras, half the tags", &stats);
   EXPECT_TRUE(stats.converged);
   EXPECT_LE(stats.outliers, NoiseOutliers(stats.corners));
-  // Angles over the joints whose segment and parent segment both keep a seen tag. Measured over 8
-  // seeds: joints max 1.4-3.7 mm, angles max 1.3-2.0 deg, in 7 of them; the 8th (seeds +60) stops
-  // in a local minimum from this 10-20 deg start (1.7 px rms, 38 mm): initialisation's job
-  // (solve/pose_init.h). This seed: 1.9 mm, 1.4 deg. Tolerances 2x the worst of the 7.
+  // Angles over the joints whose segment and parent segment both keep a seen tag. Tolerances 2x the
+  // worst of 7 seeds in 8 (joints 3.7 mm, angles 2.0 deg); the 8th stops in a local minimum from
+  // this 10-20 deg start, which is initialisation's job (solve/pose_init.h).
   EXPECT_LT(e.max_joint_mm, 7.5);
   EXPECT_LT(e.max_angle_deg, 4.0);
 }
@@ -248,9 +245,8 @@ TEST(PoseSolver, MonocularRecoversTheJointsItSees) {
   }
   std::printf("walk, 1 camera: %ld of %d joints fitted; fitted joint centres max %.2f mm\n",
               std::count(fitted.begin(), fitted.end(), true), scene.body.num_joints(), max_mm);
-  // Measured over 8 seeds: fitted joint centres max 3.2-10.5 mm (once 62 mm, 37 iterations from
-  // this start), angles max 1.1-2.9 deg. One camera sees depth only through the tags' size and
-  // perspective. This seed: 7.6 mm, 2.1 deg. Tolerances 2x the worst but the one.
+  // One camera sees depth only through the tags' size and perspective. Tolerances 2x the worst of 7
+  // seeds in 8 (fitted joint centres 10.5 mm, angles 2.9 deg); the 8th strays far from this start.
   EXPECT_GE(std::count(fitted.begin(), fitted.end(), true), 14);
   EXPECT_LT(max_mm, 21.0);
   EXPECT_LT(e.max_angle_deg, 6.0);
@@ -288,9 +284,8 @@ TEST(PoseSolver, JointLimitPullsABackwardKneeForward) {
   const double free_flexion = knee_flexion(no_limits), limited_flexion = knee_flexion({});
   std::printf("knee flexion from -25 deg: %.2f deg without limits, %.2f deg with\n", free_flexion, limited_flexion);
   // At rest the knee's centre lies 7 cm in front of the hip-ankle line, so the foot's tags fit as
-  // well with the knee mirrored behind it: without limits the solver stops at -35 deg (measured over
-  // 8 noise seeds: -35.2 to -35.6); with them inside the range, at -0.4 to 1.6 or at the mirror
-  // image 15.4 deg, both anatomical. This seed: -35.2 and -0.35 deg.
+  // well with the knee mirrored behind it: without limits the solver stops at about -35 deg; with
+  // them inside the range, near 0 or at the mirror image (about 15 deg), both anatomical.
   EXPECT_LT(free_flexion, limit->lo[0] / kDeg - 20);
   EXPECT_GE(limited_flexion, limit->lo[0] / kDeg - 0.5);
 }
@@ -339,8 +334,8 @@ TEST(PoseSolver, TimePerFrameWarmStarted) {
       "wall min %.2f median %.2f, CPU min %.2f median %.2f max %.2f; worst joint %.2f mm\n",
       ms.size(), double(sightings) / ms.size(), double(iterations) / ms.size(), ms.front(), ms[ms.size() / 2],
       cpu_ms.front(), cpu_ms[cpu_ms.size() / 2], cpu_ms.back(), worst_mm);
-  // Measured over 8 seeds: worst 1.4-2.1 mm over the 29 frames; CPU ms per frame min 1.4-2.3,
-  // median 1.8-3.8 with the machine's other cores busy (load average ~10 on 2 cores).
+  // The worst joint over 8 seeds: 2.1 mm. The time is printed, not bounded: it depends on the
+  // machine's load.
   EXPECT_LT(worst_mm, 4.0);
 }
 
