@@ -344,6 +344,7 @@ struct MotionHeader {
   double frame_time = 0;
 };
 
+// Fails on a missing or malformed header, a frame time that is not positive, or more on its line.
 MotionHeader ParseMotionHeader(TokenStream& ts) {
   if (ts.AtEnd()) ts.Fail(ts.LastLine(), "missing MOTION section");
   const Token motion_keyword = ts.Next("MOTION");

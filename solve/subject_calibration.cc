@@ -22,6 +22,7 @@ namespace {
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 constexpr char kWhere[] = "CalibrateSubject";
 
+// The poses start the solve, one per frame.
 void CheckOnePosePerFrame(const std::vector<FrameObservations>& frames, const std::vector<hanim::Pose>& poses) {
   if (frames.size() != poses.size()) {
     throw std::invalid_argument(std::string(kWhere) + ": " + std::to_string(frames.size()) + " frames but " +
@@ -87,6 +88,8 @@ struct EstimateCovariance {
   double Sigma(const double* block) const { return std::sqrt(std::max(0.0, Of(block, 1)(0, 0))); }
 };
 
+// The estimated blocks (scales only where observable and estimated, mounts only when estimated) and
+// their covariance, marginalised over the frames' poses.
 EstimateCovariance CovarianceOfEstimates(const std::vector<bool>& observable, const SubjectCalibrationOptions& options,
                                          SubjectProblem* p) {
   std::vector<std::vector<double*>> frame_blocks(p->frames.size());

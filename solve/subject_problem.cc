@@ -40,6 +40,7 @@ struct NeighbourSegments {
   std::vector<hanim::Rigid> world_prev, world_next;
 };
 
+// Throws std::invalid_argument when the frames either side are not in time order.
 NeighbourSegments SegmentsAround(const hanim::Body& body, const std::vector<FrameObservations>& frames,
                                  const std::vector<hanim::Pose>& poses, int i) {
   NeighbourSegments out;

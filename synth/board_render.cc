@@ -61,6 +61,7 @@ struct TruthStreams {
   std::ofstream lines, poses;
 };
 
+// Throws capture::SessionError when a truth file cannot be written.
 TruthStreams StartTruth(const std::string& folder, const BoardSessionTruth& truth, const SessionRenderOptions& o,
                         const std::vector<CameraTimeline>& timelines, const calib::Rig& rig) {
   const fs::path dir(folder);
