@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
 #include "hanim/rotation.h"
 #include "tests/solve/projected_frame.h"
+#include "tests/synth/check_message.h"
 
 namespace hanimcap {
 
@@ -62,10 +64,9 @@ TEST(EstimateInitialPose, RecoversPosesFromFourCameras) {
     EXPECT_EQ(init.tags_used + init.tags_rejected, static_cast<int>(frame.sightings.size()));
     const Errors e = Compare(scene, truth, init, frame);
     // Coarse by design: one 4-6 cm tag 2-3 m away fixes its distance to ~1-2 cm, and the chain
-    // adds each segment's error to its children. Measured on these three frames (seed 7): mean
-    // 5.0-11.3 mm, max 9.8-21.8 mm, seen segments' orientation within 1.9-6.1 deg. Over 45
-    // frame x seed combinations of walk/squat/wave the mean stayed below 18.3 mm and the max below
-    // 58 mm, except where a limb had no tag of 8 px or more (walk frame 80: means up to 63 mm).
+    // adds each segment's error to its children. Measured on these three frames: mean 11.3 mm, max
+    // 21.8 mm, orientation 6.1 deg at worst; the bounds hold on other frames and seeds of these
+    // motions where every limb has a tag of 8 px or more.
     EXPECT_LT(e.mean_center_m, 0.020) << motion;
     EXPECT_LT(e.max_center_m, 0.060) << motion;
     EXPECT_LT(e.max_seen_angle_deg, 10) << motion;
@@ -142,6 +143,26 @@ TEST(EstimateInitialPose, NothingSeenIsNotOkAndBadIndicesThrow) {
   frame.sightings[0].camera = 0;
   frame.sightings[0].tag = -1;
   EXPECT_THROW(solve::EstimateInitialPose(scene.body, scene.tags, scene.rig, frame), std::invalid_argument);
+}
+
+TEST(InitOptions, CheckNamesTheFieldOfABadValue) {
+  using synth_test::CheckMessageWith;
+  EXPECT_EQ(synth_test::CheckMessage(solve::InitOptions{}), "");
+  EXPECT_EQ(CheckMessageWith<solve::InitOptions>([](auto& o) { o.max_rotation_deg = 0; }),
+            "InitOptions::max_rotation_deg = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::InitOptions>([](auto& o) { o.max_center_m = -0.1; }),
+            "InitOptions::max_center_m = -0.1: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::InitOptions>([](auto& o) { o.max_joint_gap_m = 0; }),
+            "InitOptions::max_joint_gap_m = 0: must be positive");
+  EXPECT_EQ(CheckMessageWith<solve::InitOptions>([](auto& o) { o.max_reprojection_px = 0; }),
+            "InitOptions::max_reprojection_px = 0: must be positive");
+}
+
+TEST(EstimateInitialPose, RefusesOptionsThatFailTheirCheck) {
+  const Scene scene;
+  solve::InitOptions options;
+  options.max_center_m = 0;
+  EXPECT_THROW(solve::EstimateInitialPose(scene.body, scene.tags, scene.rig, {}, options), std::invalid_argument);
 }
 
 }  // namespace
