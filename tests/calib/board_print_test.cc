@@ -20,7 +20,7 @@
 
 #include "calib/board.h"
 #include "calib/board_print.h"
-#include "tests/calib/option_check_util.h"
+#include "tests/option_check_util.h"
 #include "tests/test_util.h"
 
 namespace hanimcap::calib {
@@ -188,7 +188,7 @@ TEST_F(BoardPrint, RefusesWhatCannotBePrintedRight) {
 }
 
 TEST(BoardPrintOptions, CheckNamesTheFieldTheValueAndTheRule) {
-  using calib_test::InvalidArgumentMessage;
+  using test_util::InvalidArgumentMessage;
   EXPECT_NO_THROW(BoardPrintOptions{}.Check());
   EXPECT_NO_THROW((BoardPrintOptions{"", 10}).Check());
   EXPECT_NO_THROW((BoardPrintOptions{"", 1200}).Check());
@@ -208,7 +208,7 @@ TEST(BoardPrintOptions, CheckNamesTheFieldTheValueAndTheRule) {
 
 TEST_F(BoardPrint, PrintBoardChecksItsOptionsFirst) {
   const std::string path = (dir_ / "a4.jpg").string();
-  EXPECT_EQ(calib_test::InvalidArgumentMessage([&] {
+  EXPECT_EQ(test_util::InvalidArgumentMessage([&] {
               PrintBoard(ReadBoard(kBoards + "a4.yaml"), path, {"", 5});
             }),
             "BoardPrintOptions::dpi = 5: must be 10 to 1200");

@@ -23,7 +23,7 @@
 #include "calib/board.h"
 #include "calib/intrinsics.h"
 #include "calib/rig_eval.h"
-#include "tests/calib/option_check_util.h"
+#include "tests/option_check_util.h"
 #include "tests/test_util.h"
 
 namespace hanimcap::calib {
@@ -423,34 +423,34 @@ TEST(Intrinsics, FisheyeRecoversFocalWithin005PercentAndPrincipalPointWithin03Px
 
 TEST(IntrinsicsOptions, CheckNamesTheFieldTheValueAndTheRule) {
   using Options = IntrinsicsOptions;
-  using calib_test::CheckMessage;
+  using test_util::CheckMessageWith;
   EXPECT_NO_THROW(Options{}.Check());
-  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.max_views = 0; }), "no exception");  // every view
-  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.max_iterations = 0; }), "no exception");
+  EXPECT_EQ(CheckMessageWith<Options>([](Options& o) { o.max_views = 0; }), "");  // every view
+  EXPECT_EQ(CheckMessageWith<Options>([](Options& o) { o.max_iterations = 0; }), "");
   for (const int bad : {-1, -3}) {
     const std::string value = " = " + std::to_string(bad) + ": ";
-    EXPECT_EQ(CheckMessage<Options>([&](Options& o) { o.max_views = bad; }),
+    EXPECT_EQ(CheckMessageWith<Options>([&](Options& o) { o.max_views = bad; }),
               "IntrinsicsOptions::max_views" + value + "must be at least 0 (0: every view)");
     // Ceres refuses a negative iteration count.
-    EXPECT_EQ(CheckMessage<Options>([&](Options& o) { o.max_iterations = bad; }),
+    EXPECT_EQ(CheckMessageWith<Options>([&](Options& o) { o.max_iterations = bad; }),
               "IntrinsicsOptions::max_iterations" + value + "must be at least 0");
-    EXPECT_EQ(CheckMessage<Options>([&](Options& o) { o.coverage_cols = bad; }),
+    EXPECT_EQ(CheckMessageWith<Options>([&](Options& o) { o.coverage_cols = bad; }),
               "IntrinsicsOptions::coverage_cols" + value + "must be at least 1");
   }
-  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.coverage_rows = 0; }),
+  EXPECT_EQ(CheckMessageWith<Options>([](Options& o) { o.coverage_rows = 0; }),
             "IntrinsicsOptions::coverage_rows = 0: must be at least 1");
   // A limit of 0 sigmas would reject every corner.
-  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.outlier_sigma = 0; }),
+  EXPECT_EQ(CheckMessageWith<Options>([](Options& o) { o.outlier_sigma = 0; }),
             "IntrinsicsOptions::outlier_sigma = 0: must be positive");
   // The uncertainty is reported for points in front of the camera.
-  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.uncertainty_distance_m = std::nan(""); }),
+  EXPECT_EQ(CheckMessageWith<Options>([](Options& o) { o.uncertainty_distance_m = std::nan(""); }),
             "IntrinsicsOptions::uncertainty_distance_m = nan: must be positive");
 }
 
 TEST(IntrinsicsOptions, CalibrateIntrinsicsChecksThemBeforeTheViews) {
   IntrinsicsOptions options;
   options.coverage_rows = 0;
-  EXPECT_EQ(calib_test::InvalidArgumentMessage([&] { CalibrateIntrinsics(A3(), {}, 1280, 720, options); }),
+  EXPECT_EQ(test_util::InvalidArgumentMessage([&] { CalibrateIntrinsics(A3(), {}, 1280, 720, options); }),
             "IntrinsicsOptions::coverage_rows = 0: must be at least 1");
 }
 

@@ -13,7 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/calib/board_pose_util.h"
-#include "tests/calib/option_check_util.h"
+#include "tests/option_check_util.h"
 
 #include "calib/rig_eval.h"
 
@@ -291,23 +291,23 @@ TEST(RigCalibration, DegenerateInputFailsClearly) {
 
 TEST(RigCalibrationOptions, CheckNamesTheFieldTheValueAndTheRule) {
   using Options = RigCalibrationOptions;
-  using calib_test::CheckMessage;
+  using test_util::CheckMessageWith;
   EXPECT_NO_THROW(Options{}.Check());
   // Zero tolerance: only views at the very same time are one instant.
-  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.sync_tolerance_ns = 0; }), "no exception");
-  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.sync_tolerance_ns = -1; }),
+  EXPECT_EQ(CheckMessageWith<Options>([](Options& o) { o.sync_tolerance_ns = 0; }), "");
+  EXPECT_EQ(CheckMessageWith<Options>([](Options& o) { o.sync_tolerance_ns = -1; }),
             "RigCalibrationOptions::sync_tolerance_ns = -1: must be at least 0");
   // A Huber loss needs a positive threshold.
-  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.huber_sigmas = 0; }),
+  EXPECT_EQ(CheckMessageWith<Options>([](Options& o) { o.huber_sigmas = 0; }),
             "RigCalibrationOptions::huber_sigmas = 0: must be positive");
   // Ceres' own limits on its settings.
-  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.max_iterations = -5; }),
+  EXPECT_EQ(CheckMessageWith<Options>([](Options& o) { o.max_iterations = -5; }),
             "RigCalibrationOptions::max_iterations = -5: must be at least 0");
-  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.function_tolerance = -1e-12; }),
+  EXPECT_EQ(CheckMessageWith<Options>([](Options& o) { o.function_tolerance = -1e-12; }),
             "RigCalibrationOptions::function_tolerance = -1e-12: must be at least 0");
-  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.parameter_tolerance = std::nan(""); }),
+  EXPECT_EQ(CheckMessageWith<Options>([](Options& o) { o.parameter_tolerance = std::nan(""); }),
             "RigCalibrationOptions::parameter_tolerance = nan: must be at least 0");
-  EXPECT_EQ(CheckMessage<Options>([](Options& o) { o.num_threads = 0; }),
+  EXPECT_EQ(CheckMessageWith<Options>([](Options& o) { o.num_threads = 0; }),
             "RigCalibrationOptions::num_threads = 0: must be at least 1");
 }
 
@@ -315,7 +315,7 @@ TEST(RigCalibrationOptions, CalibrateRigChecksThemBeforeTheViews) {
   const Scene& s = Studio4();
   RigCalibrationOptions options;
   options.num_threads = 0;
-  EXPECT_EQ(calib_test::InvalidArgumentMessage([&] { CalibrateRig(s.board, s.cameras, {}, options); }),
+  EXPECT_EQ(test_util::InvalidArgumentMessage([&] { CalibrateRig(s.board, s.cameras, {}, options); }),
             "RigCalibrationOptions::num_threads = 0: must be at least 1");
 }
 

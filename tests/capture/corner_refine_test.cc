@@ -15,8 +15,8 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "tests/capture/option_check_test_util.h"
 #include "tests/capture/tag_test_util.h"
+#include "tests/option_check_util.h"
 
 namespace hanimcap {
 
@@ -295,13 +295,13 @@ TEST(CornerRefine, BadOptionsThrowNamingTheField) {
   options = {};
   options.end_margin = 0.5;
   EXPECT_THROW(RefineTagCorners(gray, square, options), std::invalid_argument);
-  EXPECT_EQ(capture::check_test::InvalidArgumentMessage([&] { RefineTagCorners(gray, square, options); }),
+  EXPECT_EQ(test_util::InvalidArgumentMessage([&] { RefineTagCorners(gray, square, options); }),
             "CornerRefineOptions::end_margin = 0.5: must be at least 0 and below 0.5");
 }
 
 TEST(CornerRefineOptionsCheck, RefusesEachBadValueByName) {
-  using capture::check_test::CheckMessage;
-  EXPECT_EQ(CheckMessage(CornerRefineOptions{}), "no exception");
+  using test_util::CheckMessage;
+  EXPECT_EQ(CheckMessage(CornerRefineOptions{}), "");
   CornerRefineOptions options;
   options.cells_across = 0;
   EXPECT_EQ(CheckMessage(options), "CornerRefineOptions::cells_across = 0: must be at least 1");
@@ -320,7 +320,7 @@ TEST(CornerRefineOptionsCheck, RefusesEachBadValueByName) {
   options = {};
   options.search_px = 0;
   options.end_margin = 0;
-  EXPECT_EQ(CheckMessage(options), "no exception");
+  EXPECT_EQ(CheckMessage(options), "");
 }
 
 TEST(CornerRefine, CostPerTag) {

@@ -17,8 +17,8 @@
 #include "hanim/skeleton.h"
 #include "synth/session_render.h"
 #include "synth/subject_variation.h"
-#include "tests/capture/option_check_test_util.h"
 #include "tests/capture/session_test_util.h"
+#include "tests/option_check_util.h"
 
 namespace hanimcap::capture {
 namespace {
@@ -253,8 +253,8 @@ TEST_F(DetectPipeline, SinkAndWorkerFailuresReachTheCaller) {
 }
 
 TEST(DetectPipelineOptionsCheck, RefusesTheTrackersBadValuesByName) {
-  using check_test::CheckMessage;
-  EXPECT_EQ(CheckMessage(DetectPipelineOptions{}), "no exception");
+  using test_util::CheckMessage;
+  EXPECT_EQ(CheckMessage(DetectPipelineOptions{}), "");
   DetectPipelineOptions options;
   options.tracker.full_search_every = 0;
   EXPECT_EQ(CheckMessage(options), "TagTrackerOptions::full_search_every = 0: must be at least 1");
@@ -263,7 +263,7 @@ TEST(DetectPipelineOptionsCheck, RefusesTheTrackersBadValuesByName) {
   EXPECT_EQ(CheckMessage(options), "TagDetectorOptions::family = tag99h99: must be one of tag36h11, tagStandard41h12");
   options = {};
   options.queue_depth = 0;  // taken as 1
-  EXPECT_EQ(CheckMessage(options), "no exception");
+  EXPECT_EQ(CheckMessage(options), "");
 }
 
 TEST_F(DetectPipeline, DetectSessionNamesTheBadFieldBeforeReading) {
@@ -273,7 +273,7 @@ TEST_F(DetectPipeline, DetectSessionNamesTheBadFieldBeforeReading) {
   DetectPipelineOptions options = Options(2);
   options.tracker.lost_after = 0;
   int calls = 0;
-  EXPECT_EQ(check_test::InvalidArgumentMessage(
+  EXPECT_EQ(test_util::InvalidArgumentMessage(
                 [&] { DetectSession(reader, options, [&](const FrameDetections&, const Frame&) { ++calls; }); }),
             "TagTrackerOptions::lost_after = 0: must be at least 1");
   EXPECT_EQ(calls, 0);

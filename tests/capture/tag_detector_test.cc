@@ -8,8 +8,8 @@
 #include <apriltag/tag36h11.h>
 #include <gtest/gtest.h>
 
-#include "tests/capture/option_check_test_util.h"
 #include "tests/capture/tag_test_util.h"
+#include "tests/option_check_util.h"
 
 namespace hanimcap::capture {
 namespace {
@@ -52,8 +52,8 @@ TEST(TagDetectorTest, UnknownFamilyNamesTheSupportedOnes) {
 }
 
 TEST(TagDetectorOptionsCheck, RefusesEachBadValueByName) {
-  using check_test::CheckMessage;
-  EXPECT_EQ(CheckMessage(TagDetectorOptions{}), "no exception");
+  using test_util::CheckMessage;
+  EXPECT_EQ(CheckMessage(TagDetectorOptions{}), "");
   TagDetectorOptions options;
   options.family = "tag16h5";
   EXPECT_EQ(CheckMessage(options), "TagDetectorOptions::family = tag16h5: must be one of tag36h11, tagStandard41h12");
@@ -62,12 +62,12 @@ TEST(TagDetectorOptionsCheck, RefusesEachBadValueByName) {
   EXPECT_EQ(CheckMessage(options),
             "TagDetectorOptions::quad_decimate = 0.5: must be at least 1 (1: no decimation) and finite");
   options.quad_decimate = 1;  // full resolution, as the solve path asks
-  EXPECT_EQ(CheckMessage(options), "no exception");
+  EXPECT_EQ(CheckMessage(options), "");
   options = {};
   options.quad_sigma = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(CheckMessage(options).rfind("TagDetectorOptions::quad_sigma = ", 0), 0u) << CheckMessage(options);
   options.quad_sigma = -0.8;  // sharpening
-  EXPECT_EQ(CheckMessage(options), "no exception");
+  EXPECT_EQ(CheckMessage(options), "");
   options = {};
   options.max_hamming = 3;
   EXPECT_EQ(CheckMessage(options),
@@ -80,7 +80,7 @@ TEST(TagDetectorOptionsCheck, RefusesEachBadValueByName) {
 TEST(TagDetectorOptionsCheck, TheDetectorNamesTheBadField) {
   TagDetectorOptions options;
   options.max_hamming = -1;
-  EXPECT_EQ(check_test::InvalidArgumentMessage([&] { TagDetector detector(options); }),
+  EXPECT_EQ(test_util::InvalidArgumentMessage([&] { TagDetector detector(options); }),
             "TagDetectorOptions::max_hamming = -1: must be 0, 1 or 2 (apriltag 3.3 corrects at most 2 bits)");
 }
 

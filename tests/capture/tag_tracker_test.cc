@@ -10,8 +10,8 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/capture/option_check_test_util.h"
 #include "tests/capture/tag_test_util.h"
+#include "tests/option_check_util.h"
 
 namespace hanimcap::capture {
 namespace {
@@ -213,8 +213,8 @@ TEST(TagTrackerTest, TagsEnteringAndLeavingThePanningView) {
 }
 
 TEST(TagTrackerOptionsCheck, RefusesEachBadValueByName) {
-  using check_test::CheckMessage;
-  EXPECT_EQ(CheckMessage(TagTrackerOptions{}), "no exception");
+  using test_util::CheckMessage;
+  EXPECT_EQ(CheckMessage(TagTrackerOptions{}), "");
   TagTrackerOptions options;
   options.full_search_every = 0;
   EXPECT_EQ(CheckMessage(options), "TagTrackerOptions::full_search_every = 0: must be at least 1");
@@ -232,7 +232,7 @@ TEST(TagTrackerOptionsCheck, RefusesEachBadValueByName) {
   options.region_growth = -1;
   EXPECT_EQ(CheckMessage(options), "TagTrackerOptions::region_growth = -1: must be at least 0");
   options.region_growth = 0;  // the predicted box itself, plus track_search_px
-  EXPECT_EQ(CheckMessage(options), "no exception");
+  EXPECT_EQ(CheckMessage(options), "");
   options = {};
   options.lost_after = 0;
   EXPECT_EQ(CheckMessage(options), "TagTrackerOptions::lost_after = 0: must be at least 1");
@@ -245,7 +245,7 @@ TEST(TagTrackerOptionsCheck, RefusesEachBadValueByName) {
 TEST(TagTrackerOptionsCheck, TheTrackerNamesTheBadField) {
   TagTrackerOptions options;
   options.lost_after = 0;
-  EXPECT_EQ(check_test::InvalidArgumentMessage([&] { TagTracker tracker(options); }),
+  EXPECT_EQ(test_util::InvalidArgumentMessage([&] { TagTracker tracker(options); }),
             "TagTrackerOptions::lost_after = 0: must be at least 1");
 }
 

@@ -12,7 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "capture/fake_uvc_device.h"
-#include "tests/capture/option_check_test_util.h"
+#include "tests/option_check_util.h"
 
 namespace hanimcap::capture {
 namespace {
@@ -243,8 +243,8 @@ TEST(V4L2Camera, DescribeDeviceListsFormatsSizesRatesAndControls) {
 }
 
 TEST(V4L2CameraOptionsCheck, RefusesEachBadValueByName) {
-  using check_test::CheckMessage;
-  EXPECT_EQ(CheckMessage(V4L2CameraOptions{}), "no exception");
+  using test_util::CheckMessage;
+  EXPECT_EQ(CheckMessage(V4L2CameraOptions{}), "");
   V4L2CameraOptions options;
   options.width = 0;
   EXPECT_EQ(CheckMessage(options), "V4L2CameraOptions::width = 0: must be at least 1");
@@ -255,18 +255,18 @@ TEST(V4L2CameraOptionsCheck, RefusesEachBadValueByName) {
   options.fps = 0;
   EXPECT_EQ(CheckMessage(options), "V4L2CameraOptions::fps = 0: must be positive and finite");
   options.fps = 29.97;
-  EXPECT_EQ(CheckMessage(options), "no exception");
+  EXPECT_EQ(CheckMessage(options), "");
   options = {};
   options.exposure_us = -100;
   EXPECT_EQ(CheckMessage(options), "V4L2CameraOptions::exposure_us = -100: must be positive and finite when set");
   options.exposure_us = 500'000;  // more than the camera's range: the driver clamps it
-  EXPECT_EQ(CheckMessage(options), "no exception");
+  EXPECT_EQ(CheckMessage(options), "");
   options = {};
   options.stall_timeout_ms = 0;
   EXPECT_EQ(CheckMessage(options), "V4L2CameraOptions::stall_timeout_ms = 0: must be at least 1");
   options = {};
   options.buffers = 100;  // clamped to 4-8
-  EXPECT_EQ(CheckMessage(options), "no exception");
+  EXPECT_EQ(CheckMessage(options), "");
 }
 
 TEST(V4L2CameraOptionsCheck, TheCameraNamesTheBadFieldWithoutOpeningTheDevice) {
@@ -274,7 +274,7 @@ TEST(V4L2CameraOptionsCheck, TheCameraNamesTheBadFieldWithoutOpeningTheDevice) {
   FakeUvcDevice device(Config(), clock);
   V4L2CameraOptions options = Options();
   options.fps = -30;
-  EXPECT_EQ(check_test::InvalidArgumentMessage([&] { V4L2Camera camera(device, "/dev/video0", options); }),
+  EXPECT_EQ(test_util::InvalidArgumentMessage([&] { V4L2Camera camera(device, "/dev/video0", options); }),
             "V4L2CameraOptions::fps = -30: must be positive and finite");
   EXPECT_EQ(device.stats().produced, 0u);
   V4L2Camera camera(device, "/dev/video0", Options());  // the device is free

@@ -16,8 +16,8 @@
 
 #include "capture/clock_alignment.h"
 #include "capture/tag_detector.h"
-#include "tests/capture/option_check_test_util.h"
 #include "tests/capture/tag_test_util.h"
+#include "tests/option_check_util.h"
 #include "tests/test_util.h"
 
 namespace hanimcap::capture {
@@ -256,21 +256,21 @@ TEST_F(VideoFileSourceTest, WhatIsNotAVideoIsRefusedWithAMessage) {
 }
 
 TEST(VideoFileSourceOptionsCheck, RefusesAJpegQualityOutside1To100ByName) {
-  using check_test::CheckMessage;
+  using test_util::CheckMessage;
   VideoFileSourceOptions options;
-  EXPECT_EQ(CheckMessage(options), "no exception");
+  EXPECT_EQ(CheckMessage(options), "");
   options.jpeg_quality = 0;
   EXPECT_EQ(CheckMessage(options), "VideoFileSourceOptions::jpeg_quality = 0: must be 1-100");
   options.jpeg_quality = 101;
   EXPECT_EQ(CheckMessage(options), "VideoFileSourceOptions::jpeg_quality = 101: must be 1-100");
   options.jpeg_quality = 1;
-  EXPECT_EQ(CheckMessage(options), "no exception");
+  EXPECT_EQ(CheckMessage(options), "");
   options.jpeg_quality = 100;
-  EXPECT_EQ(CheckMessage(options), "no exception");
+  EXPECT_EQ(CheckMessage(options), "");
   options.jpeg_quality = -5;
   VideoFile file;
   file.path = "any.mp4";  // checked before any file is opened
-  EXPECT_EQ(check_test::InvalidArgumentMessage([&] { VideoFileSource source({file}, options); }),
+  EXPECT_EQ(test_util::InvalidArgumentMessage([&] { VideoFileSource source({file}, options); }),
             "VideoFileSourceOptions::jpeg_quality = -5: must be 1-100");
 }
 

@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/synth/check_message.h"
+#include "tests/option_check_util.h"
 
 namespace hanimcap {
 
@@ -220,8 +220,8 @@ TEST(GroupObservations, RejectsInconsistentInput) {
 }
 
 TEST(GroupingOptions, CheckNamesTheFieldOfABadValue) {
-  using synth_test::CheckMessageWith;
-  EXPECT_EQ(synth_test::CheckMessage(solve::GroupingOptions{}), "");
+  using test_util::CheckMessageWith;
+  EXPECT_EQ(test_util::CheckMessage(solve::GroupingOptions{}), "");
   EXPECT_EQ(CheckMessageWith<solve::GroupingOptions>([](auto& o) { o.sync_tolerance_ns = -1; }),
             "GroupingOptions::sync_tolerance_ns = -1: must not be negative");
   EXPECT_EQ(CheckMessageWith<solve::GroupingOptions>([](auto& o) { o.min_interpolation_dt_ns = -1; }),

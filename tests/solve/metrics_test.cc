@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "hanim/builtin_motions.h"
-#include "tests/synth/check_message.h"
+#include "tests/option_check_util.h"
 
 namespace hanimcap {
 
@@ -141,8 +141,8 @@ TEST(EvaluateMotion, RejectsABodyThatDoesNotFitItsMotion) {
 }
 
 TEST(EvaluationOptions, CheckNamesTheFieldOfABadValue) {
-  EXPECT_EQ(synth_test::CheckMessage(solve::EvaluationOptions{}), "");
-  EXPECT_EQ(synth_test::CheckMessageWith<solve::EvaluationOptions>([](auto& o) { o.time_tolerance_ns = -1; }),
+  EXPECT_EQ(test_util::CheckMessage(solve::EvaluationOptions{}), "");
+  EXPECT_EQ(test_util::CheckMessageWith<solve::EvaluationOptions>([](auto& o) { o.time_tolerance_ns = -1; }),
             "EvaluationOptions::time_tolerance_ns = -1: must not be negative (0: half the truth's frame period)");
 }
 

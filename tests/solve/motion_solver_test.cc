@@ -7,8 +7,8 @@
 #include <gtest/gtest.h>
 
 #include "solve/motion_smoothing.h"
+#include "tests/option_check_util.h"
 #include "tests/solve/projected_frame.h"
-#include "tests/synth/check_message.h"
 
 namespace hanimcap {
 
@@ -195,8 +195,8 @@ TEST(SolveMotion, FramesOutOfTimeOrderAreRefused) {
 }
 
 TEST(SmoothingOptions, CheckNamesTheFieldOfABadValue) {
-  using synth_test::CheckMessageWith;
-  EXPECT_EQ(synth_test::CheckMessage(solve::SmoothingOptions{}), "");
+  using test_util::CheckMessageWith;
+  EXPECT_EQ(test_util::CheckMessage(solve::SmoothingOptions{}), "");
   EXPECT_EQ(CheckMessageWith<solve::SmoothingOptions>([](auto& o) { o.rotation_accel_sigma_rad = 0; }),
             "SmoothingOptions::rotation_accel_sigma_rad = 0: must be positive");
   EXPECT_EQ(CheckMessageWith<solve::SmoothingOptions>([](auto& o) { o.translation_accel_sigma_m = -1; }),
@@ -206,8 +206,8 @@ TEST(SmoothingOptions, CheckNamesTheFieldOfABadValue) {
 }
 
 TEST(MotionSolveOptions, CheckNamesTheFieldOfABadValueAndChecksTheNestedOptions) {
-  using synth_test::CheckMessageWith;
-  EXPECT_EQ(synth_test::CheckMessage(solve::MotionSolveOptions{}), "");
+  using test_util::CheckMessageWith;
+  EXPECT_EQ(test_util::CheckMessage(solve::MotionSolveOptions{}), "");
   EXPECT_EQ(CheckMessageWith<solve::MotionSolveOptions>([](auto& o) { o.lost_rms_px = 0; }),
             "MotionSolveOptions::lost_rms_px = 0: must be positive");
   EXPECT_EQ(CheckMessageWith<solve::MotionSolveOptions>([](auto& o) { o.lost_rms_mm = 0; }),

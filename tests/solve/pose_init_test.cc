@@ -8,8 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "hanim/rotation.h"
+#include "tests/option_check_util.h"
 #include "tests/solve/projected_frame.h"
-#include "tests/synth/check_message.h"
 
 namespace hanimcap {
 
@@ -146,8 +146,8 @@ TEST(EstimateInitialPose, NothingSeenIsNotOkAndBadIndicesThrow) {
 }
 
 TEST(InitOptions, CheckNamesTheFieldOfABadValue) {
-  using synth_test::CheckMessageWith;
-  EXPECT_EQ(synth_test::CheckMessage(solve::InitOptions{}), "");
+  using test_util::CheckMessageWith;
+  EXPECT_EQ(test_util::CheckMessage(solve::InitOptions{}), "");
   EXPECT_EQ(CheckMessageWith<solve::InitOptions>([](auto& o) { o.max_rotation_deg = 0; }),
             "InitOptions::max_rotation_deg = 0: must be positive");
   EXPECT_EQ(CheckMessageWith<solve::InitOptions>([](auto& o) { o.max_center_m = -0.1; }),

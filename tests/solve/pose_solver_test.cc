@@ -21,8 +21,8 @@
 #include "solve/pose_solver.h"
 #include "synth/random.h"
 #include "synth/subject_variation.h"
+#include "tests/option_check_util.h"
 #include "tests/solve/projected_frame.h"
-#include "tests/synth/check_message.h"
 #include "util/cpu_time.h"
 
 namespace hanimcap::solve {
@@ -340,8 +340,8 @@ TEST(PoseSolver, TimePerFrameWarmStarted) {
 }
 
 TEST(PoseSolverOptions, CheckNamesTheFieldOfABadValue) {
-  using synth_test::CheckMessageWith;
-  EXPECT_EQ(synth_test::CheckMessage(PoseSolverOptions{}), "");
+  using test_util::CheckMessageWith;
+  EXPECT_EQ(test_util::CheckMessage(PoseSolverOptions{}), "");
   EXPECT_EQ(CheckMessageWith<PoseSolverOptions>([](auto& o) { o.min_corner_sigma_px = 0; }),
             "PoseSolverOptions::min_corner_sigma_px = 0: must be positive");
   EXPECT_EQ(CheckMessageWith<PoseSolverOptions>([](auto& o) { o.huber_sigmas = -1; }),

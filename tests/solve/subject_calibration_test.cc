@@ -18,8 +18,8 @@
 #include "solve/pose_solver.h"
 #include "solve/subject_calibration.h"
 #include "synth/subject_variation.h"
+#include "tests/option_check_util.h"
 #include "tests/solve/projected_frame.h"
-#include "tests/synth/check_message.h"
 
 namespace hanimcap::solve {
 namespace {
@@ -314,8 +314,8 @@ TEST(SubjectCalibration, HeldScalesAndMountsStayNominal) {
 }
 
 TEST(SubjectCalibrationOptions, CheckNamesTheFieldOfABadValue) {
-  using synth_test::CheckMessageWith;
-  EXPECT_EQ(synth_test::CheckMessage(SubjectCalibrationOptions{}), "");
+  using test_util::CheckMessageWith;
+  EXPECT_EQ(test_util::CheckMessage(SubjectCalibrationOptions{}), "");
   EXPECT_EQ(CheckMessageWith<SubjectCalibrationOptions>([](auto& o) { o.scale_sigma = 0; }),
             "SubjectCalibrationOptions::scale_sigma = 0: must be positive");
   EXPECT_EQ(CheckMessageWith<SubjectCalibrationOptions>([](auto& o) { o.mount_position_sigma_m = -0.01; }),

@@ -9,8 +9,8 @@
 
 #include "hanim/rotation.h"
 #include "solve/pose_init.h"
+#include "tests/option_check_util.h"
 #include "tests/solve/projected_frame.h"
-#include "tests/synth/check_message.h"
 
 namespace hanimcap {
 
@@ -162,8 +162,8 @@ TEST(FitSkeletonToPoints, OneWrongPointDoesNotPullTheSkeleton) {
 }
 
 TEST(TriangulationOptions, CheckNamesTheFieldOfABadValue) {
-  using synth_test::CheckMessageWith;
-  EXPECT_EQ(synth_test::CheckMessage(solve::TriangulationOptions{}), "");
+  using test_util::CheckMessageWith;
+  EXPECT_EQ(test_util::CheckMessage(solve::TriangulationOptions{}), "");
   EXPECT_EQ(CheckMessageWith<solve::TriangulationOptions>([](auto& o) { o.gauss_newton_steps = -1; }),
             "TriangulationOptions::gauss_newton_steps = -1: must not be negative");
   EXPECT_EQ(CheckMessageWith<solve::TriangulationOptions>([](auto& o) { o.max_rms_px = 0; }),
@@ -171,8 +171,8 @@ TEST(TriangulationOptions, CheckNamesTheFieldOfABadValue) {
 }
 
 TEST(FitOptions, CheckNamesTheFieldOfABadValue) {
-  using synth_test::CheckMessageWith;
-  EXPECT_EQ(synth_test::CheckMessage(solve::FitOptions{}), "");
+  using test_util::CheckMessageWith;
+  EXPECT_EQ(test_util::CheckMessage(solve::FitOptions{}), "");
   EXPECT_EQ(CheckMessageWith<solve::FitOptions>([](auto& o) { o.point_sigma_m = 0; }),
             "FitOptions::point_sigma_m = 0: must be positive");
   EXPECT_EQ(CheckMessageWith<solve::FitOptions>([](auto& o) { o.huber_sigmas = 0; }),

@@ -12,15 +12,15 @@
 #include "synth/board_motion.h"
 #include "synth/board_render.h"
 #include "synth/session_render.h"
-#include "tests/synth/check_message.h"
+#include "tests/option_check_util.h"
 #include "tests/synth/synth_test_util.h"
 
 namespace hanimcap {
 
 namespace {
 
-using synth_test::CheckMessage;
-using synth_test::CheckMessageWith;
+using test_util::CheckMessage;
+using test_util::CheckMessageWith;
 
 synth::SessionRenderOptions OneFrame() {
   synth::SessionRenderOptions o;
