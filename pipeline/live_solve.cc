@@ -20,7 +20,7 @@
 #include "hanim/body.h"
 #include "hanim/markers.h"
 #include "pipeline/session_solve.h"
-#include "solve/frame_observations.h"
+#include "solve/instant_observations.h"
 #include "solve/motion_tracker.h"
 #include "solve/pose_solver.h"
 #include "util/cpu_time.h"
@@ -278,8 +278,8 @@ void LiveSolver::State::SolveReady(bool flush) {
 }
 
 void LiveSolver::State::Step(const solve::InstantFrames& instant) {
-  solve::FrameObservations frame;
-  frame.frame = static_cast<int>(solution.frames.size());
+  solve::InstantObservations frame;
+  frame.instant = static_cast<int>(solution.frames.size());
   frame.t_ns = instant.t_ns;
   // Moved to the instant's time as GroupObservations does, from the neighbouring frames the window
   // still holds (the later ones: the earlier were stepped and let go).
@@ -296,7 +296,7 @@ void LiveSolver::State::Step(const solve::InstantFrames& instant) {
     std::lock_guard lock(mutex);
     for (const size_t k : instant.detections) {
       const int camera = window[k].camera;
-      preview[camera] = {window_frames[k].gray, window[k].tags, window[k].seq, frame.frame, solved, pose};
+      preview[camera] = {window_frames[k].gray, window[k].tags, window[k].seq, frame.instant, solved, pose};
     }
     ++stats.instants;
     stats.solved += solved.status != solve::FrameStatus::kBridged;

@@ -35,13 +35,13 @@ std::string SessionFile(const std::string& given, const std::string& session, co
 }
 
 solve::MotionSolution SolveFrames(const hanim::Subject& subject, const calib::Rig& rig,
-                                  const std::vector<solve::FrameObservations>& frames, double fps,
+                                  const std::vector<solve::InstantObservations>& instants, double fps,
                                   const SessionSolveOptions& options, const std::string& label) {
   const hanim::Body body = hanim::MakeBody(subject);
   const solve::PoseSolver solver(body, hanim::PlaceTags(body, subject.markers), rig, options.motion.solver);
   solve::MotionSolveOptions motion = options.motion;
   motion.progress = [&](int done, int total) { options.observer.Progress(label, done, total); };
-  solve::MotionSolution solution = solve::SolveMotion(solver, frames, fps, motion);
+  solve::MotionSolution solution = solve::SolveMotion(solver, instants, fps, motion);
   options.observer.End(label);
   return solution;
 }
@@ -70,17 +70,17 @@ void GroupIntoInstants(double fps, const SessionSolveOptions& options, SessionSo
   grouping.sync_tolerance_ns = std::llround(0.5e9 / fps);
   grouping.interpolate_to_instant = options.interpolate_to_instant;
   out->grouping = {};
-  out->frames = solve::GroupObservations(out->detections, out->camera_names, out->rig, out->subject.markers, grouping,
-                                         &out->grouping);
+  out->instants = solve::GroupObservations(out->detections, out->camera_names, out->rig, out->subject.markers, grouping,
+                                           &out->grouping);
 }
 
 // The subject calibrated from the instants of the first subject_seconds, which are solved first with
 // the subject as given; it replaces out's subject. Returns whether it moved a camera's clock (time
 // offsets estimated), after which the instants must be grouped again.
 bool CalibrateSubjectOnFirstSeconds(double fps, const SessionSolveOptions& options, SessionSolve* out) {
-  const int64_t end = out->frames.front().t_ns + std::llround(options.subject_seconds * 1e9);
-  std::vector<solve::FrameObservations> first;
-  for (const solve::FrameObservations& f : out->frames)
+  const int64_t end = out->instants.front().t_ns + std::llround(options.subject_seconds * 1e9);
+  std::vector<solve::InstantObservations> first;
+  for (const solve::InstantObservations& f : out->instants)
     if (f.t_ns <= end) first.push_back(f);
   SessionSolveOptions uncalibrated = options;
   uncalibrated.motion.solver.min_corner_sigma_px =
@@ -191,11 +191,12 @@ SessionSolve SolveDetections(const std::string& session, const SessionDetections
   out.detect = detections.stats;
   out.detect_seconds = detections.seconds;
   GroupIntoInstants(detections.fps, options, &out);
-  if (out.frames.empty()) throw std::runtime_error("the session " + session + " has no frames from the rig's cameras");
+  if (out.instants.empty())
+    throw std::runtime_error("the session " + session + " has no frames from the rig's cameras");
   if (options.calibrate_subject && CalibrateSubjectOnFirstSeconds(detections.fps, options, &out))
     GroupIntoInstants(detections.fps, options, &out);  // with the cameras' time offsets
   if (options.solve_motion)
-    out.solution = SolveFrames(out.subject, out.rig, out.frames, detections.fps, options, "solve");
+    out.solution = SolveFrames(out.subject, out.rig, out.instants, detections.fps, options, "solve");
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() + detections.seconds;
   return out;
 }

@@ -13,7 +13,7 @@
 #include "capture/tag_observation.h"
 #include "hanim/subject.h"
 #include "pipeline/observer.h"
-#include "solve/frame_observations.h"
+#include "solve/instant_observations.h"
 #include "solve/motion_solver.h"
 #include "solve/subject_calibration.h"
 
@@ -62,7 +62,7 @@ struct SessionSolve {
   std::vector<int64_t> clock_shift_ns;               // per session camera, added to its t_ns
   std::vector<capture::FrameDetections> detections;  // every frame of every camera, session order
   capture::DetectPipelineStats detect;
-  std::vector<solve::FrameObservations> frames;  // the instants solved
+  std::vector<solve::InstantObservations> instants;  // the instants solved
   solve::GroupingStats grouping;
   solve::MotionSolution solution;
   double detect_seconds = 0;  // wall time of decoding and detection

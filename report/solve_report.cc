@@ -69,15 +69,15 @@ cv::Mat Overlay(const Context& c, const calib::RigCamera& cam, const capture::Fr
 
 // The instant whose reference-clock time is nearest `t_ns` (a camera frame's, moved onto the
 // reference clock), -1 when none lies within half a frame.
-int NearestInstant(const std::vector<solve::FrameObservations>& frames, int64_t t_ns, double frame_period_s) {
-  const auto after = std::lower_bound(frames.begin(), frames.end(), t_ns,
-                                      [](const solve::FrameObservations& f, int64_t t) { return f.t_ns < t; });
-  const int next = static_cast<int>(after - frames.begin());
+int NearestInstant(const std::vector<solve::InstantObservations>& instants, int64_t t_ns, double frame_period_s) {
+  const auto after = std::lower_bound(instants.begin(), instants.end(), t_ns,
+                                      [](const solve::InstantObservations& f, int64_t t) { return f.t_ns < t; });
+  const int next = static_cast<int>(after - instants.begin());
   int best = -1;
   double best_dt = 0.5 * frame_period_s * 1e9;
   for (int i : {next - 1, next}) {
-    if (i < 0 || i >= static_cast<int>(frames.size())) continue;
-    const double dt = std::abs(static_cast<double>(frames[i].t_ns - t_ns));
+    if (i < 0 || i >= static_cast<int>(instants.size())) continue;
+    const double dt = std::abs(static_cast<double>(instants[i].t_ns - t_ns));
     if (dt <= best_dt) best = i, best_dt = dt;
   }
   return best;
@@ -144,12 +144,12 @@ void WriteOverlays(const Context& c, capture::SessionReader& reader, int rig_cam
   std::vector<int> instant_of(records.size());
   std::map<size_t, int> still_frames;  // frame index -> instant
   for (size_t k = 0; k < records.size(); ++k)
-    instant_of[k] = NearestInstant(s.frames, records[k].t_ns + shift, c.frame_period_s);
+    instant_of[k] = NearestInstant(s.instants, records[k].t_ns + shift, c.frame_period_s);
   for (int i : still_instants) {
     int64_t best = std::numeric_limits<int64_t>::max();
     size_t best_k = records.size();
     for (size_t k = 0; k < records.size(); ++k)
-      if (const int64_t dt = std::abs(records[k].t_ns + shift - s.frames[i].t_ns); instant_of[k] == i && dt < best)
+      if (const int64_t dt = std::abs(records[k].t_ns + shift - s.instants[i].t_ns); instant_of[k] == i && dt < best)
         best = dt, best_k = k;
     if (best_k < records.size()) still_frames[best_k] = i;
   }
@@ -260,10 +260,11 @@ std::string Charts(const Context& c) {
                      spans, time, "reprojection RMS (px)", true),
       "Reprojection RMS of each solved frame's tag corners. Shaded orange: bridged frames (too few tags: interpolated, "
       "no RMS); blue: frames initialised from their own tags (the first, and where the track was lost).");
-  figure(svg::LineChart({PerFrame(c, "tags seen", "#999", [&](int i) { return double(s.frames[i].sightings.size()); }),
-                         PerFrame(c, "tags used", kBlue, [&](int i) { return double(frames[i].stats.sightings); })},
-                        spans, time, "tags", true),
-         "The subject's tags seen by all cameras at each instant, and those the solve used.");
+  figure(
+      svg::LineChart({PerFrame(c, "tags seen", "#999", [&](int i) { return double(s.instants[i].sightings.size()); }),
+                      PerFrame(c, "tags used", kBlue, [&](int i) { return double(frames[i].stats.sightings); })},
+                     spans, time, "tags", true),
+      "The subject's tags seen by all cameras at each instant, and those the solve used.");
   figure(svg::LineChart({PerFrame(c, "cameras", kPurple,
                                   [&](int i) {
                                     return frames[i].status == solve::FrameStatus::kBridged ? kNaN
@@ -373,14 +374,14 @@ const char* const kExtraStyle = R"(
 
 // Refuses a solution whose frames and poses are not one per instant.
 void CheckSolution(const pipeline::SessionSolve& solve) {
-  const int n = static_cast<int>(solve.frames.size());
+  const int n = static_cast<int>(solve.instants.size());
   if (static_cast<int>(solve.solution.frames.size()) != n || solve.solution.motion.num_frames() != n)
     throw std::invalid_argument(fmt::format("WriteSolveReport: the solution has {} frames and {} poses for {} instants",
                                             solve.solution.frames.size(), solve.solution.motion.num_frames(), n));
 }
 
 Context MakeContext(const pipeline::SessionSolve& solve) {
-  const int n = static_cast<int>(solve.frames.size());
+  const int n = static_cast<int>(solve.instants.size());
   hanim::Body body = hanim::MakeBody(solve.subject);
   std::vector<hanim::PlacedTag> tags = hanim::PlaceTags(body, solve.subject.markers);
   const double fps = solve.solution.motion.fps > 0 ? solve.solution.motion.fps : 30;
@@ -388,7 +389,7 @@ Context MakeContext(const pipeline::SessionSolve& solve) {
   for (int i = 0; i < n; ++i)
     c.t_s.push_back(1e-9 * static_cast<double>(i < static_cast<int>(solve.solution.motion.t_ns.size())
                                                    ? solve.solution.motion.t_ns[i]
-                                                   : solve.frames[i].t_ns - solve.frames[0].t_ns));
+                                                   : solve.instants[i].t_ns - solve.instants[0].t_ns));
 
   return c;
 }
@@ -439,7 +440,7 @@ void WriteEveryOverlay(const Context& c, capture::SessionReader& reader, const s
 }
 
 double MeanConfidence(const pipeline::SessionSolve& solve) {
-  const int n = static_cast<int>(solve.frames.size());
+  const int n = static_cast<int>(solve.instants.size());
   double mean_confidence = 0;
   for (const solve::SolvedFrame& f : solve.solution.frames) mean_confidence += f.confidence / std::max(1, n);
   return mean_confidence;
@@ -448,7 +449,7 @@ double MeanConfidence(const pipeline::SessionSolve& solve) {
 // summary.json: the figures the page shows.
 json SummaryJson(const std::string& session, const pipeline::SessionSolve& solve,
                  const std::vector<CameraOutput>& cameras) {
-  const int n = static_cast<int>(solve.frames.size());
+  const int n = static_cast<int>(solve.instants.size());
   const solve::MotionSolveSummary& sum = solve.solution.summary;
   const double mean_confidence = MeanConfidence(solve);
   json j = {{"session", session},
@@ -491,7 +492,7 @@ json SummaryJson(const std::string& session, const pipeline::SessionSolve& solve
 std::string Page(const Context& c, const std::string& session, const std::vector<CameraOutput>& cameras,
                  const std::vector<int>& still_instants, const std::string& calibration) {
   const pipeline::SessionSolve& solve = c.solve;
-  const int n = static_cast<int>(solve.frames.size());
+  const int n = static_cast<int>(solve.instants.size());
   const solve::MotionSolveSummary& sum = solve.solution.summary;
   const double fps = solve.solution.motion.fps > 0 ? solve.solution.motion.fps : 30;
   const double mean_confidence = MeanConfidence(solve);
@@ -587,7 +588,8 @@ void WriteSolveReport(const std::string& dir, const std::string& session, const 
   for (const CameraOutput& out : cameras)
     if (reader.FindCamera(out.name) < 0)
       throw std::runtime_error("the session " + session + " has no camera " + out.name + " of the solve's rig");
-  const std::vector<int> still_instants = StillInstants(static_cast<int>(solve.frames.size()), options.overlay_frames);
+  const std::vector<int> still_instants =
+      StillInstants(static_cast<int>(solve.instants.size()), options.overlay_frames);
   WriteEveryOverlay(c, reader, dir, options, still_instants, &cameras);
   json summary = SummaryJson(session, solve, cameras);
   const std::string calibration = CalibrationSection(solve, &summary);

@@ -62,7 +62,7 @@ struct FrameBlocks {
 };
 
 // Refines frames [a, b) in one problem; results go to *out (indexed from a).
-void SmoothWindow(const PoseSolver& solver, const std::vector<FrameObservations>& frames,
+void SmoothWindow(const PoseSolver& solver, const std::vector<InstantObservations>& instants,
                   const SmoothingOptions& options, const std::vector<hanim::Pose>& poses, int a, int b,
                   double period_ns, std::vector<hanim::Pose>* out) {
   const int n = solver.body().num_joints();
@@ -73,14 +73,14 @@ void SmoothWindow(const PoseSolver& solver, const std::vector<FrameObservations>
     blocks[i].translation = poses[a + i].root_translation;
     blocks[i].q.resize(n);
     for (int j = 0; j < n; ++j) blocks[i].q[j] = poses[a + i].rotations[j].normalized().coeffs();
-    const std::vector<bool> seen = solver.MovedJoints(frames[a + i]);
+    const std::vector<bool> seen = solver.MovedJoints(instants[a + i]);
     for (int j = 0; j < n; ++j) moved[j] = moved[j] || seen[j];
   }
   ceres::Problem problem;
   for (int i = 0; i < m; ++i) {
     // Every joint some frame of the window moves is free in every frame (the smoothness terms tie a
     // frame that does not see it to those that do); the others stay as solved.
-    solver.AddFrameResiduals(frames[a + i], moved, blocks[i].translation.data(), &blocks[i].q, &problem);
+    solver.AddFrameResiduals(instants[a + i], moved, blocks[i].translation.data(), &blocks[i].q, &problem);
     problem.AddParameterBlock(blocks[i].translation.data(), 3);
     for (int j = 0; j < n; ++j) {
       if (moved[j]) continue;
@@ -89,8 +89,8 @@ void SmoothWindow(const PoseSolver& solver, const std::vector<FrameObservations>
     }
   }
   for (int i = 1; i + 1 < m; ++i) {
-    const double h1 = static_cast<double>(frames[a + i].t_ns - frames[a + i - 1].t_ns);
-    const double h2 = static_cast<double>(frames[a + i + 1].t_ns - frames[a + i].t_ns);
+    const double h1 = static_cast<double>(instants[a + i].t_ns - instants[a + i - 1].t_ns);
+    const double h2 = static_cast<double>(instants[a + i + 1].t_ns - instants[a + i].t_ns);
     const Accel w = AccelWeights(h1, h2, period_ns);
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TranslationAccelCost, 3, 3, 3, 3>(
                                  new TranslationAccelCost{w, options.translation_accel_sigma_m}),
@@ -121,14 +121,14 @@ void SmoothWindow(const PoseSolver& solver, const std::vector<FrameObservations>
 
 }  // namespace
 
-void SmoothMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames,
+void SmoothMotion(const PoseSolver& solver, const std::vector<InstantObservations>& instants,
                   const SmoothingOptions& options, std::vector<hanim::Pose>* poses) {
   options.Check();
-  if (poses->size() != frames.size()) throw std::invalid_argument("SmoothMotion: one pose per frame expected");
-  const int total = static_cast<int>(frames.size());
+  if (poses->size() != instants.size()) throw std::invalid_argument("SmoothMotion: one pose per frame expected");
+  const int total = static_cast<int>(instants.size());
   if (total < 3) return;
   std::vector<int64_t> steps;
-  for (int i = 1; i < total; ++i) steps.push_back(frames[i].t_ns - frames[i - 1].t_ns);
+  for (int i = 1; i < total; ++i) steps.push_back(instants[i].t_ns - instants[i - 1].t_ns);
   std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
   const double period_ns = static_cast<double>(steps[steps.size() / 2]);
 
@@ -139,7 +139,7 @@ void SmoothMotion(const PoseSolver& solver, const std::vector<FrameObservations>
   for (int a = 0;; a += stride) {
     const int start = std::min(a, total - window);
     std::vector<hanim::Pose> refined;
-    SmoothWindow(solver, frames, options, *poses, start, start + window, period_ns, &refined);
+    SmoothWindow(solver, instants, options, *poses, start, start + window, period_ns, &refined);
     for (int i = 0; i < window; ++i) {
       const int k = start + i;
       // The sequence's own ends count as interior: nothing lies beyond them.

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "hanim/pose.h"
-#include "solve/frame_observations.h"
+#include "solve/instant_observations.h"
 #include "solve/motion_solver.h"
 #include "solve/pose_solver.h"
 
@@ -16,7 +16,7 @@ namespace hanimcap::solve {
 // Windows of options.window frames overlap by half; each frame keeps the result of the window in
 // which it lies farthest from an edge. Throws std::invalid_argument for options that fail Check() or
 // a pose count other than the frames'.
-void SmoothMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames,
+void SmoothMotion(const PoseSolver& solver, const std::vector<InstantObservations>& instants,
                   const SmoothingOptions& options, std::vector<hanim::Pose>* poses);
 
 }  // namespace hanimcap::solve

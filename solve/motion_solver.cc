@@ -53,13 +53,13 @@ const char* FrameStatusName(FrameStatus status) {
   return "?";
 }
 
-MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames, double fps,
+MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<InstantObservations>& instants, double fps,
                            const MotionSolveOptions& options) {
   options.Check();
-  for (size_t i = 1; i < frames.size(); ++i) {
-    if (frames[i].t_ns <= frames[i - 1].t_ns) {
-      throw std::invalid_argument("SolveMotion: frame " + std::to_string(frames[i].frame) +
-                                  " is not later than frame " + std::to_string(frames[i - 1].frame) +
+  for (size_t i = 1; i < instants.size(); ++i) {
+    if (instants[i].t_ns <= instants[i - 1].t_ns) {
+      throw std::invalid_argument("SolveMotion: frame " + std::to_string(instants[i].instant) +
+                                  " is not later than frame " + std::to_string(instants[i - 1].instant) +
                                   "; group the observations in time order");
     }
   }
@@ -73,31 +73,31 @@ MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<FrameObse
   out.motion.loa = skeleton.loa();
   out.motion.table = skeleton.table();
   out.motion.fps = fps;
-  out.frames.resize(frames.size());
-  std::vector<hanim::Pose> poses(frames.size(), hanim::Pose::Identity(n));
+  out.frames.resize(instants.size());
+  std::vector<hanim::Pose> poses(instants.size(), hanim::Pose::Identity(n));
   MotionTracker tracker(solver, options);
-  for (size_t i = 0; i < frames.size(); ++i) {
-    out.frames[i] = tracker.Step(frames[i], &poses[i]);
-    if (options.progress) options.progress(static_cast<int>(i) + 1, static_cast<int>(frames.size()));
+  for (size_t i = 0; i < instants.size(); ++i) {
+    out.frames[i] = tracker.Step(instants[i], &poses[i]);
+    if (options.progress) options.progress(static_cast<int>(i) + 1, static_cast<int>(instants.size()));
   }
   out.summary = tracker.summary();
 
-  // Bridging: between two solved frames the poses are interpolated in time, before the first and
+  // Bridging: between two solved instants the poses are interpolated in time, before the first and
   // after the last the nearest is held; with no solved frame at all, the default pose stands.
   int prev = -1;
-  for (size_t i = 0; i < frames.size(); ++i) {
+  for (size_t i = 0; i < instants.size(); ++i) {
     if (out.frames[i].status != FrameStatus::kBridged) {
       prev = static_cast<int>(i);
       continue;
     }
     int next = -1;
-    for (size_t k = i + 1; k < frames.size() && next < 0; ++k)
+    for (size_t k = i + 1; k < instants.size() && next < 0; ++k)
       if (out.frames[k].status != FrameStatus::kBridged) next = static_cast<int>(k);
     SolvedFrame& f = out.frames[i];
-    const int64_t t = frames[i].t_ns;
+    const int64_t t = instants[i].t_ns;
     if (prev >= 0 && next >= 0) {
       const double w =
-          static_cast<double>(t - frames[prev].t_ns) / static_cast<double>(frames[next].t_ns - frames[prev].t_ns);
+          static_cast<double>(t - instants[prev].t_ns) / static_cast<double>(instants[next].t_ns - instants[prev].t_ns);
       poses[i] = Interpolate(poses[prev], poses[next], w);
     } else if (prev >= 0 || next >= 0) {
       poses[i] = poses[prev >= 0 ? prev : next];
@@ -105,18 +105,18 @@ MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<FrameObse
     double confidence = 0;
     for (int k : {prev, next}) {
       if (k < 0) continue;
-      confidence = std::max(confidence, BridgedConfidence(out.frames[k].confidence, t - frames[k].t_ns));
+      confidence = std::max(confidence, BridgedConfidence(out.frames[k].confidence, t - instants[k].t_ns));
     }
     f.confidence = confidence;
   }
 
   if (options.smoothing.enabled) {
     const double s0 = util::ThreadCpuSeconds();
-    SmoothMotion(solver, frames, options.smoothing, &poses);
+    SmoothMotion(solver, instants, options.smoothing, &poses);
     out.summary.smoothing_seconds = util::ThreadCpuSeconds() - s0;
   }
 
-  for (size_t i = 0; i < frames.size(); ++i) hanim::AddFrame(&out.motion, out.frames[i].t_ns, std::move(poses[i]));
+  for (size_t i = 0; i < instants.size(); ++i) hanim::AddFrame(&out.motion, out.frames[i].t_ns, std::move(poses[i]));
   return out;
 }
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "hanim/motion.h"
-#include "solve/frame_observations.h"
+#include "solve/instant_observations.h"
 #include "solve/pose_init.h"
 #include "solve/pose_solver.h"
 #include "solve/triangulate.h"
@@ -106,7 +106,7 @@ struct MotionSolution {
 // and the sequence smoothed. The
 // motion's LOA and table are the solver body's skeleton's; fps is the nominal rate.
 // Throws std::invalid_argument for options that fail Check() and for frames out of time order.
-MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<FrameObservations>& frames, double fps,
+MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<InstantObservations>& instants, double fps,
                            const MotionSolveOptions& options = {});
 
 }  // namespace hanimcap::solve

@@ -82,38 +82,38 @@ void MotionTracker::Count(const SolvedFrame& f) {
   summary_.ms_per_frame = solved > 0 ? 1e3 * summary_.solve_seconds / solved : 0;
 }
 
-SolvedFrame MotionTracker::Step(const FrameObservations& frame, hanim::Pose* pose) {
-  if (previous_t_ns_ && frame.t_ns <= *previous_t_ns_)
-    throw std::invalid_argument("MotionTracker: frame " + std::to_string(frame.frame) + " (t " +
-                                std::to_string(frame.t_ns) + " ns) is not later than the frame before it (t " +
+SolvedFrame MotionTracker::Step(const InstantObservations& instant, hanim::Pose* pose) {
+  if (previous_t_ns_ && instant.t_ns <= *previous_t_ns_)
+    throw std::invalid_argument("MotionTracker: frame " + std::to_string(instant.instant) + " (t " +
+                                std::to_string(instant.t_ns) + " ns) is not later than the frame before it (t " +
                                 std::to_string(*previous_t_ns_) + " ns); step the frames in time order");
-  if (!first_t_ns_) first_t_ns_ = frame.t_ns;
-  previous_t_ns_ = frame.t_ns;
+  if (!first_t_ns_) first_t_ns_ = instant.t_ns;
+  previous_t_ns_ = instant.t_ns;
   SolvedFrame f;
-  f.frame = frame.frame;
-  f.t_ns = frame.t_ns - *first_t_ns_;
-  if (static_cast<int>(frame.sightings.size()) < options_.min_sightings) return Bridge(frame, f, pose);
+  f.frame = instant.instant;
+  f.t_ns = instant.t_ns - *first_t_ns_;
+  if (static_cast<int>(instant.sightings.size()) < options_.min_sightings) return Bridge(instant, f, pose);
 
   const double cpu0 = util::ThreadCpuSeconds();
-  std::vector<bool> seen = solver_.MovedJoints(frame);
-  const bool tracking = last_ && frame.t_ns - last_->t_ns <= kMaxGapNs;
+  std::vector<bool> seen = solver_.MovedJoints(instant);
+  const bool tracking = last_ && instant.t_ns - last_->t_ns <= kMaxGapNs;
   hanim::Pose prediction;
-  if (tracking) prediction = Prediction(frame.t_ns);
+  if (tracking) prediction = Prediction(instant.t_ns);
   hanim::Pose solved;
   if (options_.method == SolveMethod::kTriangulateThenFit) {
-    if (!FitPoints(frame, tracking, prediction, &f, &solved)) return Bridge(frame, f, pose);
+    if (!FitPoints(instant, tracking, prediction, &f, &solved)) return Bridge(instant, f, pose);
   } else {
-    SolveCorners(frame, tracking, prediction, &f, &solved);
+    SolveCorners(instant, tracking, prediction, &f, &solved);
   }
   summary_.solve_seconds += util::ThreadCpuSeconds() - cpu0;
-  Keep(frame, std::move(seen), std::move(solved), &f, pose);
+  Keep(instant, std::move(seen), std::move(solved), &f, pose);
   Count(f);
   return f;
 }
 
-SolvedFrame MotionTracker::Bridge(const FrameObservations& frame, SolvedFrame f, hanim::Pose* pose) {
+SolvedFrame MotionTracker::Bridge(const InstantObservations& instant, SolvedFrame f, hanim::Pose* pose) {
   *pose = last_ ? last_->pose : hanim::Pose::Identity(solver_.body().skeleton().num_joints());
-  f.confidence = last_ ? BridgedConfidence(last_->confidence, frame.t_ns - last_->t_ns) : 0;
+  f.confidence = last_ ? BridgedConfidence(last_->confidence, instant.t_ns - last_->t_ns) : 0;
   Count(f);
   return f;
 }
@@ -125,23 +125,23 @@ hanim::Pose MotionTracker::Prediction(int64_t t_ns) const {
              : last_->pose;
 }
 
-hanim::Pose MotionTracker::StartFromTags(const FrameObservations& frame) const {
-  const InitialPose init = EstimateInitialPose(solver_.body(), solver_.tags(), solver_.rig(), frame, options_.init);
+hanim::Pose MotionTracker::StartFromTags(const InstantObservations& instant) const {
+  const InitialPose init = EstimateInitialPose(solver_.body(), solver_.tags(), solver_.rig(), instant, options_.init);
   // Without a usable initial pose, start from the last solved one (or the default pose).
   return init.ok || !last_ ? init.pose : last_->pose;
 }
 
-bool MotionTracker::FitPoints(const FrameObservations& frame, bool tracking, const hanim::Pose& prediction,
+bool MotionTracker::FitPoints(const InstantObservations& instant, bool tracking, const hanim::Pose& prediction,
                               SolvedFrame* f, hanim::Pose* solved) const {
-  const std::vector<TagPoint> points = TriangulateTagCenters(solver_.rig(), frame, options_.triangulation);
+  const std::vector<TagPoint> points = TriangulateTagCenters(solver_.rig(), instant, options_.triangulation);
   if (static_cast<int>(points.size()) < options_.min_sightings) return false;
   FitStats fit = FitSkeletonToPoints(solver_.body(), solver_.tags(), points,
-                                     tracking ? prediction : StartFromTags(frame), solved, options_.fit);
+                                     tracking ? prediction : StartFromTags(instant), solved, options_.fit);
   f->status = tracking ? FrameStatus::kSolved : FrameStatus::kInitialised;
   if (tracking && fit.rms_mm > options_.lost_rms_mm) {  // lost, as the corner solver's case in SolveCorners
     hanim::Pose again;
     const FitStats s =
-        FitSkeletonToPoints(solver_.body(), solver_.tags(), points, StartFromTags(frame), &again, options_.fit);
+        FitSkeletonToPoints(solver_.body(), solver_.tags(), points, StartFromTags(instant), &again, options_.fit);
     if (s.rms_mm < fit.rms_mm) {
       fit = s;
       *solved = std::move(again);
@@ -156,18 +156,18 @@ bool MotionTracker::FitPoints(const FrameObservations& frame, bool tracking, con
   return true;
 }
 
-void MotionTracker::SolveCorners(const FrameObservations& frame, bool tracking, const hanim::Pose& prediction,
+void MotionTracker::SolveCorners(const InstantObservations& instant, bool tracking, const hanim::Pose& prediction,
                                  SolvedFrame* f, hanim::Pose* solved) const {
   if (!tracking) {
-    f->stats = solver_.Solve(frame, StartFromTags(frame), nullptr, solved);
+    f->stats = solver_.Solve(instant, StartFromTags(instant), nullptr, solved);
     f->status = FrameStatus::kInitialised;
     return;
   }
-  f->stats = solver_.Solve(frame, prediction, &prediction, solved);
+  f->stats = solver_.Solve(instant, prediction, &prediction, solved);
   f->status = FrameStatus::kSolved;
   if (LostTrack(f->stats, options_.lost_rms_px)) {
     hanim::Pose again;
-    const PoseSolveStats s = solver_.Solve(frame, StartFromTags(frame), nullptr, &again);
+    const PoseSolveStats s = solver_.Solve(instant, StartFromTags(instant), nullptr, &again);
     if (Better(s, f->stats)) {
       f->stats = s;
       *solved = std::move(again);
@@ -176,14 +176,14 @@ void MotionTracker::SolveCorners(const FrameObservations& frame, bool tracking, 
   }
 }
 
-void MotionTracker::Keep(const FrameObservations& frame, std::vector<bool> seen, hanim::Pose solved, SolvedFrame* f,
+void MotionTracker::Keep(const InstantObservations& instant, std::vector<bool> seen, hanim::Pose solved, SolvedFrame* f,
                          hanim::Pose* pose) {
   f->confidence = SolvedConfidence(f->stats);
   sum_sq_px_ += f->stats.rms_px * f->stats.rms_px * f->stats.corners;
   corners_ += f->stats.corners;
   *pose = solved;
   before_last_ = std::move(last_);
-  last_ = Solved{std::move(solved), frame.t_ns, std::move(seen), f->confidence};
+  last_ = Solved{std::move(solved), instant.t_ns, std::move(seen), f->confidence};
 }
 
 }  // namespace hanimcap::solve

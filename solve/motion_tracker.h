@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "hanim/pose.h"
-#include "solve/frame_observations.h"
+#include "solve/instant_observations.h"
 #include "solve/motion_solver.h"
 #include "solve/pose_solver.h"
 
@@ -30,7 +30,7 @@ class MotionTracker {
   // otherwise), and writes its pose to *pose. The frame's t_ns is counted from the first frame
   // stepped. A frame with too few sightings is kBridged: the last solved pose held (the default
   // pose before any), its confidence the last solved frame's halved every 0.1 s since.
-  SolvedFrame Step(const FrameObservations& frame, hanim::Pose* pose);
+  SolvedFrame Step(const InstantObservations& instant, hanim::Pose* pose);
 
   // The frames stepped so far, as SolveMotion sums them (smoothing_seconds stays 0).
   const MotionSolveSummary& summary() const { return summary_; }
@@ -45,21 +45,21 @@ class MotionTracker {
 
   void Count(const SolvedFrame& f);
   // Step's parts. Bridge: `f` held at the last solved pose (kBridged), counted.
-  SolvedFrame Bridge(const FrameObservations& frame, SolvedFrame f, hanim::Pose* pose);
+  SolvedFrame Bridge(const InstantObservations& instant, SolvedFrame f, hanim::Pose* pose);
   // The pose at t_ns from the last two solved frames (constant velocity), or the last one's.
   hanim::Pose Prediction(int64_t t_ns) const;
   // The frame's initial pose from its own tags, or the last solved one where they give none.
-  hanim::Pose StartFromTags(const FrameObservations& frame) const;
+  hanim::Pose StartFromTags(const InstantObservations& instant) const;
   // kTriangulateThenFit: the skeleton fitted to the frame's tag centres, again from StartFromTags
   // when the prediction's fit is lost; false (to bridge) with too few triangulated tags.
-  bool FitPoints(const FrameObservations& frame, bool tracking, const hanim::Pose& prediction, SolvedFrame* f,
+  bool FitPoints(const InstantObservations& instant, bool tracking, const hanim::Pose& prediction, SolvedFrame* f,
                  hanim::Pose* solved) const;
   // kReprojection: the pose solver from the prediction, or from StartFromTags when not tracking
   // or the track was lost (the better of both kept).
-  void SolveCorners(const FrameObservations& frame, bool tracking, const hanim::Pose& prediction, SolvedFrame* f,
+  void SolveCorners(const InstantObservations& instant, bool tracking, const hanim::Pose& prediction, SolvedFrame* f,
                     hanim::Pose* solved) const;
   // A solved frame's confidence and reprojection sums; its pose becomes the last solved one.
-  void Keep(const FrameObservations& frame, std::vector<bool> seen, hanim::Pose solved, SolvedFrame* f,
+  void Keep(const InstantObservations& instant, std::vector<bool> seen, hanim::Pose solved, SolvedFrame* f,
             hanim::Pose* pose);
 
   const PoseSolver& solver_;

@@ -208,9 +208,10 @@ hanim::Rigid RootFromAnchors(const hanim::Body& body, const std::vector<int>& an
 }
 
 void CheckSighting(const TagSighting& s, const calib::Rig& rig, const std::vector<hanim::PlacedTag>& tags, int frame) {
-  if (s.camera < 0 || s.camera >= static_cast<int>(rig.cameras.size()))
+  if (s.rig_camera < 0 || s.rig_camera >= static_cast<int>(rig.cameras.size()))
     throw std::invalid_argument("EstimateInitialPose: frame " + std::to_string(frame) + ": camera index " +
-                                std::to_string(s.camera) + " is not in the rig (" + std::to_string(rig.cameras.size()) +
+                                std::to_string(s.rig_camera) + " is not in the rig (" +
+                                std::to_string(rig.cameras.size()) +
                                 " cameras); the observations were grouped with another rig");
   if (s.tag < 0 || s.tag >= static_cast<int>(tags.size()))
     throw std::invalid_argument("EstimateInitialPose: frame " + std::to_string(frame) + ": tag index " +
@@ -222,13 +223,13 @@ void CheckSighting(const TagSighting& s, const calib::Rig& rig, const std::vecto
 // solution reprojects within options.max_reprojection_px. Throws for a sighting out of range.
 std::vector<std::vector<SegmentSighting>> SightingsBySegment(const hanim::Body& body,
                                                              const std::vector<hanim::PlacedTag>& tags,
-                                                             const calib::Rig& rig, const FrameObservations& frame,
+                                                             const calib::Rig& rig, const InstantObservations& instant,
                                                              const InitOptions& options) {
   std::vector<std::vector<SegmentSighting>> by_segment(body.num_joints());
-  for (const TagSighting& s : frame.sightings) {
-    CheckSighting(s, rig, tags, frame.frame);
+  for (const TagSighting& s : instant.sightings) {
+    CheckSighting(s, rig, tags, instant.instant);
     const hanim::PlacedTag& tag = tags[s.tag];
-    const calib::RigCamera& cam = rig.cameras[s.camera];
+    const calib::RigCamera& cam = rig.cameras[s.rig_camera];
     const hanim::Rigid T_world_cam = ToRigid(cam.T_world_cam);
     const hanim::Rigid T_tag_rest = tag.T_rest_tag.Inverse();
     SegmentSighting seg;
@@ -345,15 +346,15 @@ void InitOptions::Check() const {
 }
 
 InitialPose EstimateInitialPose(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
-                                const calib::Rig& rig, const FrameObservations& frame, const InitOptions& options) {
+                                const calib::Rig& rig, const InstantObservations& instant, const InitOptions& options) {
   options.Check();
   InitialPose result;
   result.pose = hanim::Pose::Identity(body.num_joints());
-  const std::vector<std::vector<SegmentSighting>> by_segment = SightingsBySegment(body, tags, rig, frame, options);
+  const std::vector<std::vector<SegmentSighting>> by_segment = SightingsBySegment(body, tags, rig, instant, options);
   SeenSegments segments = SettleSegments(body, by_segment, options);
   result.segments_seen = static_cast<int>(std::count(segments.seen.begin(), segments.seen.end(), true));
   for (int used : segments.used) result.tags_used += used;
-  result.tags_rejected = static_cast<int>(frame.sightings.size()) - result.tags_used;
+  result.tags_rejected = static_cast<int>(instant.sightings.size()) - result.tags_used;
   if (result.segments_seen == 0) return result;
 
   const int root = 0;

@@ -10,7 +10,7 @@
 #include "hanim/body.h"
 #include "hanim/markers.h"
 #include "hanim/pose.h"
-#include "solve/frame_observations.h"
+#include "solve/instant_observations.h"
 
 namespace hanimcap::solve {
 
@@ -48,6 +48,7 @@ struct InitialPose {
 // `tags` = hanim::PlaceTags(body, markers), indexed as TagSighting::tag. Options that fail Check()
 // and sightings whose camera or tag index is out of range throw std::invalid_argument naming them.
 InitialPose EstimateInitialPose(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
-                                const calib::Rig& rig, const FrameObservations& frame, const InitOptions& options = {});
+                                const calib::Rig& rig, const InstantObservations& instant,
+                                const InitOptions& options = {});
 
 }  // namespace hanimcap::solve

@@ -70,22 +70,22 @@ PoseSolver::PoseSolver(hanim::Body body, std::vector<hanim::PlacedTag> tags, cal
   for (const hanim::Joint& j : body_.skeleton().joints()) beyond_loa1_.push_back(loa1.JointIndex(j.name) < 0);
 }
 
-std::vector<bool> PoseSolver::MovedJoints(const FrameObservations& frame) const {
+std::vector<bool> PoseSolver::MovedJoints(const InstantObservations& instant) const {
   std::vector<bool> moved(body_.num_joints(), false);
-  for (const TagSighting& s : frame.sightings) {
-    if (s.tag < 0 || s.tag >= static_cast<int>(tags_.size()) || s.camera < 0 ||
-        s.camera >= static_cast<int>(rig_.cameras.size())) {
-      throw std::out_of_range("PoseSolver: frame " + std::to_string(frame.frame) + " has a sighting of tag " +
-                              std::to_string(s.tag) + " in camera " + std::to_string(s.camera) + "; the solver has " +
-                              std::to_string(tags_.size()) + " tags and " + std::to_string(rig_.cameras.size()) +
-                              " cameras");
+  for (const TagSighting& s : instant.sightings) {
+    if (s.tag < 0 || s.tag >= static_cast<int>(tags_.size()) || s.rig_camera < 0 ||
+        s.rig_camera >= static_cast<int>(rig_.cameras.size())) {
+      throw std::out_of_range("PoseSolver: frame " + std::to_string(instant.instant) + " has a sighting of tag " +
+                              std::to_string(s.tag) + " in camera " + std::to_string(s.rig_camera) +
+                              "; the solver has " + std::to_string(tags_.size()) + " tags and " +
+                              std::to_string(rig_.cameras.size()) + " cameras");
     }
     for (int j : body_.skeleton().ChainTo(tags_[s.tag].joint)) moved[j] = true;
   }
   return moved;
 }
 
-FrameResiduals PoseSolver::AddFrameResiduals(const FrameObservations& frame, const std::vector<bool>& moved,
+FrameResiduals PoseSolver::AddFrameResiduals(const InstantObservations& instant, const std::vector<bool>& moved,
                                              double* translation, std::vector<Eigen::Vector4d>* q,
                                              ceres::Problem* problem) const {
   // Owned by the problem (one object may serve many blocks: Ceres deletes each once).
@@ -94,11 +94,11 @@ FrameResiduals PoseSolver::AddFrameResiduals(const FrameObservations& frame, con
   auto* huber = new ceres::HuberLoss(2.0 * options_.huber_sigmas);
   auto* quaternion_manifold = new ceres::EigenQuaternionManifold;
   FrameResiduals out;
-  for (const TagSighting& s : frame.sightings) {
+  for (const TagSighting& s : instant.sightings) {
     std::array<Eigen::Matrix2d, 4> whitening;
     for (int k = 0; k < 4; ++k)
-      whitening[k] = CornerWhitening(s.corner_cov[k], options_.min_corner_sigma_px, "PoseSolver", s.camera, s.tag);
-    auto* cost = new SightingCost(body_, tags_[s.tag], rig_.cameras[s.camera], s.corners, whitening);
+      whitening[k] = CornerWhitening(s.corner_cov[k], options_.min_corner_sigma_px, "PoseSolver", s.rig_camera, s.tag);
+    auto* cost = new SightingCost(body_, tags_[s.tag], rig_.cameras[s.rig_camera], s.corners, whitening);
     std::vector<double*> blocks{translation};
     for (int j : cost->chain()) blocks.push_back((*q)[j].data());
     problem->AddResidualBlock(cost, huber, blocks);
@@ -131,7 +131,7 @@ FrameResiduals PoseSolver::AddFrameResiduals(const FrameObservations& frame, con
   // At LOA 1 and 2 nothing rides on the HumanoidRoot itself, and it and the sacroiliac both turn
   // the pelvis: the root turned about the line from the sacroiliac's centre to vl5's, with those two
   // turning back, moves no segment, so no tag can fix that one freedom (and the prior would only
-  // hold it where the previous frame left it, to drift as the subject turns). A weak pull of the
+  // hold it where the previous instant left it, to drift as the subject turns). A weak pull of the
   // sacroiliac toward identity fixes it as the built-in motions and BVH have it: the pelvis turns
   // with the root. It leaves every segment where the tags put it.
   const int sacroiliac = body_.skeleton().JointIndex("sacroiliac");
@@ -166,7 +166,7 @@ ReprojectionStats PoseSolver::Reprojection(const FrameResiduals& residuals) cons
   return stats;
 }
 
-PoseSolveStats PoseSolver::Solve(const FrameObservations& frame, const hanim::Pose& start, const hanim::Pose* prior,
+PoseSolveStats PoseSolver::Solve(const InstantObservations& instant, const hanim::Pose& start, const hanim::Pose* prior,
                                  hanim::Pose* pose) const {
   const auto t0 = std::chrono::steady_clock::now();
   const int n = body_.num_joints();
@@ -180,22 +180,22 @@ PoseSolveStats PoseSolver::Solve(const FrameObservations& frame, const hanim::Po
   check(start, "start");
   if (prior) check(*prior, "prior");
 
-  // A joint is free when a tag seen in this frame rides on its segment or below it; every other
+  // A joint is free when a tag seen in this instant rides on its segment or below it; every other
   // joint keeps the prediction (the prior's rotation, or start's without one): nothing in this
-  // frame says otherwise, and leaving it out keeps the problem small.
+  // instant says otherwise, and leaving it out keeps the problem small.
   const hanim::Pose held = prior ? *prior : start;
-  const std::vector<bool> free = MovedJoints(frame);
+  const std::vector<bool> free = MovedJoints(instant);
   std::set<int> cameras;
-  for (const TagSighting& s : frame.sightings) cameras.insert(s.camera);
+  for (const TagSighting& s : instant.sightings) cameras.insert(s.rig_camera);
 
   // Parameter blocks: the root translation and one quaternion per joint, Eigen's storage order.
-  Eigen::Vector3d translation = frame.sightings.empty() ? held.root_translation : start.root_translation;
+  Eigen::Vector3d translation = instant.sightings.empty() ? held.root_translation : start.root_translation;
   std::vector<Eigen::Vector4d> q(n);
   for (int j = 0; j < n; ++j) q[j] = (free[j] ? start.rotations[j] : held.rotations[j]).normalized().coeffs();
 
   ceres::Problem problem;
-  const FrameResiduals residuals = AddFrameResiduals(frame, free, translation.data(), &q, &problem);
-  if (prior && !frame.sightings.empty()) {
+  const FrameResiduals residuals = AddFrameResiduals(instant, free, translation.data(), &q, &problem);
+  if (prior && !instant.sightings.empty()) {
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TranslationPriorCost, 3, 3>(
                                  new TranslationPriorCost{prior->root_translation, options_.prior_translation_sigma_m}),
                              nullptr, translation.data());
@@ -208,10 +208,10 @@ PoseSolveStats PoseSolver::Solve(const FrameObservations& frame, const hanim::Po
   }
 
   PoseSolveStats stats;
-  stats.sightings = static_cast<int>(frame.sightings.size());
+  stats.sightings = static_cast<int>(instant.sightings.size());
   stats.corners = 4 * stats.sightings;
   stats.cameras = static_cast<int>(cameras.size());
-  if (!frame.sightings.empty()) {
+  if (!instant.sightings.empty()) {
     // Sparse normal equations: faster than dense ones here (a sighting touches few blocks).
     const ceres::Solver::Options solver_options =
         PoseSolverCeresOptions(options_, options_.max_iterations, options_.num_threads);

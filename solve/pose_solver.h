@@ -12,7 +12,7 @@
 #include "hanim/body.h"
 #include "hanim/markers.h"
 #include "hanim/pose.h"
-#include "solve/frame_observations.h"
+#include "solve/instant_observations.h"
 #include "solve/joint_limits.h"
 #include "solve/sighting_cost.h"
 
@@ -82,7 +82,7 @@ class PoseSolver {
 
   // Solves one frame from `start` (warm start; usually the previous frame's pose). `prior`, when
   // given, is the weak prior's centre. Writes the solution to *pose (which may be `start`).
-  PoseSolveStats Solve(const FrameObservations& frame, const hanim::Pose& start, const hanim::Pose* prior,
+  PoseSolveStats Solve(const InstantObservations& instant, const hanim::Pose& start, const hanim::Pose* prior,
                        hanim::Pose* pose) const;
 
   // The pieces Solve is built of, for problems over several frames (the smoothing pass): the joints
@@ -90,9 +90,9 @@ class PoseSolver {
   // residuals (sightings, joint limits, the pelvis gauge; no prior) over the root translation block
   // and one quaternion block per joint (Eigen's order), which it puts on the quaternion manifold
   // where `moved`. Throws std::out_of_range for a sighting of a tag or camera the solver lacks.
-  std::vector<bool> MovedJoints(const FrameObservations& frame) const;
-  FrameResiduals AddFrameResiduals(const FrameObservations& frame, const std::vector<bool>& moved, double* translation,
-                                   std::vector<Eigen::Vector4d>* q, ceres::Problem* problem) const;
+  std::vector<bool> MovedJoints(const InstantObservations& instant) const;
+  FrameResiduals AddFrameResiduals(const InstantObservations& instant, const std::vector<bool>& moved,
+                                   double* translation, std::vector<Eigen::Vector4d>* q, ceres::Problem* problem) const;
   ReprojectionStats Reprojection(const FrameResiduals& residuals) const;
 
   const hanim::Body& body() const { return body_; }

@@ -23,30 +23,30 @@ constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 constexpr char kWhere[] = "CalibrateSubject";
 
 // The poses start the solve, one per frame.
-void CheckOnePosePerFrame(const std::vector<FrameObservations>& frames, const std::vector<hanim::Pose>& poses) {
-  if (frames.size() != poses.size()) {
-    throw std::invalid_argument(std::string(kWhere) + ": " + std::to_string(frames.size()) + " frames but " +
+void CheckOnePosePerFrame(const std::vector<InstantObservations>& instants, const std::vector<hanim::Pose>& poses) {
+  if (instants.size() != poses.size()) {
+    throw std::invalid_argument(std::string(kWhere) + ": " + std::to_string(instants.size()) + " frames but " +
                                 std::to_string(poses.size()) + " poses; pass one pose per frame");
   }
 }
 
 // Every pose fits the subject's skeleton, every sighting names one of its tags and a rig camera.
-void CheckFrames(const SubjectModel& model, const calib::Rig& rig, const std::vector<FrameObservations>& frames,
+void CheckFrames(const SubjectModel& model, const calib::Rig& rig, const std::vector<InstantObservations>& instants,
                  const std::vector<hanim::Pose>& poses) {
   const int n = model.body->num_joints();
   const int num_cameras = static_cast<int>(rig.cameras.size());
   const int num_tags = static_cast<int>(model.placed.size());
-  for (size_t i = 0; i < frames.size(); ++i) {
+  for (size_t i = 0; i < instants.size(); ++i) {
     if (static_cast<int>(poses[i].rotations.size()) != n) {
       throw std::invalid_argument(std::string(kWhere) + ": pose " + std::to_string(i) + " has " +
                                   std::to_string(poses[i].rotations.size()) + " rotations, the subject's skeleton " +
                                   std::to_string(n) + " joints");
     }
-    for (const TagSighting& s : frames[i].sightings) {
-      if (s.tag < 0 || s.tag >= num_tags || s.camera < 0 || s.camera >= num_cameras) {
-        throw std::out_of_range(std::string(kWhere) + ": frame " + std::to_string(frames[i].frame) +
+    for (const TagSighting& s : instants[i].sightings) {
+      if (s.tag < 0 || s.tag >= num_tags || s.rig_camera < 0 || s.rig_camera >= num_cameras) {
+        throw std::out_of_range(std::string(kWhere) + ": frame " + std::to_string(instants[i].instant) +
                                 " has a sighting of tag " + std::to_string(s.tag) + " in camera " +
-                                std::to_string(s.camera) + "; the subject has " + std::to_string(num_tags) +
+                                std::to_string(s.rig_camera) + "; the subject has " + std::to_string(num_tags) +
                                 " tags and the rig " + std::to_string(num_cameras) + " cameras");
       }
     }
@@ -184,21 +184,21 @@ void SubjectCalibrationOptions::Check() const {
 }
 
 SubjectCalibration CalibrateSubject(const hanim::Subject& nominal, const calib::Rig& rig,
-                                    const std::vector<FrameObservations>& frames, const std::vector<hanim::Pose>& poses,
-                                    const SubjectCalibrationOptions& options) {
+                                    const std::vector<InstantObservations>& instants,
+                                    const std::vector<hanim::Pose>& poses, const SubjectCalibrationOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   options.Check();
-  CheckOnePosePerFrame(frames, poses);
+  CheckOnePosePerFrame(instants, poses);
   const hanim::Body nominal_body = hanim::MakeBody(nominal);
   const SubjectModel model = MakeSubjectModel(nominal_body, nominal.markers);
-  CheckFrames(model, rig, frames, poses);
-  const std::vector<int> chosen = ChooseFrames(frames, options);
-  const std::vector<bool> observable = ObservableScales(model, frames, chosen, options);
+  CheckFrames(model, rig, instants, poses);
+  const std::vector<int> chosen = ChooseFrames(instants, options);
+  const std::vector<bool> observable = ObservableScales(model, instants, chosen, options);
 
   SubjectProblem problem(static_cast<int>(chosen.size()), nominal_body.segment_scales(),
                          static_cast<int>(model.placed.size()), static_cast<int>(rig.cameras.size()),
                          options.huber_sigmas);
-  BuildSubjectProblem(model, rig, frames, poses, chosen, observable, options, &problem);
+  BuildSubjectProblem(model, rig, instants, poses, chosen, observable, options, &problem);
   SubjectCalibration out;
   out.stats = SolveSubjectProblem(options, &problem);
   const EstimateCovariance covariance = CovarianceOfEstimates(observable, options, &problem);

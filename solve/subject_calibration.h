@@ -15,7 +15,7 @@
 #include "calib/rig.h"
 #include "hanim/pose.h"
 #include "hanim/subject.h"
-#include "solve/frame_observations.h"
+#include "solve/instant_observations.h"
 #include "solve/pose_solver.h"
 
 namespace hanimcap::solve {
@@ -102,7 +102,8 @@ struct SubjectCalibration {
 // velocities. Throws std::invalid_argument for options that fail Check() or when the sizes differ, and
 // std::runtime_error saying what to record when fewer than 5 frames have min_sightings sightings.
 SubjectCalibration CalibrateSubject(const hanim::Subject& nominal, const calib::Rig& rig,
-                                    const std::vector<FrameObservations>& frames, const std::vector<hanim::Pose>& poses,
+                                    const std::vector<InstantObservations>& instants,
+                                    const std::vector<hanim::Pose>& poses,
                                     const SubjectCalibrationOptions& options = {});
 
 }  // namespace hanimcap::solve

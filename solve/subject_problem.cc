@@ -41,14 +41,14 @@ struct NeighbourSegments {
 };
 
 // Throws std::invalid_argument when the frames either side are not in time order.
-NeighbourSegments SegmentsAround(const hanim::Body& body, const std::vector<FrameObservations>& frames,
+NeighbourSegments SegmentsAround(const hanim::Body& body, const std::vector<InstantObservations>& frames,
                                  const std::vector<hanim::Pose>& poses, int i) {
   NeighbourSegments out;
   const int prev = std::max(i - 1, 0), next = std::min(i + 1, static_cast<int>(frames.size()) - 1);
   out.dt = 1e-9 * static_cast<double>(frames[next].t_ns - frames[prev].t_ns);
   if (!(out.dt > 0)) {
-    throw std::invalid_argument(std::string(kWhere) + ": frames " + std::to_string(frames[prev].frame) + " and " +
-                                std::to_string(frames[next].frame) +
+    throw std::invalid_argument(std::string(kWhere) + ": frames " + std::to_string(frames[prev].instant) + " and " +
+                                std::to_string(frames[next].instant) +
                                 " have t_ns in the wrong order; time offsets need consecutive instants in order");
   }
   hanim::SegmentTransforms(body, poses[prev], &out.world_prev);
@@ -75,15 +75,15 @@ SubjectSightingResidual* MakeSightingResidual(const SubjectModel& model, const c
   r->chain = model.body->skeleton().ChainTo(placed.joint);
   r->scaled = r->tag.ScaledJoints();
   r->corners = hanim::TagCornersInTagFrame(placed.size);
-  r->camera = &rig.cameras[s.camera].camera;
-  const Eigen::Isometry3d T_cam_world = rig.cameras[s.camera].T_world_cam.inverse();
+  r->camera = &rig.cameras[s.rig_camera].camera;
+  const Eigen::Isometry3d T_cam_world = rig.cameras[s.rig_camera].T_world_cam.inverse();
   r->R_cam_world = T_cam_world.rotation();
   r->t_cam_world = T_cam_world.translation();
   r->observed = s.corners;
   for (int k = 0; k < 4; ++k) {
-    r->whitening[k] = CornerWhitening(s.corner_cov[k], options.min_corner_sigma_px, kWhere, s.camera, s.tag);
+    r->whitening[k] = CornerWhitening(s.corner_cov[k], options.min_corner_sigma_px, kWhere, s.rig_camera, s.tag);
   }
-  r->timed = options.estimate_time_offsets && s.camera > 0;
+  r->timed = options.estimate_time_offsets && s.rig_camera > 0;
   if (r->timed) {
     const auto before = hanim::TagCornersInWorld(placed, neighbours->world_prev);
     const auto after = hanim::TagCornersInWorld(placed, neighbours->world_next);
@@ -110,8 +110,8 @@ void AddSighting(const SubjectModel& model, const calib::Rig& rig, const TagSigh
   rb.push_back(p->mounts[s.tag].data());
   p->tag_seen[s.tag] = true;
   if (r->timed) {
-    rb.push_back(&p->time_offsets[s.camera]);
-    p->camera_timed[s.camera] = true;
+    rb.push_back(&p->time_offsets[s.rig_camera]);
+    p->camera_timed[s.rig_camera] = true;
   }
 
   auto* cost = new SubjectSightingCost(r);
@@ -157,13 +157,13 @@ void AddFrameTerms(const SubjectModel& model, const hanim::Pose& pose, SubjectPr
 }
 
 // Chosen frame i as frame `b` of the problem: its blocks, its sightings' residuals, its pose terms.
-void AddFrame(const SubjectModel& model, const calib::Rig& rig, const std::vector<FrameObservations>& frames,
+void AddFrame(const SubjectModel& model, const calib::Rig& rig, const std::vector<InstantObservations>& instants,
               const std::vector<hanim::Pose>& poses, int i, const SubjectCalibrationOptions& options,
               SubjectProblem::Frame* b, SubjectProblem* p) {
   StartFrame(poses[i], model.shift, model.body->num_joints(), b);
   std::optional<NeighbourSegments> neighbours;
-  if (options.estimate_time_offsets) neighbours = SegmentsAround(*model.body, frames, poses, i);
-  for (const TagSighting& s : frames[i].sightings) {
+  if (options.estimate_time_offsets) neighbours = SegmentsAround(*model.body, instants, poses, i);
+  for (const TagSighting& s : instants[i].sightings) {
     if (ShortestSide(s) < options.min_tag_side_px) continue;
     AddSighting(model, rig, s, neighbours ? &*neighbours : nullptr, options, b, p);
   }
@@ -220,14 +220,14 @@ SubjectModel MakeSubjectModel(const hanim::Body& body, const hanim::MarkerSet& m
   return model;
 }
 
-std::vector<int> ChooseFrames(const std::vector<FrameObservations>& frames, const SubjectCalibrationOptions& o) {
+std::vector<int> ChooseFrames(const std::vector<InstantObservations>& instants, const SubjectCalibrationOptions& o) {
   std::vector<int> usable;
-  for (size_t i = 0; i < frames.size(); ++i) {
-    if (static_cast<int>(frames[i].sightings.size()) >= o.min_sightings) usable.push_back(static_cast<int>(i));
+  for (size_t i = 0; i < instants.size(); ++i) {
+    if (static_cast<int>(instants[i].sightings.size()) >= o.min_sightings) usable.push_back(static_cast<int>(i));
   }
   if (usable.size() < 5) {
     throw std::runtime_error(std::string(kWhere) + ": only " + std::to_string(usable.size()) + " of " +
-                             std::to_string(frames.size()) + " frames have " + std::to_string(o.min_sightings) +
+                             std::to_string(instants.size()) + " frames have " + std::to_string(o.min_sightings) +
                              " or more tag sightings; it needs at least 5 (better 30 or more): record the subject "
                              "moving every joint in view of the cameras, or lower min_sightings");
   }
@@ -239,14 +239,14 @@ std::vector<int> ChooseFrames(const std::vector<FrameObservations>& frames, cons
   return chosen;
 }
 
-std::vector<bool> ObservableScales(const SubjectModel& model, const std::vector<FrameObservations>& frames,
+std::vector<bool> ObservableScales(const SubjectModel& model, const std::vector<InstantObservations>& instants,
                                    const std::vector<int>& chosen, const SubjectCalibrationOptions& options) {
   const hanim::Skeleton& skeleton = model.body->skeleton();
   const int n = skeleton.num_joints();
   std::vector<int> frames_telling(n, 0);
   for (int i : chosen) {
     std::vector<int> tags_on(n, 0);  // seen tags riding on each segment in this frame
-    for (const TagSighting& s : frames[i].sightings)
+    for (const TagSighting& s : instants[i].sightings)
       if (ShortestSide(s) >= options.min_tag_side_px) ++tags_on[model.placed[s.tag].joint];
     std::vector<int> subtree = tags_on;  // seen tags on each segment and every segment below it
     for (int j = n - 1; j > 0; --j) subtree[skeleton.joints()[j].parent] += subtree[j];
@@ -274,12 +274,12 @@ SubjectProblem::SubjectProblem(int num_frames, const std::vector<double>& nomina
       huber(2.0 * huber_sigmas),
       problem(ProblemOptions()) {}
 
-void BuildSubjectProblem(const SubjectModel& model, const calib::Rig& rig, const std::vector<FrameObservations>& frames,
-                         const std::vector<hanim::Pose>& poses, const std::vector<int>& chosen,
-                         const std::vector<bool>& observable, const SubjectCalibrationOptions& options,
-                         SubjectProblem* problem) {
+void BuildSubjectProblem(const SubjectModel& model, const calib::Rig& rig,
+                         const std::vector<InstantObservations>& instants, const std::vector<hanim::Pose>& poses,
+                         const std::vector<int>& chosen, const std::vector<bool>& observable,
+                         const SubjectCalibrationOptions& options, SubjectProblem* problem) {
   for (size_t f = 0; f < chosen.size(); ++f) {
-    AddFrame(model, rig, frames, poses, chosen[f], options, &problem->frames[f], problem);
+    AddFrame(model, rig, instants, poses, chosen[f], options, &problem->frames[f], problem);
   }
   AddSharedPriors(model.body->segment_scales(), observable, options, problem);
 }

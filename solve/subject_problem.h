@@ -17,7 +17,7 @@
 #include "hanim/body.h"
 #include "hanim/markers.h"
 #include "hanim/pose.h"
-#include "solve/frame_observations.h"
+#include "solve/instant_observations.h"
 #include "solve/subject_calibration.h"
 #include "solve/subject_residuals.h"
 
@@ -38,10 +38,11 @@ SubjectModel MakeSubjectModel(const hanim::Body& body, const hanim::MarkerSet& m
 
 // Up to options.max_frames of the frames with at least options.min_sightings sightings, spread
 // evenly. Throws std::runtime_error saying what to record when fewer than 5 frames have them.
-std::vector<int> ChooseFrames(const std::vector<FrameObservations>& frames, const SubjectCalibrationOptions& options);
+std::vector<int> ChooseFrames(const std::vector<InstantObservations>& instants,
+                              const SubjectCalibrationOptions& options);
 
 // Per joint, whether the `chosen` frames tell its scale (SubjectCalibrationOptions::min_scale_frames).
-std::vector<bool> ObservableScales(const SubjectModel& model, const std::vector<FrameObservations>& frames,
+std::vector<bool> ObservableScales(const SubjectModel& model, const std::vector<InstantObservations>& instants,
                                    const std::vector<int>& chosen, const SubjectCalibrationOptions& options);
 
 // The joint problem and the parameter values it solves in place. Neither copied nor moved: the
@@ -81,10 +82,10 @@ struct SubjectProblem {
 // offsets; a scale that is not `observable` (or with !estimate_scales) and, with !estimate_mounts,
 // every mount stays constant. Throws std::invalid_argument when time offsets are estimated and
 // frames are out of time order.
-void BuildSubjectProblem(const SubjectModel& model, const calib::Rig& rig, const std::vector<FrameObservations>& frames,
-                         const std::vector<hanim::Pose>& poses, const std::vector<int>& chosen,
-                         const std::vector<bool>& observable, const SubjectCalibrationOptions& options,
-                         SubjectProblem* problem);
+void BuildSubjectProblem(const SubjectModel& model, const calib::Rig& rig,
+                         const std::vector<InstantObservations>& instants, const std::vector<hanim::Pose>& poses,
+                         const std::vector<int>& chosen, const std::vector<bool>& observable,
+                         const SubjectCalibrationOptions& options, SubjectProblem* problem);
 
 // The reprojection RMS over the corners of every sighting at the current values (px); sightings
 // behind a camera are left out.

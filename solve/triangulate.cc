@@ -150,18 +150,18 @@ bool TagCenterPixel(const calib::Camera& camera, const std::array<Eigen::Vector2
   return calib::ProjectPoint(camera, center / center.z(), uv);
 }
 
-std::vector<TagPoint> TriangulateTagCenters(const calib::Rig& rig, const FrameObservations& frame,
+std::vector<TagPoint> TriangulateTagCenters(const calib::Rig& rig, const InstantObservations& instant,
                                             const TriangulationOptions& options) {
   options.Check();
   std::vector<int> order;
   std::map<int, std::vector<PointObservation>> by_tag;
-  for (const TagSighting& s : frame.sightings) {
-    if (s.camera < 0 || s.camera >= static_cast<int>(rig.cameras.size()))
-      throw std::invalid_argument("TriangulateTagCenters: frame " + std::to_string(frame.frame) + ": camera index " +
-                                  std::to_string(s.camera) + " is not in the rig (" +
+  for (const TagSighting& s : instant.sightings) {
+    if (s.rig_camera < 0 || s.rig_camera >= static_cast<int>(rig.cameras.size()))
+      throw std::invalid_argument("TriangulateTagCenters: frame " + std::to_string(instant.instant) +
+                                  ": camera index " + std::to_string(s.rig_camera) + " is not in the rig (" +
                                   std::to_string(rig.cameras.size()) + " cameras)");
-    PointObservation o{s.camera, {}};
-    if (!TagCenterPixel(rig.cameras[s.camera].camera, s.corners, &o.uv)) continue;
+    PointObservation o{s.rig_camera, {}};
+    if (!TagCenterPixel(rig.cameras[s.rig_camera].camera, s.corners, &o.uv)) continue;
     auto [it, inserted] = by_tag.try_emplace(s.tag);
     if (inserted) order.push_back(s.tag);
     it->second.push_back(o);

@@ -13,7 +13,7 @@
 #include "hanim/body.h"
 #include "hanim/markers.h"
 #include "hanim/pose.h"
-#include "solve/frame_observations.h"
+#include "solve/instant_observations.h"
 
 namespace hanimcap::solve {
 
@@ -58,7 +58,7 @@ struct TagPoint {
 
 // The centre of every tag seen by two cameras or more, in the order of first sighting; points that
 // fail or reproject worse than max_rms_px are left out. Throws as TriangulatePoint.
-std::vector<TagPoint> TriangulateTagCenters(const calib::Rig& rig, const FrameObservations& frame,
+std::vector<TagPoint> TriangulateTagCenters(const calib::Rig& rig, const InstantObservations& instant,
                                             const TriangulationOptions& options = {});
 
 struct FitOptions {

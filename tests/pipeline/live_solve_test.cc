@@ -98,10 +98,10 @@ TEST(LiveSolver, SolvesAsTheOfflineSolveOfTheSameFrames) {
   EXPECT_EQ(st.late, 0);
   EXPECT_EQ(st.detected, FrameCount(r));
   // The online grouping forms the offline instants, with the same sightings.
-  ASSERT_EQ(online.frames.size(), offline.frames.size());
-  EXPECT_EQ(st.instants, static_cast<int>(offline.frames.size()));
+  ASSERT_EQ(online.frames.size(), offline.instants.size());
+  EXPECT_EQ(st.instants, static_cast<int>(offline.instants.size()));
   EXPECT_EQ(online.summary.frames, st.instants);
-  for (size_t i = 0; i < offline.frames.size(); ++i) {
+  for (size_t i = 0; i < offline.instants.size(); ++i) {
     EXPECT_EQ(online.frames[i].stats.sightings, offline.solution.frames[i].stats.sightings) << i;
     EXPECT_EQ(online.frames[i].status, offline.solution.frames[i].status) << i;
   }

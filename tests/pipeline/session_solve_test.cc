@@ -36,7 +36,7 @@ TEST(SolveSession, SolvesTheBundledWalkWithTheTrueRigAndSubject) {
 
   EXPECT_EQ(s.camera_names, (std::vector<std::string>{"cam0", "cam1", "cam2"}));
   EXPECT_EQ(s.rig.cameras.size(), 3u);
-  EXPECT_EQ(s.frames.size(), 60u);
+  EXPECT_EQ(s.instants.size(), 60u);
   EXPECT_EQ(s.solution.motion.num_frames(), 60);
   EXPECT_EQ(s.solution.summary.bridged, 0);
   EXPECT_LT(s.solution.summary.rms_px, 0.2);  // measured 0.13 px: the render's corner noise

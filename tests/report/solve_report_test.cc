@@ -113,8 +113,9 @@ class SolveReport : public test_util::TempDirTest {
     s.clock_shift_ns = {80'000'000, 80'000'000 + first[0] - first[1]};
     solve::GroupingOptions grouping;
     grouping.clock_shift_ns = s.clock_shift_ns;
-    s.frames = solve::GroupObservations(s.detections, s.camera_names, s.rig, s.subject.markers, grouping, &s.grouping);
-    ASSERT_EQ(s.frames.size(), size_t(kFrames));
+    s.instants =
+        solve::GroupObservations(s.detections, s.camera_names, s.rig, s.subject.markers, grouping, &s.grouping);
+    ASSERT_EQ(s.instants.size(), size_t(kFrames));
 
     // The true motion as the solution: frame 0 initialised, 2 bridged, the others solved.
     s.solution.motion = motion;
@@ -127,7 +128,7 @@ class SolveReport : public test_util::TempDirTest {
       f.status = status[i];
       f.confidence = status[i] == solve::FrameStatus::kBridged ? 0.5 : 1;
       if (status[i] != solve::FrameStatus::kBridged) {
-        f.stats.sightings = static_cast<int>(s.frames[i].sightings.size());
+        f.stats.sightings = static_cast<int>(s.instants[i].sightings.size());
         f.stats.cameras = 2;
         f.stats.rms_px = 0.2 + 0.1 * i;
       }

@@ -22,7 +22,7 @@ constexpr double kSigmaPx = 0.3;  // a good detection's corner noise
 // `count` frames of a built-in motion from `first`, each projected with its own noise draw.
 struct Sequence {
   std::vector<hanim::Pose> truth;
-  std::vector<solve::FrameObservations> frames;
+  std::vector<solve::InstantObservations> frames;
 };
 
 Sequence MakeSequence(const Scene& scene, const std::string& motion, int first, int count, double sigma_px) {
@@ -30,8 +30,8 @@ Sequence MakeSequence(const Scene& scene, const std::string& motion, int first, 
   Sequence s;
   for (int i = 0; i < count; ++i) {
     s.truth.push_back(m.frames.at(first + i));
-    solve::FrameObservations f = solve_test::Project(scene, s.truth.back(), sigma_px, 100 + i);
-    f.frame = i;
+    solve::InstantObservations f = solve_test::Project(scene, s.truth.back(), sigma_px, 100 + i);
+    f.instant = i;
     f.t_ns = 5'000'000'000 + m.t_ns.at(first + i);  // a clock that does not start at 0
     s.frames.push_back(std::move(f));
   }
@@ -112,7 +112,7 @@ TEST(SolveMotion, BridgesFramesWithTooFewTagsWithFallingConfidence) {
 
 TEST(SolveMotion, FramesWithNoTagsAtAllAreHeldAtTheDefaultPoseWithZeroConfidence) {
   const Scene scene;
-  std::vector<solve::FrameObservations> frames(3);
+  std::vector<solve::InstantObservations> frames(3);
   for (int i = 0; i < 3; ++i) frames[i].t_ns = i * 33'333'333;
   const solve::MotionSolution s = solve::SolveMotion(MakeSolver(scene), frames, kFps);
   ASSERT_EQ(s.motion.num_frames(), 3);
@@ -130,8 +130,8 @@ TEST(SolveMotion, ReinitialisesWhenThePredictionIsLost) {
   const Sequence squat = MakeSequence(scene, "squat", 40, 3, kSigmaPx);
   for (int i = 0; i < 3; ++i) {
     seq.truth.push_back(squat.truth[i]);
-    solve::FrameObservations f = squat.frames[i];
-    f.frame = 4 + i;
+    solve::InstantObservations f = squat.frames[i];
+    f.instant = 4 + i;
     f.t_ns = seq.frames.back().t_ns + 33'333'333;
     seq.frames.push_back(f);
   }
@@ -188,7 +188,7 @@ TEST(SolveMotion, TheTriangulateThenFitBaselineRunsTheSameSequence) {
 
 TEST(SolveMotion, FramesOutOfTimeOrderAreRefused) {
   const Scene scene;
-  std::vector<solve::FrameObservations> frames(2);
+  std::vector<solve::InstantObservations> frames(2);
   frames[0].t_ns = 10;
   frames[1].t_ns = 10;
   EXPECT_THROW(solve::SolveMotion(MakeSolver(scene), frames, kFps), std::invalid_argument);

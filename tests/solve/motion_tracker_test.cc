@@ -17,12 +17,12 @@ constexpr double kFps = 30;
 constexpr double kSigmaPx = 0.3;  // a good detection's corner noise, as motion_solver_test's
 
 // `count` frames of a walk, each projected with its own noise draw, on a clock that does not start at 0.
-std::vector<solve::FrameObservations> Walk(const Scene& scene, int count) {
+std::vector<solve::InstantObservations> Walk(const Scene& scene, int count) {
   const hanim::Motion m = hanim::BuiltinMotion("walk", scene.body.skeleton(), count / kFps + 1, kFps);
-  std::vector<solve::FrameObservations> frames;
+  std::vector<solve::InstantObservations> frames;
   for (int i = 0; i < count; ++i) {
-    solve::FrameObservations f = solve_test::Project(scene, m.frames.at(i), kSigmaPx, 100 + i);
-    f.frame = i;
+    solve::InstantObservations f = solve_test::Project(scene, m.frames.at(i), kSigmaPx, 100 + i);
+    f.instant = i;
     f.t_ns = 5'000'000'000 + m.t_ns.at(i);
     frames.push_back(std::move(f));
   }
@@ -41,11 +41,11 @@ void ExpectSamePose(const hanim::Pose& a, const hanim::Pose& b, int frame) {
 TEST(MotionTracker, SteppingGivesSolveMotionsSolvedFrames) {
   const Scene scene;
   const solve::PoseSolver solver(scene.body, scene.tags, scene.rig);
-  std::vector<solve::FrameObservations> frames = Walk(scene, 10);
+  std::vector<solve::InstantObservations> frames = Walk(scene, 10);
   const hanim::Motion squat = hanim::BuiltinMotion("squat", scene.body.skeleton(), 3, kFps);
   for (int i = 0; i < 2; ++i) {
-    solve::FrameObservations f = solve_test::Project(scene, squat.frames.at(40 + i), kSigmaPx, 200 + i);
-    f.frame = 10 + i;
+    solve::InstantObservations f = solve_test::Project(scene, squat.frames.at(40 + i), kSigmaPx, 200 + i);
+    f.instant = 10 + i;
     f.t_ns = frames.back().t_ns + 33'333'333;
     frames.push_back(std::move(f));
   }
@@ -83,7 +83,7 @@ TEST(MotionTracker, SteppingGivesSolveMotionsSolvedFrames) {
 TEST(MotionTracker, AGapHoldsTheLastPoseWithDecayingConfidence) {
   const Scene scene;
   const solve::PoseSolver solver(scene.body, scene.tags, scene.rig);
-  std::vector<solve::FrameObservations> frames = Walk(scene, 10);
+  std::vector<solve::InstantObservations> frames = Walk(scene, 10);
   for (int i = 4; i <= 7; ++i) frames[i].sightings.resize(i == 5 ? 2 : 0);  // 2 < min_sightings
   const solve::MotionSolution whole = solve::SolveMotion(solver, frames, kFps);
   solve::MotionTracker tracker(solver);
@@ -111,7 +111,7 @@ TEST(MotionTracker, BeforeAnySolvedFrameTheDefaultPoseWithZeroConfidence) {
   const Scene scene;
   const solve::PoseSolver solver(scene.body, scene.tags, scene.rig);
   solve::MotionTracker tracker(solver);
-  solve::FrameObservations empty;
+  solve::InstantObservations empty;
   empty.t_ns = 7;
   hanim::Pose pose;
   const solve::SolvedFrame f = tracker.Step(empty, &pose);

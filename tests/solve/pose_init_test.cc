@@ -24,7 +24,7 @@ struct Errors {
 };
 
 Errors Compare(const Scene& scene, const hanim::Pose& truth, const solve::InitialPose& init,
-               const solve::FrameObservations& frame) {
+               const solve::InstantObservations& frame) {
   std::vector<hanim::Rigid> wt, we;
   hanim::SegmentTransforms(scene.body, truth, &wt);
   hanim::SegmentTransforms(scene.body, init.pose, &we);
@@ -57,7 +57,7 @@ TEST(EstimateInitialPose, RecoversPosesFromFourCameras) {
   const Scene scene;
   for (const auto& [motion, index] : {std::pair{"walk", 10}, {"squat", 40}, {"wave", 40}}) {
     const hanim::Pose truth = solve_test::MotionPose(scene.body, motion, index);
-    const solve::FrameObservations frame = solve_test::Project(scene, truth, kSigmaPx, 7);
+    const solve::InstantObservations frame = solve_test::Project(scene, truth, kSigmaPx, 7);
     const solve::InitialPose init = solve::EstimateInitialPose(scene.body, scene.tags, scene.rig, frame);
     ASSERT_TRUE(init.ok) << motion;
     EXPECT_GE(init.segments_seen, 15) << motion;
@@ -76,7 +76,7 @@ TEST(EstimateInitialPose, RecoversPosesFromFourCameras) {
 TEST(EstimateInitialPose, AWrongTagIsRejected) {
   const Scene scene;
   const hanim::Pose truth = solve_test::MotionPose(scene.body, "squat", 40);
-  const solve::FrameObservations clean = solve_test::Project(scene, truth, kSigmaPx, 7);
+  const solve::InstantObservations clean = solve_test::Project(scene, truth, kSigmaPx, 7);
   const solve::InitialPose reference = solve::EstimateInitialPose(scene.body, scene.tags, scene.rig, clean);
   const Errors clean_errors = Compare(scene, truth, reference, clean);
   // A left-forearm tag decoded as a pelvis tag, and a right-forearm tag as a left-hand tag: the
@@ -88,7 +88,7 @@ TEST(EstimateInitialPose, AWrongTagIsRejected) {
   };
   const auto& sk = scene.body.skeleton();
   for (const auto& [from, to] : {std::pair{"l_elbow", "sacroiliac"}, {"r_elbow", "l_wrist"}}) {
-    solve::FrameObservations frame = clean;
+    solve::InstantObservations frame = clean;
     auto it = std::find_if(frame.sightings.begin(), frame.sightings.end(),
                            [&](const solve::TagSighting& s) { return scene.tags[s.tag].joint == sk.JointIndex(from); });
     ASSERT_NE(it, frame.sightings.end());
@@ -107,7 +107,7 @@ TEST(EstimateInitialPose, AWrongTagIsRejected) {
 TEST(EstimateInitialPose, AnUnseenSegmentFollowsItsParent) {
   const Scene scene;
   const hanim::Pose truth = solve_test::MotionPose(scene.body, "wave", 40);
-  solve::FrameObservations frame = solve_test::Project(scene, truth, kSigmaPx, 7);
+  solve::InstantObservations frame = solve_test::Project(scene, truth, kSigmaPx, 7);
   const int wrist = scene.body.skeleton().JointIndex("r_wrist");
   std::erase_if(frame.sightings, [&](const solve::TagSighting& s) { return scene.tags[s.tag].joint == wrist; });
   const solve::InitialPose init = solve::EstimateInitialPose(scene.body, scene.tags, scene.rig, frame);
@@ -121,8 +121,8 @@ TEST(EstimateInitialPose, AnUnseenSegmentFollowsItsParent) {
 TEST(EstimateInitialPose, OneCameraSeesOneSide) {
   const Scene scene;
   const hanim::Pose truth = solve_test::MotionPose(scene.body, "squat", 40);
-  solve::FrameObservations frame = solve_test::Project(scene, truth, kSigmaPx, 7);
-  std::erase_if(frame.sightings, [](const solve::TagSighting& s) { return s.camera != 0; });
+  solve::InstantObservations frame = solve_test::Project(scene, truth, kSigmaPx, 7);
+  std::erase_if(frame.sightings, [](const solve::TagSighting& s) { return s.rig_camera != 0; });
   const solve::InitialPose init = solve::EstimateInitialPose(scene.body, scene.tags, scene.rig, frame);
   ASSERT_TRUE(init.ok);
   const Errors e = Compare(scene, truth, init, frame);
@@ -132,15 +132,15 @@ TEST(EstimateInitialPose, OneCameraSeesOneSide) {
 
 TEST(EstimateInitialPose, NothingSeenIsNotOkAndBadIndicesThrow) {
   const Scene scene;
-  solve::FrameObservations frame;
+  solve::InstantObservations frame;
   const solve::InitialPose init = solve::EstimateInitialPose(scene.body, scene.tags, scene.rig, frame);
   EXPECT_FALSE(init.ok);
   EXPECT_EQ(init.segments_seen, 0);
   EXPECT_EQ(init.pose.rotations.size(), static_cast<size_t>(scene.body.num_joints()));
   frame = solve_test::Project(scene, solve_test::MotionPose(scene.body, "walk", 10), kSigmaPx, 7);
-  frame.sightings[0].camera = 9;
+  frame.sightings[0].rig_camera = 9;
   EXPECT_THROW(solve::EstimateInitialPose(scene.body, scene.tags, scene.rig, frame), std::invalid_argument);
-  frame.sightings[0].camera = 0;
+  frame.sightings[0].rig_camera = 0;
   frame.sightings[0].tag = -1;
   EXPECT_THROW(solve::EstimateInitialPose(scene.body, scene.tags, scene.rig, frame), std::invalid_argument);
 }

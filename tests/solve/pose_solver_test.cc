@@ -49,8 +49,8 @@ hanim::Pose MotionFrame(const Scene& scene, const std::string& motion, int frame
 
 // Every tag that faces a camera (at under 90 degrees) with all four corners in its image, with
 // N(0, sigma) on each pixel coordinate; keep(tag) drops tags (occlusion).
-FrameObservations Observe(const Scene& scene, const hanim::Pose& pose, double sigma_px, uint64_t seed,
-                          std::function<bool(int)> keep = {}) {
+InstantObservations Observe(const Scene& scene, const hanim::Pose& pose, double sigma_px, uint64_t seed,
+                            std::function<bool(int)> keep = {}) {
   return solve_test::Project(scene.body, scene.tags, scene.rig, pose, sigma_px, seed, {90, 0, std::move(keep)});
 }
 
@@ -80,7 +80,7 @@ struct Errors {
 // orientation relative to its parent's, so both segments must carry a tag seen (the root: its own
 // orientation, fixed by the pelvis and torso through the solver's gauge term). A joint with tags only
 // below it (an elbow whose forearm tag is hidden, its hand's seen) trades its twist with its child's.
-std::vector<bool> DeterminedJoints(const Scene& scene, const FrameObservations& frame) {
+std::vector<bool> DeterminedJoints(const Scene& scene, const InstantObservations& frame) {
   const hanim::Skeleton& skeleton = scene.body.skeleton();
   std::vector<bool> tagged(skeleton.num_joints(), false);
   for (const TagSighting& s : frame.sightings) tagged[scene.tags[s.tag].joint] = true;
@@ -129,7 +129,7 @@ void Print(const char* what, const PoseSolveStats& s, const Errors& e) {
 constexpr double kSigmaPx = 0.3;  // about what the detector's refined corners of 20-40 px tags reach
 
 // Solves `frame` from a perturbed start without a prior; prints and returns the errors.
-Errors SolvePerturbed(const Scene& scene, const FrameObservations& frame, const hanim::Pose& truth, const char* what,
+Errors SolvePerturbed(const Scene& scene, const InstantObservations& frame, const hanim::Pose& truth, const char* what,
                       PoseSolveStats* stats, const PoseSolverOptions& options = {}) {
   const PoseSolver solver(scene.body, scene.tags, scene.rig, options);
   hanim::Pose solved;
@@ -146,7 +146,7 @@ int NoiseOutliers(int corners) { return static_cast<int>(std::ceil(3 * 0.011 * c
 TEST(PoseSolver, RecoversWalkPoseFromPerturbedStartWithFourCameras) {
   const Scene scene = MakeScene("studio4");
   const hanim::Pose truth = MotionFrame(scene, "walk", 20);
-  const FrameObservations frame = Observe(scene, truth, kSigmaPx, 1);
+  const InstantObservations frame = Observe(scene, truth, kSigmaPx, 1);
   PoseSolveStats stats;
   const Errors e = SolvePerturbed(scene, frame, truth, "walk, 4 cameras", &stats);
   EXPECT_TRUE(stats.converged);
@@ -166,13 +166,13 @@ TEST(PoseSolver, RecoversWalkPoseFromPerturbedStartWithFourCameras) {
 TEST(PoseSolver, WrongIdTagIsAbsorbedByTheRobustLoss) {
   const Scene scene = MakeScene("studio4");
   const hanim::Pose truth = MotionFrame(scene, "walk", 20);
-  FrameObservations frame = Observe(scene, truth, kSigmaPx, 1);
+  InstantObservations frame = Observe(scene, truth, kSigmaPx, 1);
   // In camera 0, the sighting of the first tag seen there gets the corners of a tag on another
   // segment (a detector misreading the id): four corners tens of pixels from where they belong.
   TagSighting* wrong = nullptr;
   const TagSighting* other = nullptr;
   for (TagSighting& s : frame.sightings) {
-    if (s.camera != 0) continue;
+    if (s.rig_camera != 0) continue;
     if (!wrong) {
       wrong = &s;
     } else if (scene.tags[s.tag].joint != scene.tags[wrong->tag].joint &&
@@ -197,7 +197,7 @@ TEST(PoseSolver, WrongIdTagIsAbsorbedByTheRobustLoss) {
 TEST(PoseSolver, RecoversPoseWithHalfTheTagsOccluded) {
   const Scene scene = MakeScene("studio4");
   const hanim::Pose truth = MotionFrame(scene, "squat", 30);
-  const FrameObservations frame = Observe(scene, truth, kSigmaPx, 3, [](int tag) { return tag % 2 == 0; });
+  const InstantObservations frame = Observe(scene, truth, kSigmaPx, 3, [](int tag) { return tag % 2 == 0; });
   PoseSolveStats stats;
   const Errors e = SolvePerturbed(scene, frame, truth, "squat, 4 cameras, half the tags", &stats);
   EXPECT_TRUE(stats.converged);
@@ -213,7 +213,7 @@ TEST(PoseSolver, MonocularRecoversTheJointsItSees) {
   Scene scene = MakeScene("studio4");
   scene.rig.cameras.resize(1);
   const hanim::Pose truth = MotionFrame(scene, "walk", 20);
-  const FrameObservations frame = Observe(scene, truth, kSigmaPx, 4);
+  const InstantObservations frame = Observe(scene, truth, kSigmaPx, 4);
   const PoseSolver solver(scene.body, scene.tags, scene.rig);
   const hanim::Pose start = Perturb(truth, 2);
   hanim::Pose solved;
@@ -260,7 +260,7 @@ TEST(PoseSolver, JointLimitPullsABackwardKneeForward) {
   const hanim::Skeleton& skeleton = scene.body.skeleton();
   const int hip = skeleton.JointIndex("r_hip"), knee = skeleton.JointIndex("r_knee");
   const hanim::Pose truth = hanim::Pose::Identity(scene.body.num_joints());
-  const FrameObservations frame = Observe(scene, truth, kSigmaPx, 5, [&](int tag) {
+  const InstantObservations frame = Observe(scene, truth, kSigmaPx, 5, [&](int tag) {
     return scene.tags[tag].joint != hip && scene.tags[tag].joint != knee;
   });
   hanim::Pose start = truth;
@@ -293,7 +293,7 @@ TEST(PoseSolver, JointLimitPullsABackwardKneeForward) {
 TEST(PoseSolver, JointLimitsDoNotMoveAPoseInsideThem) {
   const Scene scene = MakeScene("studio4");
   const hanim::Pose truth = MotionFrame(scene, "squat", 30);
-  const FrameObservations frame = Observe(scene, truth, kSigmaPx, 6);
+  const InstantObservations frame = Observe(scene, truth, kSigmaPx, 6);
   PoseSolverOptions no_limits;
   no_limits.joint_limit_sigma_rad = 1e6;
   hanim::Pose with, without;
@@ -316,7 +316,7 @@ TEST(PoseSolver, TimePerFrameWarmStarted) {
   double worst_mm = 0;
   int iterations = 0, sightings = 0;
   for (int f = 1; f < walk.num_frames(); ++f) {
-    const FrameObservations frame = Observe(scene, walk.frames[f], kSigmaPx, 100 + f);
+    const InstantObservations frame = Observe(scene, walk.frames[f], kSigmaPx, 100 + f);
     const hanim::Pose previous = pose;
     const double cpu0 = util::ThreadCpuSeconds();
     const PoseSolveStats stats = solver.Solve(frame, previous, &previous, &pose);

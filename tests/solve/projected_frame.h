@@ -14,7 +14,7 @@
 #include "hanim/body.h"
 #include "hanim/builtin_motions.h"
 #include "hanim/markers.h"
-#include "solve/frame_observations.h"
+#include "solve/instant_observations.h"
 #include "synth/random.h"
 
 namespace hanimcap::solve_test {
@@ -42,13 +42,13 @@ struct ProjectOptions {
 // Every tag seen (ProjectOptions) by each camera, its corners exact projections plus N(0, sigma)
 // on each pixel coordinate, with that covariance. Occlusion by the body is not modelled. The noise
 // is drawn from (seed, synth's subject stream), 8 draws per tag seen, in camera and tag order.
-inline solve::FrameObservations Project(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
-                                        const calib::Rig& rig, const hanim::Pose& pose, double sigma_px, uint64_t seed,
-                                        const ProjectOptions& options = {}) {
+inline solve::InstantObservations Project(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
+                                          const calib::Rig& rig, const hanim::Pose& pose, double sigma_px,
+                                          uint64_t seed, const ProjectOptions& options = {}) {
   std::vector<hanim::Rigid> world;
   hanim::SegmentTransforms(body, pose, &world);
   synth::Rng rng = synth::MakeRng(seed, synth::Stream::kSubject);
-  solve::FrameObservations frame;
+  solve::InstantObservations frame;
   const double min_cos = std::cos(options.max_view_angle_deg * 3.14159265358979323846 / 180);
   for (int c = 0; c < static_cast<int>(rig.cameras.size()); ++c) {
     const calib::RigCamera& cam = rig.cameras[c];
@@ -60,7 +60,7 @@ inline solve::FrameObservations Project(const hanim::Body& body, const std::vect
       if (!(normal.dot(to_camera) > min_cos)) continue;
       const auto corners = hanim::TagCornersInWorld(tags[t], world);
       solve::TagSighting s;
-      s.camera = c;
+      s.rig_camera = c;
       s.tag = t;
       bool seen = true;
       for (int k = 0; k < 4 && seen; ++k) {
@@ -78,8 +78,8 @@ inline solve::FrameObservations Project(const hanim::Body& body, const std::vect
   return frame;
 }
 
-inline solve::FrameObservations Project(const Scene& scene, const hanim::Pose& pose, double sigma_px, uint64_t seed,
-                                        const ProjectOptions& options = {}) {
+inline solve::InstantObservations Project(const Scene& scene, const hanim::Pose& pose, double sigma_px, uint64_t seed,
+                                          const ProjectOptions& options = {}) {
   return Project(scene.body, scene.tags, scene.rig, pose, sigma_px, seed, options);
 }
 

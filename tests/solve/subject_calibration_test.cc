@@ -64,7 +64,7 @@ hanim::Subject Nominal() { return synth::NominalSubject(hanim::DefaultMarkerSet(
 
 // The poses the pipeline would start from: each frame solved alone with the nominal body, from the
 // truth (the tests' frames are too far apart for a warm start from the previous one).
-std::vector<hanim::Pose> NominalPoses(const calib::Rig& rig, const std::vector<FrameObservations>& frames,
+std::vector<hanim::Pose> NominalPoses(const calib::Rig& rig, const std::vector<InstantObservations>& frames,
                                       const std::vector<hanim::Pose>& truth) {
   const hanim::Subject nominal = Nominal();
   hanim::Body body = hanim::MakeBody(nominal);
@@ -86,12 +86,12 @@ std::vector<hanim::Pose> MotionSamples(const hanim::Skeleton& skeleton, const st
   return out;
 }
 
-std::vector<FrameObservations> Observe(const Truth& truth, const calib::Rig& rig,
-                                       const std::vector<hanim::Pose>& poses) {
-  std::vector<FrameObservations> frames;
+std::vector<InstantObservations> Observe(const Truth& truth, const calib::Rig& rig,
+                                         const std::vector<hanim::Pose>& poses) {
+  std::vector<InstantObservations> frames;
   for (size_t i = 0; i < poses.size(); ++i) {
     frames.push_back(solve_test::Project(truth.body, truth.tags, rig, poses[i], kSigmaPx, 100 + i));
-    frames.back().frame = static_cast<int>(i);
+    frames.back().instant = static_cast<int>(i);
     frames.back().t_ns = static_cast<int64_t>(i) * 33'333'333;
   }
   return frames;
@@ -111,7 +111,7 @@ TEST(SubjectCalibration, ModelMatchesBodyAndPlaceTags) {
   const Truth truth =
       MakeTruth(synth::DrawSubject(hanim::DefaultMarkerSet(), 1, hanim::Table::kCorrected, 7, LargeVariation()));
   const std::vector<hanim::Pose> poses = MotionSamples(truth.body.skeleton(), {"squat"}, 5);
-  std::vector<FrameObservations> frames;
+  std::vector<InstantObservations> frames;
   for (size_t i = 0; i < poses.size(); ++i)
     frames.push_back(solve_test::Project(truth.body, truth.tags, rig, poses[i], 0, 1));
   SubjectCalibrationOptions options = AllTags();
@@ -136,7 +136,7 @@ TEST(SubjectCalibration, RecoversScalesAndMounts) {
       MakeTruth(synth::DrawSubject(hanim::DefaultMarkerSet(), 1, hanim::Table::kCorrected, 11, LargeVariation()));
   const hanim::Skeleton& skeleton = truth.body.skeleton();
   const std::vector<hanim::Pose> truth_poses = MotionSamples(skeleton, {"squat", "arms", "rom"}, 8);
-  const std::vector<FrameObservations> frames = Observe(truth, rig, truth_poses);
+  const std::vector<InstantObservations> frames = Observe(truth, rig, truth_poses);
   const std::vector<hanim::Pose> start = NominalPoses(rig, frames, truth_poses);
   std::vector<bool> turns(skeleton.num_joints(), false);
   for (const hanim::Pose& p : truth_poses) {
@@ -235,20 +235,20 @@ TEST(SubjectCalibration, RecoversCameraTimeOffsets) {
   const Truth truth = MakeTruth(synth::DrawSubject(hanim::DefaultMarkerSet(), 1, hanim::Table::kCorrected, 5));
   const hanim::Motion walk = hanim::BuiltinMotion("walk", truth.body.skeleton(), 1.2, 1000);
   const int offset_ms[4] = {0, 8, -5, 12};
-  std::vector<FrameObservations> frames;
+  std::vector<InstantObservations> frames;
   std::vector<hanim::Pose> truth_poses;
   for (int i = 0; i < 24; ++i) {
     const int t_ms = 40 * i + 20;
-    FrameObservations frame;
-    frame.frame = i;
+    InstantObservations frame;
+    frame.instant = i;
     frame.t_ns = int64_t{1'000'000} * t_ms;
     for (int c = 0; c < 4; ++c) {
       calib::Rig one;
       one.cameras = {rig.cameras[c]};
-      FrameObservations seen =
+      InstantObservations seen =
           solve_test::Project(truth.body, truth.tags, one, walk.frames.at(t_ms + offset_ms[c]), kSigmaPx, 1000 * i + c);
       for (TagSighting& s : seen.sightings) {
-        s.camera = c;
+        s.rig_camera = c;
         frame.sightings.push_back(s);
       }
     }
@@ -282,7 +282,7 @@ TEST(SubjectCalibration, RejectsTooFewFramesAndMismatchedSizes) {
   const hanim::Subject nominal = Nominal();
   const Truth truth = MakeTruth(nominal);
   const std::vector<hanim::Pose> poses = MotionSamples(truth.body.skeleton(), {"squat"}, 8);
-  std::vector<FrameObservations> frames = Observe(truth, rig, poses);
+  std::vector<InstantObservations> frames = Observe(truth, rig, poses);
   // Only 4 frames with min_sightings sightings: the others see 3 tags.
   for (size_t i = 4; i < frames.size(); ++i) frames[i].sightings.resize(3);
   EXPECT_THROW(CalibrateSubject(nominal, rig, frames, poses, AllTags()), std::runtime_error);
@@ -295,7 +295,7 @@ TEST(SubjectCalibration, HeldScalesAndMountsStayNominal) {
   const calib::Rig rig = calib::ExampleRig("studio4");
   const Truth truth = MakeTruth(synth::DrawSubject(hanim::DefaultMarkerSet(), 1, hanim::Table::kCorrected, 3));
   const std::vector<hanim::Pose> poses = MotionSamples(truth.body.skeleton(), {"arms"}, 5);
-  const std::vector<FrameObservations> frames = Observe(truth, rig, poses);
+  const std::vector<InstantObservations> frames = Observe(truth, rig, poses);
   SubjectCalibrationOptions options = AllTags();
   options.estimate_scales = false;
   options.estimate_mounts = false;

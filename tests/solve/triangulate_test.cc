@@ -89,7 +89,7 @@ TEST(TriangulateTagCenters, WithinTheNoiseOfTheCorners) {
   const hanim::Pose truth = solve_test::MotionPose(scene.body, "walk", 40);
   const std::vector<Eigen::Vector3d> centers = TrueTagCenters(scene, truth);
   const double sigma_px = 0.3;
-  const solve::FrameObservations frame = solve_test::Project(scene, truth, sigma_px, 11);
+  const solve::InstantObservations frame = solve_test::Project(scene, truth, sigma_px, 11);
   const std::vector<solve::TagPoint> points = solve::TriangulateTagCenters(scene.rig, frame);
   double sum2 = 0, worst = 0, rms_px = 0;
   for (const solve::TagPoint& p : points) {
@@ -117,7 +117,7 @@ TEST(FitSkeletonToPoints, RecoversThePoseFromTheInitialisation) {
   const Scene scene;
   for (const auto& [motion, index] : {std::pair{"walk", 10}, {"squat", 40}, {"wave", 40}}) {
     const hanim::Pose truth = solve_test::MotionPose(scene.body, motion, index);
-    const solve::FrameObservations frame = solve_test::Project(scene, truth, 0.3, 12);
+    const solve::InstantObservations frame = solve_test::Project(scene, truth, 0.3, 12);
     const solve::InitialPose init = solve::EstimateInitialPose(scene.body, scene.tags, scene.rig, frame);
     ASSERT_TRUE(init.ok);
     const std::vector<solve::TagPoint> points = solve::TriangulateTagCenters(scene.rig, frame);
@@ -145,7 +145,7 @@ TEST(FitSkeletonToPoints, RecoversThePoseFromTheInitialisation) {
 TEST(FitSkeletonToPoints, OneWrongPointDoesNotPullTheSkeleton) {
   const Scene scene;
   const hanim::Pose truth = solve_test::MotionPose(scene.body, "squat", 40);
-  const solve::FrameObservations frame = solve_test::Project(scene, truth, 0.3, 13);
+  const solve::InstantObservations frame = solve_test::Project(scene, truth, 0.3, 13);
   std::vector<solve::TagPoint> points = solve::TriangulateTagCenters(scene.rig, frame);
   ASSERT_FALSE(points.empty());
   const solve::InitialPose init = solve::EstimateInitialPose(scene.body, scene.tags, scene.rig, frame);

@@ -1,4 +1,4 @@
-#include "solve/frame_observations.h"
+#include "solve/instant_observations.h"
 
 #include <algorithm>
 #include <cstdlib>
@@ -133,16 +133,16 @@ std::vector<TagSighting> InstantSightings(const InstantFrames& instant,
     }
   }
   std::sort(sightings.begin(), sightings.end(), [](const TagSighting& a, const TagSighting& b) {
-    return a.camera != b.camera ? a.camera < b.camera : a.tag < b.tag;
+    return a.rig_camera != b.rig_camera ? a.rig_camera < b.rig_camera : a.tag < b.tag;
   });
   if (stats) stats->sightings += static_cast<int>(sightings.size());
   return sightings;
 }
 
-std::vector<FrameObservations> GroupObservations(const std::vector<capture::FrameDetections>& detections,
-                                                 const std::vector<std::string>& camera_names, const calib::Rig& rig,
-                                                 const hanim::MarkerSet& markers, const GroupingOptions& options,
-                                                 GroupingStats* stats) {
+std::vector<InstantObservations> GroupObservations(const std::vector<capture::FrameDetections>& detections,
+                                                   const std::vector<std::string>& camera_names, const calib::Rig& rig,
+                                                   const hanim::MarkerSet& markers, const GroupingOptions& options,
+                                                   GroupingStats* stats) {
   options.Check();
   GroupingStats counts;
   int64_t reference_shift = 0;
@@ -152,9 +152,9 @@ std::vector<FrameObservations> GroupObservations(const std::vector<capture::Fram
   if (options.interpolate_to_instant)
     timing = SightingTiming{CameraNeighbours(detections), options.clock_shift_ns, 5 * options.sync_tolerance_ns,
                             options.min_interpolation_dt_ns};
-  std::vector<FrameObservations> out(instants.size());
+  std::vector<InstantObservations> out(instants.size());
   for (size_t i = 0; i < instants.size(); ++i) {
-    out[i].frame = static_cast<int>(i);
+    out[i].instant = static_cast<int>(i);
     out[i].t_ns = instants[i].t_ns - reference_shift;
     out[i].sightings =
         InstantSightings(instants[i], detections, camera_names, rig, markers, &counts, timing ? &*timing : nullptr);

@@ -16,17 +16,19 @@
 
 namespace hanimcap::solve {
 
+// One camera's sighting of one of the subject's tags.
 struct TagSighting {
-  int camera = 0;                             // index into the rig's cameras
+  int rig_camera = 0;                         // index into the rig's cameras
   int tag = 0;                                // index into the marker set's tags (and so into hanim::PlaceTags' result)
   std::array<Eigen::Vector2d, 4> corners;     // pixels, OpenCV's convention, apriltag's order
   std::array<Eigen::Matrix2d, 4> corner_cov;  // px^2, from the detector
 };
 
-struct FrameObservations {
-  int frame = 0;                       // index of the instant in the session, from 0
+// What every camera saw of the subject at one instant: one pose's worth of observations.
+struct InstantObservations {
+  int instant = 0;                     // index of the instant in the session, from 0
   int64_t t_ns = 0;                    // the instant, on the reference camera's clock (the rig's first camera)
-  std::vector<TagSighting> sightings;  // sorted by (camera, tag)
+  std::vector<TagSighting> sightings;  // sorted by (rig_camera, tag)
 };
 
 struct GroupingOptions {
@@ -74,10 +76,10 @@ struct GroupingStats {
 // (the solver flags such frames instead of losing them). Tags not in the marker set and cameras not
 // in the rig are counted in `stats`, not errors. Throws std::invalid_argument for options that fail
 // Check(), a camera index outside `camera_names` or a clock_shift_ns of another size.
-std::vector<FrameObservations> GroupObservations(const std::vector<capture::FrameDetections>& detections,
-                                                 const std::vector<std::string>& camera_names, const calib::Rig& rig,
-                                                 const hanim::MarkerSet& markers, const GroupingOptions& options = {},
-                                                 GroupingStats* stats = nullptr);
+std::vector<InstantObservations> GroupObservations(const std::vector<capture::FrameDetections>& detections,
+                                                   const std::vector<std::string>& camera_names, const calib::Rig& rig,
+                                                   const hanim::MarkerSet& markers, const GroupingOptions& options = {},
+                                                   GroupingStats* stats = nullptr);
 
 // GroupObservations in its two steps, for grouping online (hanimcap live groups a window of recent
 // frames again as each arrives and solves the instants no later frame can change).

@@ -1,6 +1,6 @@
 // GroupObservations on hand-made detections: cameras with their own clocks and jitter, a dropped
 // frame, an undecoded frame, tags and cameras the solver does not know.
-#include "solve/frame_observations.h"
+#include "solve/instant_observations.h"
 
 #include <algorithm>
 #include <random>
@@ -81,21 +81,21 @@ TEST(GroupObservations, MatchesCamerasByShiftedTimeDespiteJitterDropsAndStranger
 
   ASSERT_EQ(frames.size(), 5u);
   for (int k = 0; k < 5; ++k) {
-    const solve::FrameObservations& f = frames[k];
-    EXPECT_EQ(f.frame, k);
+    const solve::InstantObservations& f = frames[k];
+    EXPECT_EQ(f.instant, k);
     // On the reference camera's ("front", the rig's first) own clock.
     EXPECT_EQ(f.t_ns, kClockStart + k * kPeriod + kFrontOffset + jitter[k]);
     ASSERT_EQ(f.sightings.size(), k == 2 ? 2u : 3u) << "frame " << k;
     // Sorted by (rig camera, marker index): front's tag 7 (index 0), tag 3 (index 1), then left's tag 7.
-    EXPECT_EQ(f.sightings[0].camera, 0);
+    EXPECT_EQ(f.sightings[0].rig_camera, 0);
     EXPECT_EQ(f.sightings[0].tag, 0);
     EXPECT_EQ(f.sightings[0].corners[0], Eigen::Vector2d(107, k));
-    EXPECT_EQ(f.sightings[1].camera, 0);
+    EXPECT_EQ(f.sightings[1].rig_camera, 0);
     EXPECT_EQ(f.sightings[1].tag, 1);
     EXPECT_EQ(f.sightings[1].corners[0], Eigen::Vector2d(103, k));
     EXPECT_EQ(f.sightings[1].corner_cov[2], Eigen::Matrix2d::Identity() * 0.01);
     if (k != 2) {
-      EXPECT_EQ(f.sightings[2].camera, 1);
+      EXPECT_EQ(f.sightings[2].rig_camera, 1);
       EXPECT_EQ(f.sightings[2].tag, 0);
       EXPECT_EQ(f.sightings[2].corners[0], Eigen::Vector2d(7, k)) << "left's own frame k, not a neighbour";
     }
@@ -164,11 +164,11 @@ TEST(GroupObservations, AFrameTheReferenceDroppedStillMakesAnInstant) {
   options.clock_shift_ns = kShifts;
   const auto frames = solve::GroupObservations(detections, kSessionCameras, ThreeCameraRig(), TwoTags(), options);
   ASSERT_EQ(frames.size(), 3u);
-  EXPECT_EQ(frames[1].frame, 1);
+  EXPECT_EQ(frames[1].instant, 1);
   // Left's timestamp moved onto front's clock: the true instant as front would have stamped it.
   EXPECT_EQ(frames[1].t_ns, kClockStart + kPeriod + kFrontOffset);
   ASSERT_EQ(frames[1].sightings.size(), 1u);
-  EXPECT_EQ(frames[1].sightings[0].camera, 1);
+  EXPECT_EQ(frames[1].sightings[0].rig_camera, 1);
   EXPECT_EQ(frames[0].sightings.size(), 2u);
   EXPECT_EQ(frames[2].sightings.size(), 2u);
 }
