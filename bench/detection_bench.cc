@@ -21,6 +21,7 @@ extern "C" {
 
 #include "capture/gray_decoder.h"
 #include "capture/session_reader.h"
+#include "capture/tag_observation.h"
 #include "capture/tag_tracker.h"
 #include "util/format_error.h"
 
@@ -29,14 +30,8 @@ namespace {
 
 using Json = nlohmann::json;
 
-double ShortestSide(const std::array<Eigen::Vector2d, 4>& c) {
-  double s = 1e300;
-  for (int k = 0; k < 4; ++k) s = std::min(s, (c[(k + 1) % 4] - c[k]).norm());
-  return s;
-}
-
 bool IsVisible(const TruthTag& t) {
-  return t.visibility >= kVisibleMinVisibility && ShortestSide(t.corners) >= kVisibleMinSidePx;
+  return t.visibility >= kVisibleMinVisibility && capture::ShortestSidePx(t.corners) >= kVisibleMinSidePx;
 }
 
 DetectMethod HanimcapMethod(bool tracking, int cameras) {

@@ -13,6 +13,7 @@
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "capture/frame_sync.h"
 #include "capture/session_reader.h"
 
 namespace hanimcap::bench {
@@ -127,13 +128,13 @@ using Matches = std::vector<std::pair<size_t, size_t>>;
 // The frames cameras a and b both saw the board in: the same seq, host timestamps within half a
 // frame. Device timestamps carry each camera's clock offset; the host clock is common to both.
 Matches SharedViews(const std::vector<View>& a, const std::vector<View>& b, double fps) {
-  const double half_frame_ns = 0.5e9 / fps;
+  const int64_t half_frame_ns = capture::HalfFramePeriodNs(fps);
   std::map<uint64_t, size_t> by_seq;
   for (size_t i = 0; i < b.size(); ++i) by_seq[b[i].seq] = i;
   Matches out;
   for (size_t i = 0; i < a.size(); ++i) {
     const auto it = by_seq.find(a[i].seq);
-    if (it != by_seq.end() && std::abs(static_cast<double>(a[i].host_t_ns - b[it->second].host_t_ns)) < half_frame_ns) {
+    if (it != by_seq.end() && std::llabs(a[i].host_t_ns - b[it->second].host_t_ns) < half_frame_ns) {
       out.emplace_back(i, it->second);
     }
   }

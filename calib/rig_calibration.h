@@ -32,6 +32,7 @@
 #include "calib/board_view.h"
 #include "calib/camera.h"
 #include "calib/rig.h"
+#include "capture/frame_sync.h"
 
 namespace hanimcap::calib {
 
@@ -39,7 +40,7 @@ struct RigCalibrationOptions {
   // Views of different cameras whose t_ns lie within this of an instant's first view show the board
   // at that instant (capture::GroupFramesByTime). Half a frame at 30 fps: cameras of one rig
   // run at one rate, and a frame period apart are two different instants.
-  int64_t sync_tolerance_ns = 16'666'667;
+  int64_t sync_tolerance_ns = capture::HalfFramePeriodNs(30);
   // "floor" or a camera's name; see the file comment.
   std::string world = "floor";
   // Sequence numbers (BoardView::seq) of the views that show the board flat on the floor, face up.

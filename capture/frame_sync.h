@@ -11,6 +11,11 @@
 
 namespace hanimcap::capture {
 
+// The sync tolerance of cameras running at `fps`: frames within half a frame period of an instant
+// show that instant, and two frames of one camera, a period apart, are never one. 0 for a rate
+// that is not positive (none known).
+constexpr int64_t HalfFramePeriodNs(double fps) { return fps > 0 ? static_cast<int64_t>(0.5e9 / fps + 0.5) : 0; }
+
 struct FrameSet {
   int64_t t_ns = 0;  // the instant: the time of the frame that started the set
   // (camera, frame id) of each member, at most one per camera, in camera order.

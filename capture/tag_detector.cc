@@ -162,7 +162,7 @@ bool CheckQuadShape(const std::array<Eigen::Vector2d, 4>& corners, int width, in
   }
   std::array<double, 4> side;
   for (int k = 0; k < 4; ++k) side[k] = (corners[(k + 1) % 4] - corners[k]).norm();
-  if (*std::min_element(side.begin(), side.end()) < options.min_side_px ||
+  if (ShortestSidePx(corners) < options.min_side_px ||
       std::max(side[0], side[2]) > options.max_opposite_side_ratio * std::min(side[0], side[2]) ||
       std::max(side[1], side[3]) > options.max_opposite_side_ratio * std::min(side[1], side[3])) {
     *why = Rejection::kShape;

@@ -1,5 +1,6 @@
 #include "capture/tag_observation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -127,6 +128,12 @@ const char* RejectionName(Rejection rejection) {
       return "duplicate";
   }
   return "unknown";
+}
+
+double ShortestSidePx(const std::array<Eigen::Vector2d, 4>& corners) {
+  double side = (corners[1] - corners[0]).norm();
+  for (int k = 1; k < 4; ++k) side = std::min(side, (corners[(k + 1) % 4] - corners[k]).norm());
+  return side;
 }
 
 std::string DetectionsToJsonLine(const FrameDetections& frame, const std::string& camera_name) {

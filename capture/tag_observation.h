@@ -43,7 +43,7 @@ const char* RejectionName(Rejection rejection);  // "border", "weak-decode", "sh
 constexpr int kNumRejections = 5;
 
 struct FrameDetections {
-  int camera = 0;
+  int camera = 0;  // the session's camera index (solve's TagSighting holds a rig index)
   uint64_t seq = 0;
   int64_t t_ns = 0;
   // False when the frame could not be decoded (corrupt or truncated JPEG): no tags, and `error`
@@ -55,6 +55,11 @@ struct FrameDetections {
   std::vector<int> duplicate_ids;              // ids seen more than once (not in `tags`)
   std::array<int, kNumRejections> rejected{};  // candidates refused, by Rejection
 };
+
+// The shortest side of a tag's quad, px: how small the tag looks, which decides whether it can be
+// detected (TagDetectorOptions::min_side_px), counts as visible (bench detect) or is trusted for its
+// depth (subject calibration).
+double ShortestSidePx(const std::array<Eigen::Vector2d, 4>& corners);
 
 // One JSON object (one line, no newline) for a FrameDetections; `camera_name` names the camera.
 // {"camera":"cam0","seq":12,"t_ns":...,"decoded":true,"full_search":true,

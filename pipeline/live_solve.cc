@@ -15,6 +15,7 @@
 
 #include "capture/clock_alignment.h"
 #include "capture/detect_pipeline.h"
+#include "capture/frame_sync.h"
 #include "capture/gray_decoder.h"
 #include "capture/tag_tracker.h"
 #include "hanim/body.h"
@@ -66,7 +67,7 @@ struct LiveSolver::State {
         newest_t(rig.cameras.size(), std::numeric_limits<int64_t>::min()) {
     for (const capture::CameraInfo& c : cameras) fps = std::max(fps, c.fps);
     if (!(fps > 0)) fps = 30;  // cameras without a nominal rate: the common webcam rate
-    tolerance_ns = options.sync_tolerance_ns > 0 ? options.sync_tolerance_ns : std::llround(0.5e9 / fps);
+    tolerance_ns = options.sync_tolerance_ns > 0 ? options.sync_tolerance_ns : capture::HalfFramePeriodNs(fps);
     for (const std::string& name : camera_names) rig_index.push_back(rig.Find(name));
     const hanim::Skeleton& skeleton = body.skeleton();
     solution.motion.loa = skeleton.loa();

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "capture/clock_alignment.h"
+#include "capture/frame_sync.h"
 #include "capture/session_writer.h"
 #include "pipeline/capture_devices.h"
 #include "util/cpu_time.h"
@@ -244,7 +245,7 @@ void Summarise(const RecordOptions& options, Recording* r) {
     for (const capture::Frame& f : r->stamps[c])
       times[c].emplace_back(f.t_ns + result.clock_shift_ns[c], static_cast<int64_t>(f.seq));
   }
-  capture::GroupFramesByTime(times, fps > 0 ? std::llround(0.5e9 / fps) : 16'666'667, &result.sync);
+  capture::GroupFramesByTime(times, capture::HalfFramePeriodNs(fps > 0 ? fps : 30), &result.sync);
 }
 
 // capture.json beside session.json: what each camera was asked and granted, its counts, its error,

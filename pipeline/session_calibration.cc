@@ -14,6 +14,7 @@
 #include "calib/camera_lens.h"
 #include "capture/apriltag_family.h"
 #include "capture/clock_alignment.h"
+#include "capture/frame_sync.h"
 #include "capture/session_reader.h"
 #include "pipeline/option_error.h"
 #include "util/option_check.h"
@@ -189,10 +190,8 @@ void CalibrateEveryCamera(capture::SessionReader& reader, const calib::Board& bo
 std::vector<uint64_t> FloorSeqs(const BoardDetection& d, const std::vector<capture::CameraInfo>& cameras,
                                 double floor_seconds, std::vector<calib::BoardView>* rig_views, int* dropped) {
   std::vector<int64_t> start(cameras.size());
-  for (size_t c = 0; c < cameras.size(); ++c) {
-    const double half_period = cameras[c].fps > 0 ? 0.5 / cameras[c].fps : 0;
-    start[c] = d.last_t_ns[c] - std::llround((floor_seconds - half_period) * 1e9);
-  }
+  for (size_t c = 0; c < cameras.size(); ++c)
+    start[c] = d.last_t_ns[c] - std::llround(floor_seconds * 1e9) + capture::HalfFramePeriodNs(cameras[c].fps);
   auto on_floor = [&](const calib::BoardView& v) { return v.t_ns > start[v.camera]; };
   std::set<uint64_t> seqs;
   for (const calib::BoardView& v : d.views)
@@ -220,7 +219,8 @@ calib::RigCalibrationOptions RigOptions(const SessionCalibrationOptions& options
   double max_fps = 0;
   for (const capture::CameraInfo& c : cameras) max_fps = std::max(max_fps, c.fps);
   if (max_fps > 0)
-    rig_options.sync_tolerance_ns = std::min<int64_t>(rig_options.sync_tolerance_ns, std::llround(0.5e9 / max_fps));
+    rig_options.sync_tolerance_ns =
+        std::min<int64_t>(rig_options.sync_tolerance_ns, capture::HalfFramePeriodNs(max_fps));
   rig_options.num_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   return rig_options;
 }

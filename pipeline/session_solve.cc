@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "capture/clock_alignment.h"
+#include "capture/frame_sync.h"
 #include "capture/session_reader.h"
 #include "hanim/markers.h"
 #include "solve/pose_solver.h"
@@ -67,7 +68,7 @@ hanim::Subject ReadSubjectToSolve(const std::string& session, const SessionSolve
 void GroupIntoInstants(double fps, const SessionSolveOptions& options, SessionSolve* out) {
   solve::GroupingOptions grouping;
   grouping.clock_shift_ns = out->clock_shift_ns;
-  grouping.sync_tolerance_ns = std::llround(0.5e9 / fps);
+  grouping.sync_tolerance_ns = capture::HalfFramePeriodNs(fps);
   grouping.interpolate_to_instant = options.interpolate_to_instant;
   out->grouping = {};
   out->instants = solve::GroupObservations(out->detections, out->camera_names, out->rig, out->subject.markers, grouping,

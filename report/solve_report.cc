@@ -17,6 +17,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "capture/frame_sync.h"
 #include "capture/session_reader.h"
 #include "hanim/body.h"
 #include "hanim/markers.h"
@@ -50,6 +51,7 @@ struct Context {
   std::vector<hanim::PlacedTag> tags;
   std::vector<double> t_s;
   double frame_period_s;
+  int64_t sync_tolerance_ns;  // a camera frame shows an instant within it
 };
 
 // One camera image with the detected corners, the solved tags (those facing the camera) and the
@@ -69,15 +71,15 @@ cv::Mat Overlay(const Context& c, const calib::RigCamera& cam, const capture::Fr
 
 // The instant whose reference-clock time is nearest `t_ns` (a camera frame's, moved onto the
 // reference clock), -1 when none lies within half a frame.
-int NearestInstant(const std::vector<solve::InstantObservations>& instants, int64_t t_ns, double frame_period_s) {
+int NearestInstant(const std::vector<solve::InstantObservations>& instants, int64_t t_ns, int64_t tolerance_ns) {
   const auto after = std::lower_bound(instants.begin(), instants.end(), t_ns,
                                       [](const solve::InstantObservations& f, int64_t t) { return f.t_ns < t; });
   const int next = static_cast<int>(after - instants.begin());
   int best = -1;
-  double best_dt = 0.5 * frame_period_s * 1e9;
+  int64_t best_dt = tolerance_ns;
   for (int i : {next - 1, next}) {
     if (i < 0 || i >= static_cast<int>(instants.size())) continue;
-    const double dt = std::abs(static_cast<double>(instants[i].t_ns - t_ns));
+    const int64_t dt = std::llabs(instants[i].t_ns - t_ns);
     if (dt <= best_dt) best = i, best_dt = dt;
   }
   return best;
@@ -144,7 +146,7 @@ void WriteOverlays(const Context& c, capture::SessionReader& reader, int rig_cam
   std::vector<int> instant_of(records.size());
   std::map<size_t, int> still_frames;  // frame index -> instant
   for (size_t k = 0; k < records.size(); ++k)
-    instant_of[k] = NearestInstant(s.instants, records[k].t_ns + shift, c.frame_period_s);
+    instant_of[k] = NearestInstant(s.instants, records[k].t_ns + shift, c.sync_tolerance_ns);
   for (int i : still_instants) {
     int64_t best = std::numeric_limits<int64_t>::max();
     size_t best_k = records.size();
@@ -385,7 +387,7 @@ Context MakeContext(const pipeline::SessionSolve& solve) {
   hanim::Body body = hanim::MakeBody(solve.subject);
   std::vector<hanim::PlacedTag> tags = hanim::PlaceTags(body, solve.subject.markers);
   const double fps = solve.solution.motion.fps > 0 ? solve.solution.motion.fps : 30;
-  Context c{solve, std::move(body), std::move(tags), {}, 1 / fps};
+  Context c{solve, std::move(body), std::move(tags), {}, 1 / fps, capture::HalfFramePeriodNs(fps)};
   for (int i = 0; i < n; ++i)
     c.t_s.push_back(1e-9 * static_cast<double>(i < static_cast<int>(solve.solution.motion.t_ns.size())
                                                    ? solve.solution.motion.t_ns[i]

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "calib/rig.h"
+#include "capture/frame_sync.h"
 #include "capture/tag_observation.h"
 #include "hanim/markers.h"
 
@@ -33,7 +34,7 @@ struct InstantObservations {
 
 struct GroupingOptions {
   // Detections of different cameras within this of an instant belong to it: half a frame at 30 fps.
-  int64_t sync_tolerance_ns = 16'666'667;
+  int64_t sync_tolerance_ns = capture::HalfFramePeriodNs(30);
   // Per session camera (indexed like FrameDetections::camera), added to its device t_ns to put all
   // cameras on one clock: each camera's median of (host - device) timestamps, as `hanimcap
   // calibrate` aligns them (capture/clock_alignment.h). Needed because every camera stamps its

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "capture/frame_sync.h"
 #include "hanim/rotation.h"
 #include "hanim/skeleton.h"
 #include "util/option_check.h"
@@ -99,7 +100,7 @@ MotionError EvaluateMotion(const hanim::Body& truth_body, const hanim::Motion& t
   const JointMap truth_map = MapLoa1(loa1, truth_body.skeleton(), "truth");
   const JointMap est_map = MapLoa1(loa1, est_body.skeleton(), "estimate");
   const int64_t tolerance =
-      options.time_tolerance_ns > 0 ? options.time_tolerance_ns : static_cast<int64_t>(std::llround(0.5e9 / truth.fps));
+      options.time_tolerance_ns > 0 ? options.time_tolerance_ns : capture::HalfFramePeriodNs(truth.fps);
 
   const size_t n = loa1.joints().size();
   std::vector<double> distance_sum(n, 0.0), angle_sq_sum(n, 0.0);

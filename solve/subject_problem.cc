@@ -9,6 +9,7 @@
 
 #include <ceres/ceres.h>
 
+#include "capture/tag_observation.h"
 #include "solve/joint_limits.h"
 #include "solve/pose_solver.h"
 #include "solve/residual_terms.h"
@@ -17,13 +18,6 @@ namespace hanimcap::solve {
 namespace {
 
 constexpr char kWhere[] = "CalibrateSubject";
-
-// The shortest side of a sighting's quad, px.
-double ShortestSide(const TagSighting& s) {
-  double side = (s.corners[0] - s.corners[3]).norm();
-  for (int k = 0; k < 3; ++k) side = std::min(side, (s.corners[k + 1] - s.corners[k]).norm());
-  return side;
-}
 
 // The problem does not own the loss and the manifold: SubjectProblem holds one of each for all.
 ceres::Problem::Options ProblemOptions() {
@@ -164,7 +158,7 @@ void AddFrame(const SubjectModel& model, const calib::Rig& rig, const std::vecto
   std::optional<NeighbourSegments> neighbours;
   if (options.estimate_time_offsets) neighbours = SegmentsAround(*model.body, instants, poses, i);
   for (const TagSighting& s : instants[i].sightings) {
-    if (ShortestSide(s) < options.min_tag_side_px) continue;
+    if (capture::ShortestSidePx(s.corners) < options.min_tag_side_px) continue;
     AddSighting(model, rig, s, neighbours ? &*neighbours : nullptr, options, b, p);
   }
   AddFrameTerms(model, poses[i], b, p);
@@ -247,7 +241,7 @@ std::vector<bool> ObservableScales(const SubjectModel& model, const std::vector<
   for (int i : chosen) {
     std::vector<int> tags_on(n, 0);  // seen tags riding on each segment in this frame
     for (const TagSighting& s : instants[i].sightings)
-      if (ShortestSide(s) >= options.min_tag_side_px) ++tags_on[model.placed[s.tag].joint];
+      if (capture::ShortestSidePx(s.corners) >= options.min_tag_side_px) ++tags_on[model.placed[s.tag].joint];
     std::vector<int> subtree = tags_on;  // seen tags on each segment and every segment below it
     for (int j = n - 1; j > 0; --j) subtree[skeleton.joints()[j].parent] += subtree[j];
     for (int j = 0; j < n; ++j) {

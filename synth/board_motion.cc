@@ -8,6 +8,7 @@
 #include <apriltag/apriltag.h>
 
 #include "capture/apriltag_family.h"
+#include "capture/tag_observation.h"
 #include "synth/random.h"
 #include "util/option_check.h"
 
@@ -191,7 +192,7 @@ double SmallestCornerTagPx(const calib::Board& board, const calib::RigCamera& ca
     for (int k = 0; k < 4; ++k) {
       if (!calib::ProjectWorldPoint(camera, T_world_board * corners[k], &uv[k])) return 0;
     }
-    for (int k = 0; k < 4; ++k) side = std::min(side, (uv[(k + 1) % 4] - uv[k]).norm());
+    side = std::min(side, capture::ShortestSidePx(uv));
   }
   return side;
 }

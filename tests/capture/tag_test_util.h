@@ -88,9 +88,7 @@ class Scene {
       tt.id = studio_.figure.subject.markers.tags[t.tag].id;
       tt.corners = t.corners;
       tt.visibility = t.visibility;
-      tt.shortest_side = 1e9;
-      for (int k = 0; k < 4; ++k)
-        tt.shortest_side = std::min(tt.shortest_side, (t.corners[(k + 1) % 4] - t.corners[k]).norm());
+      tt.shortest_side = capture::ShortestSidePx(t.corners);
       frame.truth.push_back(tt);
     }
     return frame;

@@ -12,6 +12,7 @@ extern "C" {
 }
 
 #include "capture/gray_encoder.h"
+#include "capture/tag_observation.h"
 #include "hanim/builtin_motions.h"
 #include "synth/sensor.h"
 #include "synth/studio.h"
@@ -72,9 +73,7 @@ TEST(AprilTag, DetectsTheRenderedTags) {
   // Tags that are whole, face the camera and are big enough: the detector should find them all.
   int easy = 0, easy_found = 0;
   for (const auto& [id, t] : truth) {
-    double shortest = 1e9;
-    for (int k = 0; k < 4; ++k) shortest = std::min(shortest, (t.corners[(k + 1) % 4] - t.corners[k]).norm());
-    if (t.visibility == 1 && shortest > 18) {
+    if (t.visibility == 1 && capture::ShortestSidePx(t.corners) > 18) {
       ++easy;
       easy_found += detected.count(id);
     }
