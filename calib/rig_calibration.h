@@ -48,8 +48,8 @@ struct RigCalibrationOptions {
   std::vector<uint64_t> floor_seqs;
   // Also refine every camera's intrinsics and distortion, from all cameras' views at once. Off here,
   // so that a caller holding trusted intrinsics keeps them; the session pipeline
-  // (tools/session_calibration.h) turns it on, because views that several cameras share pin each
-  // lens better than its own views do (measured there).
+  // (pipeline/session_calibration.h) turns it on, because views that several cameras share pin each
+  // lens better than its own views do (docs/BENCHMARKS.md, "Calibration").
   bool refine_intrinsics = false;
   // With refine_intrinsics, the pinhole model's k3 too (IntrinsicsOptions::fit_k3); else it is held.
   bool fit_k3 = false;

@@ -163,7 +163,9 @@ void AddCaptureOptions(CLI::App* cmd, Args* args) {
   cmd->add_option("--out", args->out, "The session folder to create")->required();
   cmd->add_option("--name", args->names, "A name per camera, in order (default cam0, cam1, ...)");
   cmd->add_option("--size", args->size, "Frame size asked of every camera")->capture_default_str();
-  cmd->add_option("--fps", args->fps, "Frame rate asked of every camera")->capture_default_str();
+  cmd->add_option("--fps", args->fps, "Frame rate asked of every camera")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--exposure", args->exposure_us, "Manual exposure in microseconds (default: leave the camera's)");
   cmd->add_option("--gain", args->gain, "Gain (the camera's units; default: leave it)");
   cmd->add_option("--buffers", args->buffers, "Driver buffers per camera (4-8)")->capture_default_str();
