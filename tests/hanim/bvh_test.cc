@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "hanim/format_error.h"
+#include "tests/mutate_text.h"
 
 namespace hanimcap::hanim {
 namespace {
@@ -447,29 +448,7 @@ TEST(Bvh, MutatedFilesParseOrThrowFormatError) {
   const std::string alphabet(kAlphabet, sizeof kAlphabet - 1);
   int parsed = 0;
   for (int iter = 0; iter < 3000; ++iter) {
-    std::string text = valid;
-    const int edits = 1 + static_cast<int>(rng() % 4);
-    for (int e = 0; e < edits && !text.empty(); ++e) {
-      const size_t at = rng() % text.size();
-      const char c = (rng() % 2) ? alphabet[rng() % alphabet.size()] : static_cast<char>(rng() % 256);
-      switch (rng() % 7) {
-        case 0:
-        case 1:
-          text[at] = c;
-          break;
-        case 2:
-        case 3:
-          text.insert(at, 1, c);
-          break;
-        case 4:
-        case 5:
-          text.erase(at, 1 + rng() % 8);
-          break;
-        default:
-          text.erase(at);
-          break;  // truncation
-      }
-    }
+    const std::string text = test_util::MutateText(valid, alphabet, 4, rng);
     try {
       const BvhFile file = Read(text);
       EXPECT_NO_THROW(CheckMotion(file.motion, Skeleton::Build(file.motion.loa)));

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hanim/format_error.h"
+#include "tests/mutate_text.h"
 
 namespace hanimcap::hanim {
 namespace {
@@ -248,29 +249,7 @@ TEST(MotionJson, MutatedFilesParseOrThrowFormatError) {
   const std::string alphabet(kAlphabet, sizeof kAlphabet - 1);
   int parsed = 0;
   for (int iter = 0; iter < 5000; ++iter) {
-    std::string text = valid;
-    const int edits = 1 + static_cast<int>(rng() % 3);
-    for (int e = 0; e < edits && !text.empty(); ++e) {
-      const size_t at = rng() % text.size();
-      const char c = (rng() % 2) ? alphabet[rng() % alphabet.size()] : static_cast<char>(rng() % 256);
-      switch (rng() % 7) {
-        case 0:
-        case 1:
-          text[at] = c;
-          break;
-        case 2:
-        case 3:
-          text.insert(at, 1, c);
-          break;
-        case 4:
-        case 5:
-          text.erase(at, 1 + rng() % 8);
-          break;
-        default:
-          text.erase(at);
-          break;
-      }
-    }
+    const std::string text = test_util::MutateText(valid, alphabet, 3, rng);
     try {
       const Motion m = Read(text);
       EXPECT_NO_THROW(CheckMotion(m, Skeleton::Build(m.loa, m.table)));
