@@ -14,7 +14,6 @@
 #include "tests/capture/tag_test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 using capture::CornerRefinement;
@@ -167,5 +166,4 @@ TEST(CornerRefineLens, DetectorPassesTheLensOn) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

@@ -19,7 +19,6 @@
 #include "tests/option_check_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 using capture::CornerRefinement;
@@ -347,5 +346,4 @@ TEST(CornerRefine, CostPerTag) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

@@ -12,7 +12,6 @@
 #include "tests/capture/tag_test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 using capture::CheckTagCode;
@@ -141,5 +140,4 @@ TEST(TagCode, CostPerCheck) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

@@ -23,7 +23,6 @@
 #include "tests/test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 using capture::RealV4L2Syscalls;
@@ -300,5 +299,4 @@ TEST_F(V4L2FuseTest, V4L2CameraStreamsThroughTheKernel) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

@@ -11,7 +11,6 @@
 #include "tests/option_check_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 constexpr int64_t kPeriod = 33'333'333;  // 30 fps
@@ -237,5 +236,4 @@ TEST(GroupObservations, RefusesOptionsThatFailTheirCheck) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

@@ -11,7 +11,6 @@
 #include "tests/option_check_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 const hanim::Body kBody1{hanim::Skeleton::Build(1)};
@@ -154,5 +153,4 @@ TEST(EvaluateMotion, RefusesOptionsThatFailTheirCheck) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

@@ -11,7 +11,6 @@
 #include "tests/solve/projected_frame.h"
 
 namespace hanimcap {
-
 namespace {
 
 using solve_test::Scene;
@@ -234,5 +233,4 @@ TEST(SolveMotion, RefusesOptionsThatFailTheirCheck) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

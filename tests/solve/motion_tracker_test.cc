@@ -8,7 +8,6 @@
 #include "tests/solve/projected_frame.h"
 
 namespace hanimcap {
-
 namespace {
 
 using solve_test::Scene;
@@ -131,5 +130,4 @@ TEST(MotionTracker, RefusesOptionsThatFailTheirCheck) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

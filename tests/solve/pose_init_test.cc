@@ -12,7 +12,6 @@
 #include "tests/solve/projected_frame.h"
 
 namespace hanimcap {
-
 namespace {
 
 using solve_test::Scene;
@@ -166,5 +165,4 @@ TEST(EstimateInitialPose, RefusesOptionsThatFailTheirCheck) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

@@ -13,7 +13,6 @@
 #include "tests/solve/projected_frame.h"
 
 namespace hanimcap {
-
 namespace {
 
 using solve_test::Scene;
@@ -200,5 +199,4 @@ TEST(TriangulateThenFit, RefuseOptionsThatFailTheirCheck) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

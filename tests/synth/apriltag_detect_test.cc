@@ -20,7 +20,6 @@ extern "C" {
 #include "tests/synth/synth_test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 TEST(AprilTag, DetectsTheRenderedTags) {
@@ -92,5 +91,4 @@ TEST(AprilTag, DetectsTheRenderedTags) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

@@ -21,7 +21,6 @@
 #include "tests/synth/synth_test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -300,5 +299,4 @@ TEST_F(BoardSession, CliWritesASessionThatInfoReads) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

@@ -22,7 +22,6 @@
 #include "tests/synth/synth_test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -210,5 +209,4 @@ TEST_F(ChessboardSession, SamePosesAsTheAprilGridSessionAndTruthAtTheirProjectio
 }
 
 }  // namespace
-
 }  // namespace hanimcap

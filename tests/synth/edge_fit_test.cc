@@ -13,7 +13,6 @@
 #include "tests/synth/synth_test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 struct Image {
@@ -116,5 +115,4 @@ TEST(EdgeFit, FindsEveryTagEdgeWithinFiveHundredthsOfAPixel) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

@@ -18,7 +18,6 @@ extern "C" {
 #include "synth/tag_pattern.h"
 
 namespace hanimcap {
-
 namespace {
 
 // The first point along the ray where the signed distance changes sign, by dense stepping and
@@ -158,5 +157,4 @@ TEST(PixelSamples, AreALatinSquare) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

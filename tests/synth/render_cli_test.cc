@@ -15,7 +15,6 @@
 #include "tests/synth/synth_test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -114,5 +113,4 @@ TEST_F(RenderCli, BadInputGetsOneClearLine) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

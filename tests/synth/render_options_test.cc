@@ -16,7 +16,6 @@
 #include "tests/synth/synth_test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 using test_util::CheckMessage;
@@ -102,5 +101,4 @@ TEST_F(RenderOptions, ARenderRefusesOptionsThatFailTheirCheckBeforeWritingTheSes
 }
 
 }  // namespace
-
 }  // namespace hanimcap

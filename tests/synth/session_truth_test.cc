@@ -19,7 +19,6 @@
 #include "tests/synth/synth_test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 using synth_test::ScratchTest;
@@ -175,5 +174,4 @@ TEST_F(SessionTruth, RefusesAnExistingSessionAndMismatchedInputs) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

@@ -17,7 +17,6 @@
 #include "tests/synth/synth_test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 const hanim::MarkerSet& Markers() {
@@ -175,5 +174,4 @@ TEST(MotionBlur, AveragesSubFrames) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

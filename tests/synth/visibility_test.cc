@@ -10,7 +10,6 @@
 #include "tests/synth/synth_test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180;
@@ -129,5 +128,4 @@ TEST(Visibility, ForearmAcrossTheChestHalfCoversATag) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

@@ -14,7 +14,6 @@
 #include "tests/test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -70,5 +69,4 @@ TEST_F(BundledCalibration, CalibratesWithinTheTargets) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

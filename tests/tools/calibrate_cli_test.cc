@@ -15,7 +15,6 @@
 #include "tests/test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -211,5 +210,4 @@ TEST_F(CalibrateCliErrors, TooFewViewsOrAWrongWorldFail) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

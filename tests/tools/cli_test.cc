@@ -12,7 +12,6 @@
 #include "tests/test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -106,5 +105,4 @@ TEST_F(Cli, ValidateReportsTheErrata) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

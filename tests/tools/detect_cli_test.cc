@@ -19,7 +19,6 @@
 #include "tests/test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -208,5 +207,4 @@ TEST_F(DetectCli, BenchErrors) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

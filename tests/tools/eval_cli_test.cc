@@ -15,7 +15,6 @@
 #include "tests/test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -116,5 +115,4 @@ TEST_F(EvalCli, ASessionWithoutTruthIsRefused) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

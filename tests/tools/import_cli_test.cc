@@ -15,7 +15,6 @@
 #include "tests/test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -155,5 +154,4 @@ TEST_F(ImportCliErrors, BadCommandLinesAndFilesGetAMessage) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

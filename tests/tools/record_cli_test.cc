@@ -18,7 +18,6 @@
 #include "tests/test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 using test_util::Hanimcap;
@@ -209,5 +208,4 @@ TEST_F(RecordCli, DevicesListsFormatsSizesRatesAndControls) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap

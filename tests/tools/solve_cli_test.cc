@@ -16,7 +16,6 @@
 #include "tests/test_util.h"
 
 namespace hanimcap {
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -133,5 +132,4 @@ TEST_F(SolveCli, SubjectCalibrationNeedsEnoughFramesAndSaysSo) {
 }
 
 }  // namespace
-
 }  // namespace hanimcap
