@@ -98,7 +98,8 @@ struct DetectBenchResult {
 std::vector<DetectBenchResult> RunDetectBench(const DetectBenchOptions& options);
 
 // One JSON object, no newline: {"bench":"detect","method":...,"frames":N,"visible":N,"recall":...,
-// "visible_whole":N,"recall_whole":...,"wrong_ids":N,"corner_rms_px":...,"corner_bias_px":...,"bias_x_px":...,"bias_y_px":...,"ms_per_frame":...}
+// "visible_whole":N,"recall_whole":...,"wrong_ids":N,"corner_rms_px":...,"corner_bias_px":...,
+// "bias_x_px":...,"bias_y_px":...,"ms_per_frame":...}
 std::string DetectResultJson(const DetectBenchResult& result);
 // The same figures as a table for people.
 std::string DetectResultTable(const std::vector<DetectBenchResult>& results);
