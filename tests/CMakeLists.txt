@@ -3,6 +3,9 @@ include(GoogleTest)
 # Where ../shared (the specs, the X3D schema) is; tests that need it skip when it is absent.
 set(HANIMCAP_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "The shared spec folder")
 
+# The modules include each other only in docs/ARCHITECTURE.md's order.
+add_test(NAME ModuleLayers.EveryModuleIncludesOnlyTheModulesAboveIt COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layers.sh)
+
 # One GoogleTest executable per module; each test case becomes a ctest test.
 function(hanimcap_test_suite name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
