@@ -1,9 +1,9 @@
 # mrcal's calibration of a multi-camera rig from corners detected elsewhere: the peer that
-# tools/mrcal_peer.cc runs with Debian's /usr/bin/python3 (which has python3-mrcal).
+# bench/mrcal_peer.cc runs with Debian's /usr/bin/python3 (which has python3-mrcal).
 #
 #   python3 mrcal_peer.py IN.json OUT_DIR
 #
-# IN.json (written by tools/mrcal_peer.cc):
+# IN.json (written by bench/mrcal_peer.cc):
 #   {"lensmodel": "LENSMODEL_OPENCV4",
 #    "grid": {"width_n": W, "height_n": H, "spacing": metres},
 #    "cameras": [{"name": ..., "width": ..., "height": ..., "focal": pixels}, ...],
@@ -24,7 +24,7 @@
 # then one solve of everything (intrinsics core and distortion, extrinsics, board poses, the board's
 # warp) with mrcal's outlier rejection and regularisation. Its two stereographic pre-solves are left
 # out: from focal seeds 5-10 % off they moved the intrinsics by < 1e-6 px and tripled the time (every
-# solve carries the grid's unseen points, tools/mrcal_peer.h).
+# solve carries the grid's unseen points, bench/mrcal_peer.h).
 
 import json
 import sys

@@ -91,9 +91,10 @@ calib::Rig SelectCameras(const calib::Rig& rig, const std::string& rig_file,
 // The one tag family of `markers` (read from `file`); throws std::runtime_error for none or several.
 std::string MarkerFamily(const hanim::MarkerSet& markers, const std::string& file);
 
-// Throws std::runtime_error naming the file and what to do when the rig, marker set or subject cannot
-// be read or do not fit the session (no camera of the rig in it, a camera asked for that the rig
-// lacks, tags of several families).
+// Throws std::invalid_argument naming the field for options that do not check, and
+// std::runtime_error naming the file and what to do when the rig, marker set or subject cannot be
+// read or do not fit the session (no camera of the rig in it, a camera asked for that the rig lacks,
+// tags of several families).
 SessionSolve SolveSession(const std::string& session, const SessionSolveOptions& options);
 // The same from detections already made of `session` (its folder gives the default files).
 SessionSolve SolveDetections(const std::string& session, const SessionDetections& detections,
