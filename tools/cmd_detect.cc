@@ -2,9 +2,7 @@
 // frame, capture/tag_observation.h), with an optional overlay video per camera to look at.
 #include <algorithm>
 #include <cstdio>
-#include <filesystem>
 #include <memory>
-#include <stdexcept>
 #include <string>
 #include <vector>
 

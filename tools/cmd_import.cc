@@ -5,8 +5,6 @@
 #include <cstdio>
 #include <limits>
 #include <memory>
-#include <optional>
-#include <set>
 #include <string>
 #include <vector>
 
