@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <stdexcept>
 
@@ -84,7 +85,10 @@ void TagDetector::DetectInRegion(const cv::Mat& gray, const cv::Rect& roi, doubl
                   const_cast<uint8_t*>(gray.ptr<uint8_t>(r.y) + r.x)};
   apriltag_detector_t* td = apriltag_->detector;
   td->quad_decimate = static_cast<float>(quad_decimate);
-  zarray_t* detections = apriltag_detector_detect(td, &view);
+  // Owned here so that a refinement that throws (a caller's lens model may) does not leak them.
+  const std::unique_ptr<zarray_t, void (*)(zarray_t*)> owned(apriltag_detector_detect(td, &view),
+                                                             apriltag_detections_destroy);
+  zarray_t* detections = owned.get();
   const auto reject = [&](Rejection why) { ++(*rejected)[static_cast<int>(why)]; };
   for (int i = 0; i < zarray_size(detections); ++i) {
     apriltag_detection_t* det;
@@ -125,7 +129,6 @@ void TagDetector::DetectInRegion(const cv::Mat& gray, const cv::Rect& roi, doubl
     }
     found->push_back(std::move(obs));
   }
-  apriltag_detections_destroy(detections);
 }
 
 int RemoveDuplicateIds(std::vector<TagObservation>* tags, std::vector<int>* duplicate_ids) {
