@@ -19,7 +19,8 @@ class FakeClock {
 
 class SimulatedClock : public FakeClock {
  public:
-  explicit SimulatedClock(int64_t start_ns = 1'000'000'000) : now_(start_ns) {}
+  static constexpr int64_t kDefaultStartNs = 1'000'000'000;
+  explicit SimulatedClock(int64_t start_ns = kDefaultStartNs) : now_(start_ns) {}
   int64_t Now() override;
   void SleepUntil(int64_t t_ns) override;  // never goes back
   void Advance(int64_t dt_ns);

@@ -11,8 +11,9 @@ namespace hanimcap::capture {
 // The names:
 //   fake:pattern[,key=value...]           DefaultFakeConfig's test pattern
 //   fake:SESSION@CAMERA[,key=value...]    FakeConfigFromSession
-// keys: clock=real|sim (default real), drop=S1:S2:..., error=..., truncate=... (sequence numbers),
-// unplug_at=N, busy, no_bandwidth, slow_consumer_ms=X, drift_ppm=X, jitter_us=X (timestamp),
+// keys: clock=real|sim (default real; sim: simulated time that moves only when the camera's
+// consumer waits, so what is recorded does not depend on the machine's speed), drop=S1:S2:..., error=..., truncate=...
+// (sequence numbers), unplug_at=N, busy, no_bandwidth, slow_consumer_ms=X, drift_ppm=X, jitter_us=X (timestamp),
 // offset_ms=X (timestamp), latency_ms=X, seed=N.
 bool IsFakeDeviceName(const std::string& device);  // starts with "fake:"
 struct FakeDeviceSpec {

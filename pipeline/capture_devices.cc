@@ -3,24 +3,30 @@
 namespace hanimcap::pipeline {
 namespace {
 
-// Every fake camera of a process shares one clock of its kind, as real cameras share the host's.
-capture::FakeClock& FakeClockFor(bool simulated) {
-  static capture::RealClock real;
-  static capture::SimulatedClock simulated_clock;
-  return simulated ? static_cast<capture::FakeClock&>(simulated_clock) : real;
-}
+// Fakes on the real clock share it, as real cameras share the host's. A fake on simulated time gets
+// a clock of its own, which moves only when that camera's consumer waits: the camera of an ideal
+// host that is never late, so a recording of several such fakes is the same on any machine,
+// however its threads are scheduled (one clock shared by several threads would move for them all).
+// Every simulated clock starts at the same time, so fakes replaying one recording stay in step.
+struct FakeCamera {
+  std::unique_ptr<capture::SimulatedClock> own_clock;  // simulated time only
+  std::unique_ptr<capture::FakeUvcDevice> device;
+};
 
-std::unique_ptr<capture::FakeUvcDevice> MakeFake(const std::string& device) {
+FakeCamera MakeFake(const std::string& device) {
+  static capture::RealClock real_clock;
   capture::FakeDeviceSpec spec = capture::ParseFakeDeviceName(device);
-  capture::FakeClock& clock = FakeClockFor(spec.simulated_clock);
+  FakeCamera fake;
+  if (spec.simulated_clock) fake.own_clock = std::make_unique<capture::SimulatedClock>();
+  capture::FakeClock& clock = fake.own_clock ? static_cast<capture::FakeClock&>(*fake.own_clock) : real_clock;
   if (spec.plays_recording) {
-    // The first such fake of the process fixes the epoch on its clock: together they replay the
-    // recorded rig as it was, synchronised.
-    static const int64_t real_epoch = FakeClockFor(false).Now();
-    static const int64_t simulated_epoch = FakeClockFor(true).Now();
-    spec.config.timing.frame_epoch_ns = spec.simulated_clock ? simulated_epoch : real_epoch;
+    // One epoch for every such fake of the process: together they replay the recorded rig as it
+    // was, synchronised. On the real clock the first fake fixes it.
+    static const int64_t real_epoch = real_clock.Now();
+    spec.config.timing.frame_epoch_ns = spec.simulated_clock ? capture::SimulatedClock::kDefaultStartNs : real_epoch;
   }
-  return std::make_unique<capture::FakeUvcDevice>(std::move(spec.config), clock);
+  fake.device = std::make_unique<capture::FakeUvcDevice>(std::move(spec.config), clock);
+  return fake;
 }
 
 }  // namespace
@@ -28,15 +34,19 @@ std::unique_ptr<capture::FakeUvcDevice> MakeFake(const std::string& device) {
 CaptureDevice OpenCaptureDevice(const std::string& device, const capture::V4L2CameraOptions& options) {
   CaptureDevice d;
   d.device = device;
-  if (capture::IsFakeDeviceName(device)) d.fake = MakeFake(device);
+  if (capture::IsFakeDeviceName(device)) {
+    FakeCamera fake = MakeFake(device);
+    d.fake_clock = std::move(fake.own_clock);
+    d.fake = std::move(fake.device);
+  }
   d.camera = std::make_unique<capture::V4L2Camera>(d.syscalls(), device, options);
   return d;
 }
 
 capture::DeviceDescription DescribeCaptureDevice(const std::string& device) {
   if (!capture::IsFakeDeviceName(device)) return capture::DescribeDevice(capture::RealV4L2Syscalls(), device);
-  const std::unique_ptr<capture::FakeUvcDevice> fake = MakeFake(device);
-  return capture::DescribeDevice(*fake, device);
+  const FakeCamera fake = MakeFake(device);
+  return capture::DescribeDevice(*fake.device, device);
 }
 
 }  // namespace hanimcap::pipeline

@@ -12,9 +12,10 @@
 namespace hanimcap::pipeline {
 
 struct CaptureDevice {
-  std::string device;                            // as named
-  std::unique_ptr<capture::FakeUvcDevice> fake;  // fake cameras only
-  std::unique_ptr<capture::V4L2Camera> camera;   // streaming
+  std::string device;                                   // as named
+  std::unique_ptr<capture::SimulatedClock> fake_clock;  // fake cameras on simulated time: their own
+  std::unique_ptr<capture::FakeUvcDevice> fake;         // fake cameras only
+  std::unique_ptr<capture::V4L2Camera> camera;          // streaming
   capture::V4L2Syscalls& syscalls() const { return fake ? *fake : capture::RealV4L2Syscalls(); }
 };
 

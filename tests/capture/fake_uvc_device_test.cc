@@ -24,7 +24,7 @@ namespace {
 
 constexpr uint32_t kCapture = V4L2_BUF_TYPE_VIDEO_CAPTURE;
 constexpr uint32_t kTsFlags = V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC | V4L2_BUF_FLAG_TSTAMP_SRC_SOE;
-constexpr int64_t kStart = 1'000'000'000;  // SimulatedClock's default start
+constexpr int64_t kStart = SimulatedClock::kDefaultStartNs;
 
 // 0 or the errno of a failed ioctl.
 int Call(V4L2Syscalls& sys, int fd, unsigned long request, void* arg) {

@@ -1,6 +1,6 @@
-// RecordSession called as a library on fake cameras that replay the bundled recording walk3 on the
-// real clock, as webcams deliver them (capture/fake_uvc_device.h): the session it writes, its status line, a camera
-// that fails alone, and the options it refuses.
+// RecordSession called as a library on fake cameras that replay the bundled recording walk3
+// (capture/fake_uvc_device.h): the session it writes (on simulated time, so exactly), its status
+// line (on the real clock, as webcams deliver), a camera that fails alone, and the options it refuses.
 #include "pipeline/record_session.h"
 
 #include <filesystem>
@@ -19,22 +19,24 @@ namespace {
 
 const std::string kWalk3 = std::string(HANIMCAP_SOURCE_DIR) + "/tests/recordings/walk3";
 
-// A fake camera replaying `camera` of walk3 at its 30 fps. (Not on the simulated clock: the camera
-// threads would move one clock for each other.)
+// A fake camera replaying `camera` of walk3 at its 30 fps on simulated time: each camera's clock
+// moves only when its thread waits, so what is recorded does not depend on the machine's load.
 std::string Fake(const std::string& camera, const std::string& extra = "") {
-  return "fake:" + kWalk3 + "@" + camera + extra;
+  return "fake:" + kWalk3 + "@" + camera + ",clock=sim" + extra;
 }
+
+// The frames a second holds on a fake's clock: the first and every one less than 1 s after it (the
+// fake's frames are 1e9 / 30 ns apart to the nanosecond, so the 31st falls on the second itself).
+constexpr uint64_t kFramesInASecond = 30;
 
 class RecordSessionTest : public test_util::TempDirTest {};
 
-TEST_F(RecordSessionTest, RecordsEveryCameraForTheDurationWithAStatusLine) {
+TEST_F(RecordSessionTest, RecordsEveryCameraForTheDurationInStep) {
   RecordOptions options;
   options.devices = {Fake("cam0"), Fake("cam1")};
   options.names = {"left", "right"};
   options.out = (dir_ / "s").string();
   options.duration_s = 1;
-  std::vector<std::string> status;
-  options.observer.status = [&](const std::string& step, const std::string& text) { status.push_back(step + text); };
   const RecordResult r = RecordSession(options);
 
   ASSERT_TRUE(r.ok()) << r.writer_error;
@@ -44,24 +46,38 @@ TEST_F(RecordSessionTest, RecordsEveryCameraForTheDurationWithAStatusLine) {
   for (int c = 0; c < 2; ++c) {
     EXPECT_EQ(session.cameras()[c].name, options.names[c]);
     EXPECT_EQ(r.cameras[c].name, options.names[c]);
-    EXPECT_EQ(r.cameras[c].written, session.num_frames(c));
-    // 1 s at 30 fps, measured on the frames' host timestamps. On a busy machine a camera thread may
-    // fall behind, so the driver drops frames (sequence gaps) or hands several over at once (their
-    // host timestamps close together: a frame or two more fit in the second).
-    EXPECT_GE(r.cameras[c].written + r.cameras[c].stats.dropped, 29u);
-    EXPECT_LE(r.cameras[c].written, 34u);
+    EXPECT_EQ(r.cameras[c].written, kFramesInASecond);
+    EXPECT_EQ(session.num_frames(c), kFramesInASecond);
+    EXPECT_EQ(r.cameras[c].stats.dropped, 0u);
     EXPECT_TRUE(r.cameras[c].error.empty());
   }
-  EXPECT_GE(r.sync.sets, 29 - static_cast<int>(r.cameras[0].stats.dropped));
+  // The fakes replay a synchronised rig: every frame has its partner, at no skew.
+  EXPECT_EQ(r.sync.sets, static_cast<int>(kFramesInASecond));
+  EXPECT_EQ(r.sync.complete, static_cast<int>(kFramesInASecond));
+  EXPECT_EQ(r.sync.max_skew_ns, 0);
   std::ifstream log(dir_ / "s" / "capture.json");
   const nlohmann::json j = nlohmann::json::parse(log);
   EXPECT_EQ(j["cameras"].size(), 2u);
   EXPECT_EQ(j["cameras"][1]["name"], "right");
   EXPECT_EQ(j["frame_sets"].get<int>(), r.sync.sets);
-  // Shown ten times a second while recording: how long, and each camera's rate.
+}
+
+TEST_F(RecordSessionTest, ShowsAStatusLineWhileRecording) {
+  RecordOptions options;
+  // On the real clock: a second of recording takes a second, and the line comes ten times a second.
+  options.devices = {"fake:" + kWalk3 + "@cam0", "fake:" + kWalk3 + "@cam1"};
+  options.names = {"left", "right"};
+  options.out = (dir_ / "s").string();
+  options.duration_s = 1;
+  std::vector<std::string> status;
+  options.observer.status = [&](const std::string& step, const std::string& text) { status.push_back(step + text); };
+  const RecordResult r = RecordSession(options);
+  ASSERT_TRUE(r.ok()) << r.writer_error;
+  ASSERT_FALSE(status.empty());
   for (const std::string& line : status) {
-    EXPECT_EQ(line.rfind("rec", 0), 0u) << line;
+    EXPECT_EQ(line.rfind("rec", 0), 0u) << line;  // how long, and each camera's rate
     EXPECT_NE(line.find("left "), std::string::npos) << line;
+    EXPECT_NE(line.find("right "), std::string::npos) << line;
     EXPECT_NE(line.find(" MB/s"), std::string::npos) << line;
   }
 }
@@ -74,9 +90,9 @@ TEST_F(RecordSessionTest, ACameraThatIsUnpluggedStopsAloneAndTheOthersRecordToTh
   const RecordResult r = RecordSession(options);
   EXPECT_FALSE(r.ok());
   EXPECT_TRUE(r.cameras[0].error.empty());
-  EXPECT_GE(r.cameras[0].written + r.cameras[0].stats.dropped, 29u);
-  EXPECT_FALSE(r.cameras[1].error.empty());
-  EXPECT_LE(r.cameras[1].written, 10u);
+  EXPECT_EQ(r.cameras[0].written, kFramesInASecond);
+  EXPECT_NE(r.cameras[1].error.find("unplugged"), std::string::npos) << r.cameras[1].error;
+  EXPECT_EQ(r.cameras[1].written, 10u);
   capture::SessionReader session(options.out);  // still a valid session
   EXPECT_EQ(session.num_frames(1), r.cameras[1].written);
 }

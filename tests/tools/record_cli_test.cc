@@ -1,5 +1,6 @@
-// hanimcap record and devices on fake cameras that play back the bundled recording in real time:
-// the session they write, a camera unplugged mid-stream, Ctrl-C, settings the driver changed.
+// hanimcap record and devices on fake cameras that play back the bundled recording (on simulated
+// time, so exactly, or in real time): the session they write, a camera unplugged mid-stream,
+// Ctrl-C, settings the driver changed.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -24,9 +25,23 @@ using test_util::Hanimcap;
 
 const std::string kWalk3 = std::string(HANIMCAP_SOURCE_DIR) + "/tests/recordings/walk3";
 
+// A fake replaying `camera` of walk3 in real time.
 std::string Fake(const std::string& camera, const std::string& extra = "") {
   return "fake:" + kWalk3 + "@" + camera + extra;
 }
+
+// The same on simulated time: its clock moves only when its camera's thread waits, so what is
+// recorded does not depend on the machine's load.
+std::string SimulatedFake(const std::string& camera, const std::string& extra = "") {
+  return Fake(camera, ",clock=sim" + extra);
+}
+
+// The frames a second holds on a fake's clock: the first and every one less than 1 s after it (the
+// fake's frames are 1e9 / 30 ns apart to the nanosecond, so the 31st falls on the second itself).
+constexpr size_t kFramesInASecond = 30;
+
+// More than two of walk3's frames (JPEGs of 40-50 kB) in a camera's file.
+constexpr uintmax_t kSomeFramesBytes = 200'000;
 
 nlohmann::json ReadJson(const std::filesystem::path& path) {
   std::ifstream in(path);
@@ -37,8 +52,8 @@ class RecordCli : public test_util::TempDirTest {};
 
 TEST_F(RecordCli, ThreeCamerasGiveASessionOfTheirFramesUnchanged) {
   const std::string out = (dir_ / "s").string();
-  const auto r = Hanimcap("record " + Fake("cam0") + " " + Fake("cam1") + " " + Fake("cam2") + " --out " + out +
-                          " --duration 1 --quiet");
+  const auto r = Hanimcap("record " + SimulatedFake("cam0") + " " + SimulatedFake("cam1") + " " +
+                          SimulatedFake("cam2") + " --out " + out + " --duration 1 --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   capture::SessionReader session(out);
   ASSERT_EQ(session.cameras().size(), 3u);
@@ -49,9 +64,7 @@ TEST_F(RecordCli, ThreeCamerasGiveASessionOfTheirFramesUnchanged) {
   for (int c = 0; c < 3; ++c) {
     EXPECT_EQ(session.cameras()[c].name, "cam" + std::to_string(c));
     EXPECT_EQ(session.cameras()[c].width, 1280);
-    // One second at 30 fps, give or take the frame on the boundary.
-    EXPECT_NEAR(static_cast<double>(session.num_frames(c)), 30, 1) << c;
-    ASSERT_GT(session.num_frames(c), 0u);
+    ASSERT_EQ(session.num_frames(c), kFramesInASecond) << c;
     // Which recorded frame the fake began with (it replays the recording on the clock's time).
     const capture::Frame f0 = session.ReadFrame(c, 0, false);
     size_t j0 = n;
@@ -66,8 +79,7 @@ TEST_F(RecordCli, ThreeCamerasGiveASessionOfTheirFramesUnchanged) {
       EXPECT_EQ(f.data, original.ReadFrame(c, (j0 + f.seq) % n, false).data) << c << " " << i;
     }
   }
-  // The fakes replay a synchronised rig: equal timestamps show the same recorded instant, however
-  // far apart the cameras were opened.
+  // The fakes replay a synchronised rig: equal timestamps show the same recorded instant.
   for (int c = 1; c < 3; ++c) {
     const int64_t period = std::llround(1e9 / 30);
     const double frames_apart = static_cast<double>(first[c].first - first[0].first) / static_cast<double>(period);
@@ -78,24 +90,22 @@ TEST_F(RecordCli, ThreeCamerasGiveASessionOfTheirFramesUnchanged) {
   ASSERT_EQ(log["cameras"].size(), 3u);
   EXPECT_EQ(log["cameras"][1]["dropped"], 0);
   EXPECT_EQ(log["cameras"][1]["fake_device"]["dropped_no_buffer"], 0);
-  // Synchronised, with the fakes' default timing (no jitter): every set complete, and the skew only
-  // what moving each device clock onto the host's by its median receive delay leaves (measured
-  // 0.03-0.12 ms: the three threads dequeue one after the other).
-  EXPECT_GE(log["complete_frame_sets"].get<int>(), 29);
-  EXPECT_LT(log["max_skew_ms"].get<double>(), 1.0);
+  // Synchronised, with the fakes' default timing (no jitter): every set complete, at no skew.
+  EXPECT_EQ(log["complete_frame_sets"].get<size_t>(), kFramesInASecond);
+  EXPECT_EQ(log["max_skew_ms"].get<double>(), 0.0);
 }
 
 TEST_F(RecordCli, AnUnpluggedCameraStopsAloneAndTheSessionStaysValid) {
   const std::string out = (dir_ / "s").string();
-  const auto r = Hanimcap("record " + Fake("cam0") + " " + Fake("cam1", ",unplug_at=10") + " --out " + out +
-                          " --duration 1 --quiet");
+  const auto r = Hanimcap("record " + SimulatedFake("cam0") + " " + SimulatedFake("cam1", ",unplug_at=10") + " --out " +
+                          out + " --duration 1 --quiet");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("cam1): VIDIOC_DQBUF: the camera was unplugged"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("holds everything recorded"), std::string::npos) << r.output;
   capture::SessionReader session(out);
   EXPECT_TRUE(session.damage().empty());
   EXPECT_EQ(session.num_frames(1), 10u);
-  EXPECT_NEAR(static_cast<double>(session.num_frames(0)), 30, 1);
+  EXPECT_EQ(session.num_frames(0), kFramesInASecond);
   const nlohmann::json log = ReadJson(dir_ / "s" / "capture.json");
   EXPECT_NE(log["cameras"][1]["error"].get<std::string>().find("unplugged"), std::string::npos);
   EXPECT_EQ(log["cameras"][0]["error"], "");
@@ -113,12 +123,16 @@ TEST_F(RecordCli, CtrlCLeavesACompleteSession) {
           static_cast<char*>(nullptr));
     _exit(127);
   }
-  // Wait for the session to exist, record a second more, then interrupt as a user would.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (std::chrono::steady_clock::now() < deadline && !std::filesystem::exists(dir_ / "s" / "capture.json") &&
-         !std::filesystem::exists(dir_ / "s" / "cam1.frames"))
+  // Wait until both cameras have written frames (however long a busy machine takes), then
+  // interrupt as a user would.
+  const auto written = [&](const char* file) {
+    std::error_code ec;
+    const uintmax_t bytes = std::filesystem::file_size(dir_ / "s" / file, ec);
+    return !ec && bytes > kSomeFramesBytes;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(2);
+  while (std::chrono::steady_clock::now() < deadline && !(written("cam0.frames") && written("cam1.frames")))
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  std::this_thread::sleep_for(std::chrono::seconds(1));
   ASSERT_EQ(kill(pid, SIGINT), 0);
   int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
@@ -128,11 +142,12 @@ TEST_F(RecordCli, CtrlCLeavesACompleteSession) {
   EXPECT_EQ(WEXITSTATUS(status), 0) << text;
   capture::SessionReader session(out);
   EXPECT_TRUE(session.damage().empty());
-  // A second at 30 fps (20: slack for a loaded machine).
-  EXPECT_GE(session.num_frames(0), 20u);
-  EXPECT_GE(session.num_frames(1), 20u);
-  EXPECT_LE(session.num_frames(0), 40u);
-  EXPECT_TRUE(std::filesystem::exists(dir_ / "s" / "capture.json"));
+  // Every frame written before the interrupt is in the session, and the log says how many.
+  const nlohmann::json capture_log = ReadJson(dir_ / "s" / "capture.json");
+  for (int c = 0; c < 2; ++c) {
+    EXPECT_GE(session.num_frames(c), 2u) << c;
+    EXPECT_EQ(capture_log["cameras"][c]["written"].get<size_t>(), session.num_frames(c)) << c;
+  }
 }
 
 TEST_F(RecordCli, SettingsTheDriverChangedAreReported) {
