@@ -17,6 +17,9 @@ using Mat2 = Eigen::Matrix2d;
 
 constexpr double kProfileStep = 0.5;        // px between the coarse profile's samples
 constexpr double kMinCrossingSigma = 0.01;  // px, see FitEdge
+// The fewest crossings a side's line is fitted through: the ~6 columns of a 10 px tag's side (less
+// its ends) rarely all give one.
+constexpr int kMinCrossings = 4;
 
 // Bilinear interpolation; the caller keeps (x, y) within [0, cols - 1) x [0, rows - 1).
 double Bilinear(const cv::Mat& gray, double x, double y) {
@@ -179,7 +182,7 @@ struct LineFit {
 
 // The line through the crossings of the polarity most agree on (those of the other sign are some
 // other edge), fitted twice: the second time without crossings further than 3 sigma (at least
-// 0.1 px) from the first line. *use marks the crossings kept. False with fewer than 6 left.
+// 0.1 px) from the first line. *use marks the crossings kept. False with fewer than kMinCrossings left.
 bool FitLine(const Crossings& crossings, const Vec2& side_normal, bool undistorted, const Mat2& to_undistorted,
              std::vector<char>* use, LineFit* fit) {
   const std::vector<Vec2>& points = crossings.points;
@@ -198,7 +201,7 @@ bool FitLine(const Crossings& crossings, const Vec2& side_normal, bool undistort
     for (size_t j = 0; j < points.size(); ++j) {
       if ((*use)[j]) mean += points[j], ++used;
     }
-    if (used < 6) return false;
+    if (used < kMinCrossings) return false;
     mean /= used;
     Mat2 scatter = Mat2::Zero();
     for (size_t j = 0; j < points.size(); ++j) {
@@ -264,22 +267,22 @@ EdgeLine DescribeLine(const Crossings& crossings, const std::vector<char>& use, 
 
 // The side's edge from its crossings (FindCrossings), then a total least squares line through them:
 // in the image, or with a lens in its undistorted pixels (the line, its covariance and its point are
-// then in those; the rms stays in image pixels). False when the side leaves the image or too few
-// crossings are found.
-bool FitEdge(const cv::Mat& gray, const Side& side, double half_width, double end, const LensUndistortion* lens,
-             EdgeLine* line) {
+// then in those; the rms stays in image pixels).
+RefineFailure FitEdge(const cv::Mat& gray, const Side& side, double half_width, double end,
+                      const LensUndistortion* lens, EdgeLine* line) {
   thread_local Crossings crossings;
   thread_local std::vector<char> use;
-  if (!FindCrossings(gray, side, half_width, end, &crossings) || crossings.points.size() < 6) return false;
+  if (!FindCrossings(gray, side, half_width, end, &crossings)) return RefineFailure::kOutsideImage;
+  if (crossings.points.size() < static_cast<size_t>(kMinCrossings)) return RefineFailure::kNoEdge;
   // The crossings' noise and the thresholds below are image pixels; the undistorted map stretches
   // distances (at 60 degrees off an equidistant fisheye's axis 4x radially), by |J^T n| across a
   // line of normal n, with J the map's Jacobian, nearly constant along one tag's side.
   Mat2 to_undistorted = Mat2::Identity();
-  if (lens && !UndistortCrossings(*lens, &crossings.points, &to_undistorted)) return false;
+  if (lens && !UndistortCrossings(*lens, &crossings.points, &to_undistorted)) return RefineFailure::kNoCorner;
   LineFit fit;
-  if (!FitLine(crossings, side.normal, lens != nullptr, to_undistorted, &use, &fit)) return false;
+  if (!FitLine(crossings, side.normal, lens != nullptr, to_undistorted, &use, &fit)) return RefineFailure::kNoEdge;
   *line = DescribeLine(crossings, use, fit);
-  return true;
+  return RefineFailure::kNone;
 }
 
 // Where two lines cross, and the covariance of that point from theirs. False for lines too close to
@@ -305,8 +308,8 @@ bool Intersect(const EdgeLine& a, const EdgeLine& b, Vec2* point, Mat2* cov) {
 // the side (bilinear, every kProfileStep px out to search_px + 1), averaged over each half of the
 // side, and the strongest step in each half; the polarity (dark or light inside) is the one the
 // eight half-profiles agree on most, so a neighbouring edge of the other sign is not taken.
-bool CoarseLines(const cv::Mat& gray, const std::array<Side, 4>& sides, const CornerRefineOptions& options,
-                 std::array<EdgeLine, 4>* lines) {
+RefineFailure CoarseLines(const cv::Mat& gray, const std::array<Side, 4>& sides, const CornerRefineOptions& options,
+                          std::array<EdgeLine, 4>* lines) {
   const double reach = options.search_px + 1;
   const int samples = 2 * static_cast<int>(std::ceil(reach / kProfileStep)) + 1;
   const double first = -kProfileStep * (samples / 2);
@@ -320,7 +323,7 @@ bool CoarseLines(const cv::Mat& gray, const std::array<Side, 4>& sides, const Co
     // The sampled region's corners, which bound every sample.
     for (double t : {t0, t1}) {
       for (double o : {first, -first}) {
-        if (!InsideForBilinear(gray, s.p0 + t * s.along + o * s.normal)) return false;
+        if (!InsideForBilinear(gray, s.p0 + t * s.along + o * s.normal)) return RefineFailure::kOutsideImage;
       }
     }
     for (int j = 0; j < count; ++j) {
@@ -366,14 +369,14 @@ bool CoarseLines(const cv::Mat& gray, const std::array<Side, 4>& sides, const Co
       points[half] = sides[k].p0 + along[h] * sides[k].along + offset * sides[k].normal;
     }
     const Vec2 direction = points[1] - points[0];
-    if (direction.norm() < 1e-6) return false;
+    if (direction.norm() < 1e-6) return RefineFailure::kNoEdge;
     Vec2 normal = Vec2(direction.y(), -direction.x()).normalized();
     if (normal.dot(sides[k].normal) < 0) normal = -normal;
     EdgeLine& l = (*lines)[k];
     l.point = 0.5 * (points[0] + points[1]);
     l.normal = normal;
   }
-  return true;
+  return RefineFailure::kNone;
 }
 
 double Cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
@@ -414,10 +417,9 @@ bool CornersFromLines(const std::array<EdgeLine, 4>& lines, const LensUndistorti
   return true;
 }
 
-// One pass: every side's line fitted again (FitEdge) along the quad of `corners`. False when a side
-// is too short for its window or its edge cannot be fitted.
-bool RefitLines(const cv::Mat& gray, const std::array<Vec2, 4>& corners, const CornerRefineOptions& options,
-                const LensUndistortion* lens, std::array<EdgeLine, 4>* lines) {
+// One pass: every side's line fitted again (FitEdge) along the quad of `corners`.
+RefineFailure RefitLines(const cv::Mat& gray, const std::array<Vec2, 4>& corners, const CornerRefineOptions& options,
+                         const LensUndistortion* lens, std::array<EdgeLine, 4>* lines) {
   const std::array<Side, 4> sides = MakeSides(corners);
   double area = 0;  // of the quad (shoelace)
   for (int k = 0; k < 4; ++k) area += 0.5 * Cross(corners[k], corners[(k + 1) % 4]);
@@ -431,10 +433,12 @@ bool RefitLines(const cv::Mat& gray, const std::array<Vec2, 4>& corners, const C
     const double cell = std::abs(area) / s.length / options.cells_across;
     const double half_width = std::clamp(cell - 1.0, 1.0, 1.5);
     const double end = std::max(options.end_margin * s.length, half_width + 1);
-    if (s.length - 2 * end < 4) return false;
-    if (!FitEdge(gray, s, half_width, end, lens, &(*lines)[k])) return false;
+    if (s.length - 2 * end < 4) return RefineFailure::kNotRefinable;
+    if (const RefineFailure failure = FitEdge(gray, s, half_width, end, lens, &(*lines)[k]);
+        failure != RefineFailure::kNone)
+      return failure;
   }
-  return true;
+  return RefineFailure::kNone;
 }
 
 // The edges' mean contrast and the crossings' RMS about their lines, into *result.
@@ -451,15 +455,16 @@ void SummariseEdges(const std::array<EdgeLine, 4>& lines, CornerRefinement* resu
 
 // All four sides must agree on the polarity, each clear enough (against the threshold and the
 // strongest side) and straight.
-bool EdgesAgree(const std::array<EdgeLine, 4>& lines, const CornerRefineOptions& options) {
+RefineFailure CheckEdges(const std::array<EdgeLine, 4>& lines, const CornerRefineOptions& options) {
   double strongest = 0;
   for (const EdgeLine& l : lines) strongest = std::max(strongest, std::abs(l.contrast));
   for (const EdgeLine& l : lines) {
-    if (std::abs(l.contrast) < options.min_contrast || l.contrast * lines[0].contrast <= 0) return false;
-    if (std::abs(l.contrast) < options.min_contrast_ratio * strongest) return false;
-    if (l.rms > options.max_edge_rms_px) return false;
+    if (std::abs(l.contrast) < options.min_contrast || l.contrast * lines[0].contrast <= 0)
+      return RefineFailure::kLowContrast;
+    if (std::abs(l.contrast) < options.min_contrast_ratio * strongest) return RefineFailure::kUnevenContrast;
+    if (l.rms > options.max_edge_rms_px) return RefineFailure::kCurvedEdge;
   }
-  return true;
+  return RefineFailure::kNone;
 }
 
 // No refined corner further from its initial one than the search reach and its slack.
@@ -488,23 +493,30 @@ CornerRefinement RefineTagCorners(const cv::Mat& gray, const std::array<Eigen::V
   CornerRefinement result;
   result.corners = corners;
   for (Mat2& c : result.corner_cov) c.setZero();
-  if (!Refinable(gray, corners)) return result;
+  const auto fail = [&](RefineFailure why) {
+    result.failure = why;
+    return result;
+  };
+  if (!Refinable(gray, corners)) return fail(RefineFailure::kNotRefinable);
   std::array<EdgeLine, 4> lines;
-  if (!CoarseLines(gray, MakeSides(corners), options, &lines)) return result;
+  if (const RefineFailure why = CoarseLines(gray, MakeSides(corners), options, &lines); why != RefineFailure::kNone)
+    return fail(why);
 
   // The coarse lines are the image's; FitEdge's are undistorted ones when there is a lens, and
   // their corners are mapped back into the image.
   const LensUndistortion* lens = options.lens ? &options.lens : nullptr;
   std::array<Vec2, 4> refined;
   std::array<Mat2, 4> cov;
-  if (!CornersFromLines(lines, nullptr, &refined, &cov)) return result;
+  if (!CornersFromLines(lines, nullptr, &refined, &cov)) return fail(RefineFailure::kNoCorner);
   for (int pass = 0; pass < std::max(1, options.iterations); ++pass) {
-    if (!RefitLines(gray, refined, options, lens, &lines)) return result;
-    if (!CornersFromLines(lines, lens, &refined, &cov)) return result;
+    if (const RefineFailure why = RefitLines(gray, refined, options, lens, &lines); why != RefineFailure::kNone)
+      return fail(why);
+    if (!CornersFromLines(lines, lens, &refined, &cov)) return fail(RefineFailure::kNoCorner);
   }
 
   SummariseEdges(lines, &result);
-  if (!EdgesAgree(lines, options) || !WithinReach(refined, corners, options)) return result;
+  if (const RefineFailure why = CheckEdges(lines, options); why != RefineFailure::kNone) return fail(why);
+  if (!WithinReach(refined, corners, options)) return fail(RefineFailure::kMovedTooFar);
   result.corners = refined;
   result.corner_cov = cov;
   result.ok = true;

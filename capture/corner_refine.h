@@ -12,6 +12,8 @@
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
 
+#include "capture/tag_observation.h"
+
 namespace hanimcap::capture {
 
 // A lens, for the refinement only: the map from image pixels to the pixels of an ideal pinhole
@@ -48,7 +50,9 @@ struct CornerRefineOptions {
   double min_contrast = 20;
   // A side whose contrast is below this fraction of the strongest side's is refused: the printed
   // margin or ring beside it is hidden, and the edge found there is an occluder's or another
-  // card's (a flat tag is lit evenly, so the sides of a fully visible one nearly agree).
+  // card's. On renders fully visible tags measure 0.90-1.00 and a tag whose margin an arm hides in
+  // part 0.75; real light falls off across a tag, so real tags reach 0.5 (docs/BENCHMARKS.md) and
+  // are kept by the detector with apriltag's corners.
   double min_contrast_ratio = 0.8;
   // Edges whose crossings scatter about their line by more than this (RMS, px) are refused:
   // something (an arm, a specular spot) crosses the edge, so the line is not the tag's.
@@ -66,10 +70,11 @@ struct CornerRefineOptions {
 
 struct CornerRefinement {
   bool ok = false;
-  std::array<Eigen::Vector2d, 4> corners;     // same order as the input
-  std::array<Eigen::Matrix2d, 4> corner_cov;  // px^2, from the line fits' residuals
-  double contrast = 0;                        // mean white minus black level across the edges, DN
-  double edge_rms = 0;                        // RMS distance of the edge crossings from their fitted lines, px
+  RefineFailure failure = RefineFailure::kNone;  // why not ok
+  std::array<Eigen::Vector2d, 4> corners;        // same order as the input
+  std::array<Eigen::Matrix2d, 4> corner_cov;     // px^2, from the line fits' residuals
+  double contrast = 0;                           // mean white minus black level across the edges, DN
+  double edge_rms = 0;                           // RMS distance of the edge crossings from their fitted lines, px
 };
 
 // Refines the corners of one tag's black square in `gray` (CV_8UC1). `corners` are in OpenCV's

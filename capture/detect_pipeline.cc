@@ -178,6 +178,7 @@ DetectPipelineStats DetectSession(SessionReader& session, const DetectPipelineOp
       stats.observations += int(d.tags.size());
       stats.duplicate_ids += int(d.duplicate_ids.size());
       for (int k = 0; k < kNumRejections; ++k) stats.rejected[k] += d.rejected[k];
+      for (const TagObservation& t : d.tags) ++stats.unrefined[static_cast<int>(t.unrefined)];
       sink(d, r->frame);
       if (progress) progress(stats.frames, total);
     }

@@ -32,6 +32,8 @@ struct DetectPipelineStats {
   int observations = 0;
   int duplicate_ids = 0;
   std::array<int, kNumRejections> rejected{};
+  // Observations kept with apriltag's corners, by why the refinement failed (kNone: refined).
+  std::array<int, kNumRefineFailures> unrefined{};
   std::vector<TagTrackerStats> per_camera;
   double seconds = 0;  // wall time
 };

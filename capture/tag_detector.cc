@@ -110,22 +110,22 @@ void TagDetector::DetectInRegion(const cv::Mat& gray, const cv::Rect& roi, doubl
     obs.id = det->id;
     obs.margin = det->decision_margin;
     obs.hamming = det->hamming;
+    obs.corners = corners;
+    obs.corner_cov.fill(Eigen::Matrix2d::Identity() * kUnrefinedCornerVariance);
     if (options_.refine_corners) {
+      // A tag apriltag decodes this well is there: when our edges cannot be fitted, its corners are
+      // kept, worth less to a solver, and the reason with them.
       const CornerRefinement refined = RefineTagCorners(gray, corners, options_.refine);
       if (!refined.ok) {
-        reject(Rejection::kRefineFailed);
-        continue;
-      }
-      // The refined quad gets the same checks: the fit may have moved a corner onto the border.
-      if (!CheckQuadShape(refined.corners, gray.cols, gray.rows, options_, &why)) {
+        obs.unrefined = refined.failure;
+      } else if (!CheckQuadShape(refined.corners, gray.cols, gray.rows, options_, &why)) {
+        // The fit moved a corner onto the border or out of shape: not the tag's square.
         reject(why);
         continue;
+      } else {
+        obs.corners = refined.corners;
+        obs.corner_cov = refined.corner_cov;
       }
-      obs.corners = refined.corners;
-      obs.corner_cov = refined.corner_cov;
-    } else {
-      obs.corners = corners;
-      obs.corner_cov.fill(Eigen::Matrix2d::Identity() * kUnrefinedCornerVariance);
     }
     found->push_back(std::move(obs));
   }

@@ -16,7 +16,7 @@ namespace {
 using Json = nlohmann::ordered_json;  // keys in the documented order
 
 constexpr Rejection kAllRejections[kNumRejections] = {Rejection::kBorder, Rejection::kWeakDecode, Rejection::kShape,
-                                                      Rejection::kRefineFailed, Rejection::kDuplicate};
+                                                      Rejection::kDuplicate};
 
 // nlohmann writes a non-finite double as null, which would read back as a type error far from its
 // cause: refuse it where it is made.
@@ -87,6 +87,24 @@ class LineReader {
   int line_;
 };
 
+bool ParseRefineFailure(const std::string& name, RefineFailure* failure) {
+  for (int k = 0; k < kNumRefineFailures; ++k) {
+    if (name == RefineFailureName(RefineFailure(k))) {
+      *failure = RefineFailure(k);
+      return true;
+    }
+  }
+  return false;
+}
+
+// Every reason ParseRefineFailure reads, for an error message.
+std::string RefineFailureNames() {
+  std::string names;
+  for (int k = 1; k < kNumRefineFailures; ++k)
+    names += std::string(k > 1 ? ", " : "") + RefineFailureName(RefineFailure(k));
+  return names;
+}
+
 TagObservation ParseTag(const LineReader& r, const Json& j, const std::string& field, const FrameDetections& frame) {
   r.Object(j, field);
   TagObservation t;
@@ -109,6 +127,12 @@ TagObservation ParseTag(const LineReader& r, const Json& j, const std::string& f
   t.margin = r.Number(r.Get(j, "margin", field + ".margin"), field + ".margin");
   t.hamming = int(r.Integer(r.Get(j, "hamming", field + ".hamming"), field + ".hamming", 0, 64));
   t.tracked = r.Bool(r.Get(j, "tracked", field + ".tracked"), field + ".tracked");
+  // Absent: refined (files written before tags were kept unrefined have none).
+  if (const auto it = j.find("unrefined"); it != j.end()) {
+    const std::string uf = field + ".unrefined", name = r.String(*it, uf);
+    if (!ParseRefineFailure(name, &t.unrefined) || t.unrefined == RefineFailure::kNone)
+      r.Fail(uf, "\"" + name + "\" is not a reason the refinement fails for (" + RefineFailureNames() + ")");
+  }
   return t;
 }
 
@@ -122,12 +146,34 @@ const char* RejectionName(Rejection rejection) {
       return "weak-decode";
     case Rejection::kShape:
       return "shape";
-    case Rejection::kRefineFailed:
-      return "refine-failed";
     case Rejection::kDuplicate:
       return "duplicate";
   }
   return "unknown";
+}
+
+const char* RefineFailureName(RefineFailure failure) {
+  switch (failure) {
+    case RefineFailure::kNone:
+      return "none";
+    case RefineFailure::kNotRefinable:
+      return "not-refinable";
+    case RefineFailure::kOutsideImage:
+      return "outside-image";
+    case RefineFailure::kNoEdge:
+      return "no-edge";
+    case RefineFailure::kNoCorner:
+      return "no-corner";
+    case RefineFailure::kLowContrast:
+      return "low-contrast";
+    case RefineFailure::kUnevenContrast:
+      return "uneven-contrast";
+    case RefineFailure::kCurvedEdge:
+      return "curved-edge";
+    case RefineFailure::kMovedTooFar:
+      return "moved-too-far";
+  }
+  return "?";
 }
 
 double ShortestSidePx(const std::array<Eigen::Vector2d, 4>& corners) {
@@ -161,6 +207,7 @@ std::string DetectionsToJsonLine(const FrameDetections& frame, const std::string
     tag["margin"] = Finite(t.margin, frame, "a margin");
     tag["hamming"] = t.hamming;
     tag["tracked"] = t.tracked;
+    if (t.unrefined != RefineFailure::kNone) tag["unrefined"] = RefineFailureName(t.unrefined);
     tags.push_back(std::move(tag));
   }
   j["tags"] = std::move(tags);

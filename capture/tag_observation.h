@@ -13,6 +13,24 @@
 
 namespace hanimcap::capture {
 
+// Why capture::RefineTagCorners failed on a tag: the detector keeps a tag apriltag decodes well with
+// apriltag's corners instead, and says why.
+enum class RefineFailure {
+  kNone,
+  kNotRefinable,    // not an 8-bit gray image, a corner not finite, a side too short for its window
+  kOutsideImage,    // a side's search window leaves the image
+  kNoEdge,          // too few crossings of an edge to fit its line
+  kNoCorner,        // neighbouring lines nearly parallel, or a corner the lens cannot map
+  kLowContrast,     // an edge weaker than min_contrast, or the sides disagree on which side is dark
+  kUnevenContrast,  // a side much weaker than the strongest (min_contrast_ratio)
+  kCurvedEdge,      // an edge's crossings scatter about its line (max_edge_rms_px)
+  kMovedTooFar,     // a corner moved further than search_px + max_move_slack_px
+};
+constexpr int kNumRefineFailures = 9;
+// "not-refinable", "outside-image", "no-edge", "no-corner", "low-contrast", "uneven-contrast",
+// "curved-edge", "moved-too-far" ("none" for kNone).
+const char* RefineFailureName(RefineFailure failure);
+
 struct TagObservation {
   int camera = 0;  // index into the session's cameras
   uint64_t seq = 0;
@@ -29,18 +47,21 @@ struct TagObservation {
   double margin = 0;     // apriltag's decision_margin (for tracked tags: the margin of our code check)
   int hamming = 0;       // bits corrected in the decode
   bool tracked = false;  // found by following the tag from the last frame, not by a full search
+  // kNone: the corners are our refinement's (or apriltag's, where TagDetectorOptions::refine_corners
+  // is off). Otherwise why the refinement failed, and the corners are apriltag's, with a covariance
+  // that says they are worse.
+  RefineFailure unrefined = RefineFailure::kNone;
 };
 
 // Why a candidate was not reported as a TagObservation.
 enum class Rejection {
-  kBorder,        // the quad touches or leaves the image border
-  kWeakDecode,    // decision margin too low or too many bits corrected
-  kShape,         // not a plausible projection of a square: too small, not convex, too skewed
-  kRefineFailed,  // the edges could not be fitted (blur, occlusion of an edge)
-  kDuplicate,     // the same id twice in one frame: both are reported in `duplicate_ids`, neither kept
+  kBorder,      // the quad touches or leaves the image border
+  kWeakDecode,  // decision margin too low or too many bits corrected
+  kShape,       // not a plausible projection of a square: too small, not convex, too skewed
+  kDuplicate,   // the same id twice in one frame: both are reported in `duplicate_ids`, neither kept
 };
-const char* RejectionName(Rejection rejection);  // "border", "weak-decode", "shape", "refine-failed", "duplicate"
-constexpr int kNumRejections = 5;
+const char* RejectionName(Rejection rejection);  // "border", "weak-decode", "shape", "duplicate"
+constexpr int kNumRejections = 4;
 
 struct FrameDetections {
   int camera = 0;  // the session's camera index (solve's TagSighting holds a rig index)
@@ -65,6 +86,7 @@ double ShortestSidePx(const std::array<Eigen::Vector2d, 4>& corners);
 // {"camera":"cam0","seq":12,"t_ns":...,"decoded":true,"full_search":true,
 //  "tags":[{"family":"tag36h11","id":5,"corners":[[u,v],...],"cov":[[xx,xy,yy],...],
 //           "margin":81.2,"hamming":0,"tracked":false}],"duplicate_ids":[],"rejected":{"border":1,...}}
+// A tag kept with apriltag's corners has "unrefined":"<RefineFailureName>" after "tracked".
 std::string DetectionsToJsonLine(const FrameDetections& frame, const std::string& camera_name);
 
 // Reads a tags.jsonl written by DetectionsToJsonLine. `cameras` maps names to indices (the

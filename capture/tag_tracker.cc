@@ -101,15 +101,17 @@ bool TagTracker::Follow(const cv::Mat& gray, int id, const Track& track, uint64_
   ++stats_.region_searches;
   std::vector<TagObservation> candidates;
   detector_.DetectInRegion(gray, box, det.quad_decimate, &candidates, rejected);
-  bool any = false;
+  bool any = false, refined = false;
   for (TagObservation& c : candidates) {
     if (c.id != id) continue;
     c.tracked = true;
-    found->push_back(std::move(c));
     any = true;
+    refined = refined || c.unrefined == RefineFailure::kNone;
+    found->push_back(std::move(c));
   }
   stats_.region_found += any;
-  return any;
+  // Found only with apriltag's corners: kept, but not followed well enough to put off a full search.
+  return refined;
 }
 
 void TagTracker::CheckInOrder(const Frame& frame) const {

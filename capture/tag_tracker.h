@@ -91,7 +91,8 @@ class TagTracker {
   // The box around every tracked tag, grown by subject_margin, inside the image.
   cv::Rect SubjectBox(const cv::Size& image) const;
   // Looks for the tag `id` of `track` in frame `seq` (prediction, then a region search), appending
-  // it to *found; false when it was not found.
+  // it to *found; false when it was not found, or only with apriltag's corners (the schedule's
+  // count of followed tags leaves those out, so that a full search comes as it would without them).
   bool Follow(const cv::Mat& gray, int id, const Track& track, uint64_t seq, std::vector<TagObservation>* found,
               std::array<int, kNumRejections>* rejected);
   // The tracks moved to this frame's tags (new ones started); ids seen twice dropped.

@@ -13,6 +13,7 @@ namespace {
 // Distinct from the gray camera image and from each other (BGR).
 const cv::Scalar kDetectedBgr(0, 200, 0);
 const cv::Scalar kTrackedBgr(255, 190, 0);
+const cv::Scalar kUnrefinedBgr(0, 140, 255);
 const cv::Scalar kTagBgr(255, 0, 255);
 const cv::Scalar kSkeletonBgr(0, 230, 255);
 
@@ -46,7 +47,10 @@ void DrawDetectedTags(const std::vector<capture::TagObservation>& tags, cv::Mat*
   for (const capture::TagObservation& tag : tags) {
     std::vector<cv::Point> quad;
     for (const Eigen::Vector2d& uv : tag.corners) quad.push_back(FixedPoint(uv));
-    cv::polylines(*image, quad, true, tag.tracked ? kTrackedBgr : kDetectedBgr, line, cv::LINE_AA, kFixedPointShift);
+    const cv::Scalar colour = tag.unrefined != capture::RefineFailure::kNone ? kUnrefinedBgr
+                              : tag.tracked                                  ? kTrackedBgr
+                                                                             : kDetectedBgr;
+    cv::polylines(*image, quad, true, colour, line, cv::LINE_AA, kFixedPointShift);
   }
 }
 

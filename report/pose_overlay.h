@@ -28,7 +28,7 @@ cv::Point FixedPoint(const Eigen::Vector2d& uv);
 cv::Mat OverlayCanvas(const cv::Mat& gray, int width, int height);
 
 // The detector's tags: each quad green, blue where it was tracked from the frame before rather than
-// found by a search.
+// found by a search, orange where it has apriltag's corners (our edge fit failed on it).
 void DrawDetectedTags(const std::vector<capture::TagObservation>& tags, cv::Mat* image);
 
 // `tags` = hanim::PlaceTags(body, markers).

@@ -27,6 +27,16 @@ void PrintSummary(const std::string& session, const pipeline::TagDetection& dete
   for (int k = 0; k < capture::kNumRejections; ++k)
     std::printf("%s %s %d", k ? "," : "", capture::RejectionName(capture::Rejection(k)), s.rejected[k]);
   std::printf("\n");
+  const int unrefined = s.observations - s.unrefined[static_cast<int>(capture::RefineFailure::kNone)];
+  if (unrefined > 0) {
+    std::printf("  kept with apriltag's corners (our edge fit failed): %d:", unrefined);
+    for (int k = 1, first = 1; k < capture::kNumRefineFailures; ++k) {
+      if (s.unrefined[k] == 0) continue;
+      std::printf("%s %s %d", first ? "" : ",", capture::RefineFailureName(capture::RefineFailure(k)), s.unrefined[k]);
+      first = 0;
+    }
+    std::printf("\n");
+  }
   if (tracking) {
     int full = 0, tracked = 0, lost = 0;
     for (const capture::TagTrackerStats& t : s.per_camera) {

@@ -30,10 +30,10 @@ void PrintMissed(const tag_test::RenderedFrame& f, const FrameDetections& d) {
   for (const tag_test::TrueTag& t : f.truth)
     if (Score::Visible(t) &&
         std::none_of(d.tags.begin(), d.tags.end(), [&](const TagObservation& o) { return o.id == t.id; }))
-      std::printf(
-          "missed tag %d (side %.1f px, visibility %.2f); frame's refusals: %d refine-failed, %d shape, %d weak\n",
-          t.id, t.shortest_side, t.visibility, d.rejected[static_cast<int>(Rejection::kRefineFailed)],
-          d.rejected[static_cast<int>(Rejection::kShape)], d.rejected[static_cast<int>(Rejection::kWeakDecode)]);
+      std::printf("missed tag %d (side %.1f px, visibility %.2f); frame's refusals: %d border, %d shape, %d weak\n",
+                  t.id, t.shortest_side, t.visibility, d.rejected[static_cast<int>(Rejection::kBorder)],
+                  d.rejected[static_cast<int>(Rejection::kShape)],
+                  d.rejected[static_cast<int>(Rejection::kWeakDecode)]);
 }
 
 TEST(TagDetectorTest, UnknownFamilyNamesTheSupportedOnes) {
@@ -204,6 +204,9 @@ TEST(TagDetectorTest, RegionDetectionGivesFullImagePixels) {
   detector.Detect(f.gray, &part, roi);
   int inside = 0;
   for (const TagObservation& t : full.tags) {
+    // apriltag's own corners (kept where our fit fails) follow its quads, which differ between
+    // regions, and whether a 10 px tag decodes well depends on its tiles: only refined tags compare.
+    if (t.unrefined != RefineFailure::kNone) continue;
     bool in = true;
     for (const Eigen::Vector2d& c : t.corners)
       in = in && roi.contains(cv::Point(c.x() - 8, c.y() - 8)) && roi.contains(cv::Point(c.x() + 8, c.y() + 8));

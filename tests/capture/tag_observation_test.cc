@@ -33,6 +33,7 @@ TagObservation Tag(int camera, uint64_t seq, int64_t t_ns, int id, double base) 
   t.margin = 81.2 + 1e-13;
   t.hamming = id % 2;
   t.tracked = id % 3 == 0;
+  if (id % 4 == 0) t.unrefined = RefineFailure::kCurvedEdge;
   return t;
 }
 
@@ -45,7 +46,7 @@ std::vector<FrameDetections> SampleFrames() {
   a.tags = {Tag(1, a.seq, a.t_ns, 3, 100.125), Tag(1, a.seq, a.t_ns, 586, 1279.999999999),
             Tag(1, a.seq, a.t_ns, 12, 5e-9)};
   a.duplicate_ids = {7, 40};
-  a.rejected = {1, 0, 2, 0, 4};
+  a.rejected = {1, 0, 2, 4};
   FrameDetections b;
   b.camera = 0;
   b.seq = 12;
@@ -83,6 +84,7 @@ void ExpectSame(const FrameDetections& a, const FrameDetections& b) {
     EXPECT_EQ(s.margin, t.margin);
     EXPECT_EQ(s.hamming, t.hamming);
     EXPECT_EQ(s.tracked, t.tracked);
+    EXPECT_EQ(s.unrefined, t.unrefined);
   }
 }
 
@@ -106,11 +108,22 @@ class TagObservationFile : public test_util::TempDirTest {
   }
 };
 
+TEST(TagObservation, RefineFailureNamesAreTheFilesWords) {
+  EXPECT_STREQ(RefineFailureName(RefineFailure::kNone), "none");
+  EXPECT_STREQ(RefineFailureName(RefineFailure::kNotRefinable), "not-refinable");
+  EXPECT_STREQ(RefineFailureName(RefineFailure::kOutsideImage), "outside-image");
+  EXPECT_STREQ(RefineFailureName(RefineFailure::kNoEdge), "no-edge");
+  EXPECT_STREQ(RefineFailureName(RefineFailure::kNoCorner), "no-corner");
+  EXPECT_STREQ(RefineFailureName(RefineFailure::kLowContrast), "low-contrast");
+  EXPECT_STREQ(RefineFailureName(RefineFailure::kUnevenContrast), "uneven-contrast");
+  EXPECT_STREQ(RefineFailureName(RefineFailure::kCurvedEdge), "curved-edge");
+  EXPECT_STREQ(RefineFailureName(RefineFailure::kMovedTooFar), "moved-too-far");
+}
+
 TEST(TagObservation, RejectionNames) {
   EXPECT_STREQ(RejectionName(Rejection::kBorder), "border");
   EXPECT_STREQ(RejectionName(Rejection::kWeakDecode), "weak-decode");
   EXPECT_STREQ(RejectionName(Rejection::kShape), "shape");
-  EXPECT_STREQ(RejectionName(Rejection::kRefineFailed), "refine-failed");
   EXPECT_STREQ(RejectionName(Rejection::kDuplicate), "duplicate");
 }
 
@@ -133,7 +146,11 @@ TEST(TagObservation, LineLayout) {
             R"("tags":[{"family":"tag36h11","id":5,"corners":[[0.5,0.0],[1.5,-0.25],[2.5,-0.5],[3.5,-0.75]],)"
             R"("cov":[[0.01,0.0,0.02],[0.01,0.0,0.02],[0.01,0.0,0.02],[0.01,0.0,0.02]],"margin":81.2,"hamming":0,)"
             R"("tracked":false}],"duplicate_ids":[],)"
-            R"("rejected":{"border":1,"weak-decode":0,"shape":0,"refine-failed":0,"duplicate":0}})");
+            R"("rejected":{"border":1,"weak-decode":0,"shape":0,"duplicate":0}})");
+  // A tag kept with apriltag's corners says why; refined ones leave the field out.
+  f.tags[0].unrefined = RefineFailure::kUnevenContrast;
+  EXPECT_NE(DetectionsToJsonLine(f, "cam0").find(R"("tracked":false,"unrefined":"uneven-contrast"})"),
+            std::string::npos);
   f.decoded = false;
   f.error = "bad";
   f.tags.clear();
@@ -209,6 +226,12 @@ TEST_F(TagObservationFile, MalformedLinesNameFileLineAndField) {
       {with([](auto& j) { j["tags"][0]["hamming"] = 99; }), ":2: tags[0].hamming: 99 is out of range (0 to 64)"},
       {with([](auto& j) { j["tags"][0]["tracked"] = "yes"; }),
        ":2: tags[0].tracked: expected true or false, found \"yes\""},
+      {with([](auto& j) { j["tags"][1]["unrefined"] = "glare"; }),
+       ":2: tags[1].unrefined: \"glare\" is not a reason the refinement fails for (not-refinable, outside-image, "
+       "no-edge, no-corner, low-contrast, uneven-contrast, curved-edge, moved-too-far)"},
+      {with([](auto& j) { j["tags"][1]["unrefined"] = "none"; }),
+       ":2: tags[1].unrefined: \"none\" is not a reason the refinement fails for (not-refinable, outside-image, "
+       "no-edge, no-corner, low-contrast, uneven-contrast, curved-edge, moved-too-far)"},
       {with([](auto& j) {
          j["duplicate_ids"] = {4, "5"};
        }),

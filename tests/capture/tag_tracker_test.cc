@@ -95,8 +95,13 @@ TEST(TagTrackerTest, UndecodedFrameLeavesTheTracks) {
   for (size_t i = 0; i < next.tags.size(); ++i) {
     EXPECT_EQ(next.tags[i].id, first.tags[i].id);
     EXPECT_TRUE(next.tags[i].tracked);
-    // The same image: the refinement from the prediction lands where the detection's did (measured 1e-4 px).
-    for (int k = 0; k < 4; ++k) EXPECT_LT((next.tags[i].corners[k] - first.tags[i].corners[k]).norm(), 0.01);
+    // The same image: the refinement from the prediction lands where the detection's did (measured
+    // 1e-4 px). A tag kept with apriltag's corners is found again by a region search, whose quad
+    // differs as apriltag's threshold tiles fall differently there (measured up to 0.19 px).
+    EXPECT_EQ(next.tags[i].unrefined, first.tags[i].unrefined);
+    const double tolerance_px = first.tags[i].unrefined == RefineFailure::kNone ? 0.01 : 0.25;
+    for (int k = 0; k < 4; ++k)
+      EXPECT_LT((next.tags[i].corners[k] - first.tags[i].corners[k]).norm(), tolerance_px) << next.tags[i].id;
   }
   EXPECT_EQ(tracker.stats().frames, 3);
   EXPECT_EQ(tracker.stats().full_searches, 1);

@@ -40,7 +40,9 @@ TEST(CalibrateSession, CalibratesTheBundledBoardSessionInTheFloorsWorld) {
   const SessionCalibration c = CalibrateSession(kCalib3, kBoard, options);
 
   EXPECT_EQ(c.camera_names, (std::vector<std::string>{"cam0", "cam1", "cam2"}));
-  EXPECT_EQ(c.detection.views_per_camera, (std::vector<int>{27, 34, 27}));
+  // cam0's 28th view: four small tags whose sides were too short to fit; three now fit, and one
+  // is kept with apriltag's corners.
+  EXPECT_EQ(c.detection.views_per_camera, (std::vector<int>{28, 34, 27}));
   EXPECT_EQ(c.detection.stats.frames, 164);
   EXPECT_TRUE(c.warnings.empty());
   EXPECT_TRUE(c.intrinsics_refined);
@@ -66,7 +68,7 @@ TEST(CalibrateSession, CalibratesTheBundledBoardSessionInTheFloorsWorld) {
 
   // The stage lines `hanimcap calibrate` prints, in order, and the detection's progress to the end.
   ASSERT_EQ(told.stages.size(), 8u);
-  EXPECT_EQ(told.stages[0], "calibrate: board seen in 88 frames (cam0 27, cam1 34, cam2 27) of 164");
+  EXPECT_EQ(told.stages[0], "calibrate: board seen in 89 frames (cam0 28, cam1 34, cam2 27) of 164");
   EXPECT_EQ(told.stages[2], "calibrate: intrinsics of 3 cameras (pinhole-radtan)");
   EXPECT_EQ(told.stages[6], "calibrate: floor: 1 frame seqs in the last 1 s");
   EXPECT_EQ(told.stages[7], "calibrate: rig: bundle adjustment with the intrinsics, world = floor");

@@ -189,7 +189,9 @@ TEST_F(CalibrateCliErrors, ABadBoardFileFails) {
 }
 
 TEST_F(CalibrateCliErrors, TooFewViewsOrAWrongWorldFail) {
-  // One pose per camera at 0.5 fps: cam1 sees the board in 7 frames, fewer than the 8 needed.
+  // One pose per camera at 0.5 fps: cam1 sees the board in 6 frames, fewer than the 8 needed. (A
+  // full search finds it in a 7th: the tag tracker searches around the tags of the frame before,
+  // and at 0.5 fps the board has moved on.)
   const fs::path sparse = dir_ / "sparse";
   calib::WriteRig(TestRig(), (dir_ / "rig.yaml").string());
   auto r = Hanimcap("render-board --board " + kA2 + " --rig " + (dir_ / "rig.yaml").string() +
@@ -198,7 +200,7 @@ TEST_F(CalibrateCliErrors, TooFewViewsOrAWrongWorldFail) {
   r = Hanimcap("calibrate " + sparse.string() + " --board " + kA2 + " --out " + (dir_ / "r.yaml").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("nothing written"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("camera cam1 (7 frames show the board)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("camera cam1 (6 frames show the board)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("at least 8 are needed: record more views"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "r.yaml"));
 
