@@ -10,6 +10,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/aruco.hpp>
 #include <opencv2/core/utility.hpp>
@@ -46,7 +47,12 @@ DetectMethod HanimcapMethod(bool tracking, int cameras) {
     frame.gray = gray;
     const capture::FrameDetections d = trackers->at(camera)->Process(frame);
     std::vector<DetectedTag> out;
-    for (const capture::TagObservation& t : d.tags) out.push_back({t.id, t.corners});
+    for (const capture::TagObservation& t : d.tags) {
+      const bool refined = t.unrefined == capture::RefineFailure::kNone;
+      const TagSource source = t.tracked ? (refined ? TagSource::kTracked : TagSource::kTrackedUnrefined)
+                                         : (refined ? TagSource::kDecoded : TagSource::kDecodedUnrefined);
+      out.push_back({t.id, t.corners, source});
+    }
     return out;
   };
 }
@@ -162,6 +168,31 @@ std::map<std::pair<int, uint64_t>, std::vector<TruthTag>> ReadTruthTags(const st
   return truth;
 }
 
+const char* TagSourceName(TagSource source) {
+  switch (source) {
+    case TagSource::kDecoded:
+      return "decoded";
+    case TagSource::kDecodedUnrefined:
+      return "decoded-unrefined";
+    case TagSource::kTracked:
+      return "tracked";
+    case TagSource::kTrackedUnrefined:
+      return "tracked-unrefined";
+    case TagSource::kPeer:
+      return "peer";
+  }
+  return "?";
+}
+
+int SizeBucket(double shortest_side_px) {
+  int bucket = 0;
+  while (bucket < static_cast<int>(kSizeBucketEdgesPx.size()) && !(shortest_side_px < kSizeBucketEdgesPx[bucket]))
+    ++bucket;
+  return bucket;
+}
+
+double PartScore::corner_rms_px() const { return corners > 0 ? std::sqrt(error_sq_sum / corners) : 0; }
+
 double DetectScore::corner_rms_px() const { return corners > 0 ? std::sqrt(error_sq_sum / corners) : 0; }
 
 Eigen::Vector2d DetectScore::bias_px() const {
@@ -171,11 +202,20 @@ Eigen::Vector2d DetectScore::bias_px() const {
 void ScoreFrame(const std::vector<TruthTag>& truth, const std::vector<DetectedTag>& reported, DetectScore* score) {
   std::map<int, const TruthTag*> by_id;
   for (const TruthTag& t : truth) by_id[t.id] = &t;
+  // A wrong report counts in its source and in the bucket of the quad it reports.
+  const auto wrong = [&](const DetectedTag& r) {
+    ++score->wrong_ids;
+    ++score->by_source[static_cast<int>(r.source)].wrong_ids;
+    double side = 0;
+    if (std::all_of(r.corners.begin(), r.corners.end(), [](const Eigen::Vector2d& c) { return c.allFinite(); }))
+      side = capture::ShortestSidePx(r.corners);
+    ++score->by_size[SizeBucket(side)].wrong_ids;
+  };
   std::map<int, std::pair<double, const DetectedTag*>> best;  // id -> the closest report within kMatchPx
   for (const DetectedTag& r : reported) {
     const auto it = by_id.find(r.id);
     if (it == by_id.end() || it->second->visibility <= 0) {
-      ++score->wrong_ids;
+      wrong(r);
       continue;
     }
     double worst = 0;
@@ -185,20 +225,39 @@ void ScoreFrame(const std::vector<TruthTag>& truth, const std::vector<DetectedTa
       worst = std::max(worst, (r.corners[k] - it->second->corners[k]).norm());
     }
     if (!finite || worst > kMatchPx) {
-      ++score->wrong_ids;
+      wrong(r);
       continue;
     }
     const auto [b, first] = best.try_emplace(r.id, worst, &r);
     if (first) continue;
-    ++score->wrong_ids;  // one tag reported twice: one of the two is wrong
-    if (worst < b->second.first) b->second = {worst, &r};
+    // One tag reported twice: the worse of the two is wrong.
+    if (worst < b->second.first) {
+      wrong(*b->second.second);
+      b->second = {worst, &r};
+    } else {
+      wrong(r);
+    }
   }
   for (const TruthTag& t : truth) {
+    const bool whole = t.visibility >= 1;
+    PartScore* size = whole ? &score->by_size[SizeBucket(capture::ShortestSidePx(t.corners))] : nullptr;
+    if (size) ++size->whole;
+    const auto b = best.find(t.id);
+    if (whole && b != best.end()) {
+      ++size->found;
+      PartScore& source = score->by_source[static_cast<int>(b->second.second->source)];
+      ++source.found;
+      for (int k = 0; k < 4; ++k) {
+        const double e2 = (b->second.second->corners[k] - t.corners[k]).squaredNorm();
+        size->error_sq_sum += e2;
+        source.error_sq_sum += e2;
+        ++size->corners;
+        ++source.corners;
+      }
+    }
     if (!IsVisible(t)) continue;
     ++score->visible;
-    const bool whole = t.visibility >= 1;
     score->visible_whole += whole;
-    const auto b = best.find(t.id);
     if (b == best.end()) continue;
     ++score->found;
     score->found_whole += whole;
@@ -303,6 +362,29 @@ std::string DetectResultJson(const DetectBenchResult& r) {
   j["bias_x_px"] = bias.x();
   j["bias_y_px"] = bias.y();
   j["ms_per_frame"] = s.ms_per_frame();
+  nlohmann::ordered_json sizes = nlohmann::ordered_json::array();
+  for (int b = 0; b < kNumSizeBuckets; ++b) {
+    const PartScore& p = s.by_size[b];
+    nlohmann::ordered_json o;
+    o["min_px"] = b == 0 ? 0.0 : kSizeBucketEdgesPx[b - 1];
+    o["max_px"] = b < static_cast<int>(kSizeBucketEdgesPx.size()) ? nlohmann::ordered_json(kSizeBucketEdgesPx[b])
+                                                                  : nlohmann::ordered_json(nullptr);
+    o["whole"] = p.whole;
+    o["found"] = p.found;
+    o["recall"] = p.recall();
+    o["wrong_ids"] = p.wrong_ids;
+    o["corner_rms_px"] = p.corner_rms_px();
+    sizes.push_back(std::move(o));
+  }
+  j["by_size"] = std::move(sizes);
+  nlohmann::ordered_json sources = nlohmann::ordered_json::object();
+  for (int k = 0; k < kNumTagSources; ++k) {
+    const PartScore& p = s.by_source[k];
+    if (p.found == 0 && p.wrong_ids == 0) continue;
+    sources[TagSourceName(TagSource(k))] = {
+        {"found", p.found}, {"wrong_ids", p.wrong_ids}, {"corner_rms_px", p.corner_rms_px()}};
+  }
+  j["by_source"] = std::move(sources);
   return j.dump();
 }
 
@@ -319,6 +401,21 @@ std::string DetectResultTable(const std::vector<DetectBenchResult>& results) {
                   s.frames, s.visible, s.recall(), s.recall_whole(), s.wrong_ids, s.corner_rms_px(), bias.norm(),
                   bias.x(), bias.y(), s.ms_per_frame());
     out += line;
+  }
+  for (const DetectBenchResult& r : results) {
+    std::snprintf(line, sizeof line, "\n%s, wholly visible tags by shortest side:\n%-10s %7s %8s %6s %9s\n",
+                  r.method.c_str(), "side px", "whole", "recall", "wrong", "rms px");
+    out += line;
+    for (int b = 0; b < kNumSizeBuckets; ++b) {
+      const PartScore& p = r.score.by_size[b];
+      const std::string range = b == 0 ? fmt::format("<{:g}", kSizeBucketEdgesPx[0])
+                                : b < static_cast<int>(kSizeBucketEdgesPx.size())
+                                    ? fmt::format("{:g}-{:g}", kSizeBucketEdgesPx[b - 1], kSizeBucketEdgesPx[b])
+                                    : fmt::format(">={:g}", kSizeBucketEdgesPx.back());
+      std::snprintf(line, sizeof line, "%-10s %7d %8.4f %6d %9.3f\n", range.c_str(), p.whole, p.recall(), p.wrong_ids,
+                    p.corner_rms_px());
+      out += line;
+    }
   }
   return out;
 }

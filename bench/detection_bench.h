@@ -32,9 +32,36 @@ struct TruthTag {
 std::map<std::pair<int, uint64_t>, std::vector<TruthTag>> ReadTruthTags(const std::string& path,
                                                                         const std::vector<std::string>& cameras);
 
+// Where a report came from: our detector's full search or tracking (each with our refined corners
+// or, kept where that fit failed, apriltag's), or a peer.
+enum class TagSource { kDecoded, kDecodedUnrefined, kTracked, kTrackedUnrefined, kPeer };
+inline constexpr int kNumTagSources = 5;
+const char* TagSourceName(TagSource source);  // "decoded", "decoded-unrefined", "tracked", ...
+
 struct DetectedTag {
   int id = 0;
   std::array<Eigen::Vector2d, 4> corners;  // as the method reports them, in apriltag's order
+  TagSource source = TagSource::kPeer;
+};
+
+// The size buckets figures are given per, by the shortest side in pixels: below 6, 6-8, 8-10,
+// 10-12, 12-14, 14-16, and 16 or more.
+inline constexpr std::array<double, 6> kSizeBucketEdgesPx = {6, 8, 10, 12, 14, 16};
+inline constexpr int kNumSizeBuckets = 7;
+int SizeBucket(double shortest_side_px);
+
+// One size bucket's or one source's figures. Per size bucket: the wholly visible tags (visibility
+// 1, any size) whose true shortest side falls in it, and the wrong reports whose reported quad
+// does. Per source: the reports of it.
+struct PartScore {
+  int whole = 0;      // size buckets: wholly visible tags
+  int found = 0;      // of those (sources: reports matching a wholly visible tag)
+  int wrong_ids = 0;  // as DetectScore counts them
+  int corners = 0;
+  double error_sq_sum = 0;
+
+  double recall() const { return whole > 0 ? double(found) / whole : 0; }
+  double corner_rms_px() const;
 };
 
 struct DetectScore {
@@ -52,6 +79,8 @@ struct DetectScore {
   Eigen::Vector2d error_sum = Eigen::Vector2d::Zero();  // reported minus true, px
   double error_sq_sum = 0;
   double seconds = 0;  // in the method's detection calls only
+  std::array<PartScore, kNumSizeBuckets> by_size;
+  std::array<PartScore, kNumTagSources> by_source;
 
   double recall() const { return visible > 0 ? double(found) / visible : 0; }
   double recall_whole() const { return visible_whole > 0 ? double(found_whole) / visible_whole : 0; }
@@ -99,9 +128,12 @@ std::vector<DetectBenchResult> RunDetectBench(const DetectBenchOptions& options)
 
 // One JSON object, no newline: {"bench":"detect","method":...,"frames":N,"visible":N,"recall":...,
 // "visible_whole":N,"recall_whole":...,"wrong_ids":N,"corner_rms_px":...,"corner_bias_px":...,
-// "bias_x_px":...,"bias_y_px":...,"ms_per_frame":...}
+// "bias_x_px":...,"bias_y_px":...,"ms_per_frame":...,
+// "by_size":[{"min_px":0,"max_px":6,"whole":N,"found":N,"recall":...,"wrong_ids":N,"corner_rms_px":...},...],
+// "by_source":{"decoded":{"found":N,"wrong_ids":N,"corner_rms_px":...},...}} (sources with reports only;
+// the last bucket's max_px is null).
 std::string DetectResultJson(const DetectBenchResult& result);
-// The same figures as a table for people.
+// The same figures as tables for people: one line per method, then per method its size buckets.
 std::string DetectResultTable(const std::vector<DetectBenchResult>& results);
 
 }  // namespace hanimcap::bench

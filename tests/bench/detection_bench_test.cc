@@ -64,6 +64,66 @@ TEST(BenchDetectScore, CountsByTheContractsRules) {
   EXPECT_EQ(s.found, 1);
 }
 
+TEST(BenchDetectScore, SizeBucketsStartAtTheirLowerEdge) {
+  EXPECT_EQ(SizeBucket(0), 0);
+  EXPECT_EQ(SizeBucket(5.99), 0);
+  EXPECT_EQ(SizeBucket(6), 1);
+  EXPECT_EQ(SizeBucket(7.99), 1);
+  EXPECT_EQ(SizeBucket(8), 2);
+  EXPECT_EQ(SizeBucket(12), 4);
+  EXPECT_EQ(SizeBucket(15.99), 5);
+  EXPECT_EQ(SizeBucket(16), 6);
+  EXPECT_EQ(SizeBucket(300), 6);
+}
+
+TEST(BenchDetectScore, WhollyVisibleTagsCountPerSizeAndReportsPerSource) {
+  const TruthTag small = Square(1, 100, 100, 7, 1.0);     // 6-8 px
+  const TruthTag medium = Square(2, 200, 100, 11, 1.0);   // 10-12 px
+  const TruthTag partly = Square(3, 300, 100, 11, 0.95);  // not wholly visible: in no bucket
+  const TruthTag missed = Square(4, 400, 100, 11, 1.0);   // 10-12 px, not reported
+  DetectedTag a = Report(small, {0, 0});
+  a.source = TagSource::kDecoded;
+  DetectedTag b = Report(medium, {0.2, 0});
+  b.source = TagSource::kTrackedUnrefined;
+  DetectedTag c = Report(partly, {0, 0});
+  c.source = TagSource::kDecoded;
+  DetectedTag ghost = Report(Square(9, 500, 100, 12.5, 1.0), {0, 0});  // not in view: wrong, 12-14 px
+  ghost.source = TagSource::kDecoded;
+  DetectScore s;
+  ScoreFrame({small, medium, partly, missed}, {a, b, c, ghost}, &s);
+
+  EXPECT_EQ(s.by_size[1].whole, 1);
+  EXPECT_EQ(s.by_size[1].found, 1);
+  EXPECT_DOUBLE_EQ(s.by_size[1].corner_rms_px(), 0);
+  EXPECT_EQ(s.by_size[3].whole, 2);
+  EXPECT_EQ(s.by_size[3].found, 1);
+  EXPECT_DOUBLE_EQ(s.by_size[3].recall(), 0.5);
+  EXPECT_NEAR(s.by_size[3].corner_rms_px(), 0.2, 1e-12);
+  EXPECT_EQ(s.by_size[4].wrong_ids, 1);
+  int whole = 0, wrong = 0;
+  for (const PartScore& p : s.by_size) whole += p.whole, wrong += p.wrong_ids;
+  EXPECT_EQ(whole, 3);
+  EXPECT_EQ(wrong, s.wrong_ids);
+
+  const PartScore& decoded = s.by_source[static_cast<int>(TagSource::kDecoded)];
+  EXPECT_EQ(decoded.found, 1);  // the partly visible tag's report is right, but scores in no bucket
+  EXPECT_EQ(decoded.wrong_ids, 1);
+  const PartScore& tracked = s.by_source[static_cast<int>(TagSource::kTrackedUnrefined)];
+  EXPECT_EQ(tracked.found, 1);
+  EXPECT_NEAR(tracked.corner_rms_px(), 0.2, 1e-12);
+
+  const std::string json = DetectResultJson({"hanimcap-tracked", s});
+  EXPECT_NE(json.find(R"("by_size":[{"min_px":0.0,"max_px":6.0,"whole":0,)"), std::string::npos) << json;
+  EXPECT_NE(json.find(R"({"min_px":16.0,"max_px":null,)"), std::string::npos) << json;
+  EXPECT_NE(json.find(R"("by_source":{"decoded":{"found":1,"wrong_ids":1,"corner_rms_px":0.0},)"
+                      R"("tracked-unrefined":{"found":1,"wrong_ids":0,)"),
+            std::string::npos)
+      << json;
+  EXPECT_NE(DetectResultTable({{"hanimcap-tracked", s}}).find("10-12            2   0.5000      0     0.200"),
+            std::string::npos)
+      << DetectResultTable({{"hanimcap-tracked", s}});
+}
+
 TEST(BenchDetectMethods, UnknownNameListsTheKnownOnes) {
   try {
     MakeDetectMethod("vicon", 1);

@@ -158,8 +158,9 @@ TEST_F(DetectCli, BenchComparesTheMethods) {
     const nlohmann::json j = nlohmann::json::parse(line);
     EXPECT_EQ(j["bench"], "detect");
     for (const char* key : {"frames", "visible", "recall", "wrong_ids", "corner_rms_px", "corner_bias_px", "bias_x_px",
-                            "bias_y_px", "ms_per_frame"})
+                            "bias_y_px", "ms_per_frame", "by_size", "by_source"})
       EXPECT_TRUE(j.contains(key)) << key;
+    EXPECT_EQ(j["by_size"].size(), 7u);
     by_method[j["method"].get<std::string>()] = j;
   }
   ASSERT_EQ(by_method.size(), 5u) << r.output;
@@ -192,6 +193,7 @@ TEST_F(DetectCli, BenchComparesTheMethods) {
       << t.output;
   EXPECT_NE(t.output.find("\"method\":\"apriltag\",\"frames\":4,"), std::string::npos) << t.output;
   EXPECT_NE(t.output.find("ms/frame"), std::string::npos) << "the table on stdout: " << t.output;
+  EXPECT_NE(t.output.find("hanimcap-full, wholly visible tags by shortest side:"), std::string::npos) << t.output;
 }
 
 TEST_F(DetectCli, BenchErrors) {
