@@ -153,9 +153,10 @@ TEST(TagTrackerTest, TrackedNearlyEqualsFullDetectionOnAWalk) {
   EXPECT_GE(tracked.score.found, full.score.found - 2);
   EXPECT_EQ(tracked.score.wrong, 0);
   EXPECT_LT(tracked.score.Rms(), full.score.Rms() * 1.2);
+  // The work saved, counted rather than timed (a test must not depend on the machine's load): half
+  // the frames or fewer searched in full. The time it saves is bench detect's to measure (here 0.97
+  // ms a followed frame against 4.08 a searched one).
   EXPECT_LE(tracked.full_frames, 24 / 2);
-  // Within one run (the machine's load changes between runs): measured 0.97 ms against 4.08.
-  EXPECT_LT(tracked.ms_tracked / tracked.tracked_frames, tracked.ms_full / tracked.full_frames / 2);
 }
 
 // Range of motion at 7.5 fps (every 4th frame): one joint at a time swings, so its tags jump
@@ -166,7 +167,7 @@ TEST(TagTrackerTest, FastMotionRecovers) {
   EXPECT_GE(tracked.score.found, full.score.found - 2);
   EXPECT_EQ(tracked.score.wrong, 0);
   EXPECT_LT(tracked.score.Rms(), full.score.Rms() * 1.2);
-  EXPECT_LT(tracked.ms_tracked / tracked.tracked_frames, tracked.ms_full / tracked.full_frames / 2);
+  EXPECT_LE(tracked.full_frames, 20 * 3 / 4);  // measured 11 of the 20 frames searched in full
 }
 
 // The camera panning 16 px per frame across a wide frame (640x360 crops of one 1280x720 render):
