@@ -3,6 +3,8 @@
 // image with the same quad search: every tag apriltag decodes is reported unless one of the
 // detector's documented refusals applies to it, no id apriltag does not see, and corners near its.
 #include <algorithm>
+#include <array>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
