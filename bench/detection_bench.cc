@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -191,6 +192,12 @@ int SizeBucket(double shortest_side_px) {
   return bucket;
 }
 
+std::pair<double, double> SizeBucketSides(int bucket) {
+  const int edges = static_cast<int>(kSizeBucketEdgesPx.size());
+  return {bucket == 0 ? 0.0 : kSizeBucketEdgesPx[bucket - 1],
+          bucket < edges ? kSizeBucketEdgesPx[bucket] : std::numeric_limits<double>::infinity()};
+}
+
 double PartScore::corner_rms_px() const { return corners > 0 ? std::sqrt(error_sq_sum / corners) : 0; }
 
 double DetectScore::corner_rms_px() const { return corners > 0 ? std::sqrt(error_sq_sum / corners) : 0; }
@@ -365,10 +372,10 @@ std::string DetectResultJson(const DetectBenchResult& r) {
   nlohmann::ordered_json sizes = nlohmann::ordered_json::array();
   for (int b = 0; b < kNumSizeBuckets; ++b) {
     const PartScore& p = s.by_size[b];
+    const auto [min_px, max_px] = SizeBucketSides(b);
     nlohmann::ordered_json o;
-    o["min_px"] = b == 0 ? 0.0 : kSizeBucketEdgesPx[b - 1];
-    o["max_px"] = b < static_cast<int>(kSizeBucketEdgesPx.size()) ? nlohmann::ordered_json(kSizeBucketEdgesPx[b])
-                                                                  : nlohmann::ordered_json(nullptr);
+    o["min_px"] = min_px;
+    o["max_px"] = std::isinf(max_px) ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(max_px);
     o["whole"] = p.whole;
     o["found"] = p.found;
     o["recall"] = p.recall();
@@ -408,10 +415,10 @@ std::string DetectResultTable(const std::vector<DetectBenchResult>& results) {
     out += line;
     for (int b = 0; b < kNumSizeBuckets; ++b) {
       const PartScore& p = r.score.by_size[b];
-      const std::string range = b == 0 ? fmt::format("<{:g}", kSizeBucketEdgesPx[0])
-                                : b < static_cast<int>(kSizeBucketEdgesPx.size())
-                                    ? fmt::format("{:g}-{:g}", kSizeBucketEdgesPx[b - 1], kSizeBucketEdgesPx[b])
-                                    : fmt::format(">={:g}", kSizeBucketEdgesPx.back());
+      const auto [min_px, max_px] = SizeBucketSides(b);
+      const std::string range = min_px == 0          ? fmt::format("<{:g}", max_px)
+                                : std::isinf(max_px) ? fmt::format(">={:g}", min_px)
+                                                     : fmt::format("{:g}-{:g}", min_px, max_px);
       std::snprintf(line, sizeof line, "%-10s %7d %8.4f %6d %9.3f\n", range.c_str(), p.whole, p.recall(), p.wrong_ids,
                     p.corner_rms_px());
       out += line;

@@ -49,6 +49,8 @@ struct DetectedTag {
 inline constexpr std::array<double, 6> kSizeBucketEdgesPx = {6, 8, 10, 12, 14, 16};
 inline constexpr int kNumSizeBuckets = 7;
 int SizeBucket(double shortest_side_px);
+// Bucket b's sides: from .first up to (not including) .second, px; the last one's .second is infinity.
+std::pair<double, double> SizeBucketSides(int bucket);
 
 // One size bucket's or one source's figures. Per size bucket: the wholly visible tags (visibility
 // 1, any size) whose true shortest side falls in it, and the wrong reports whose reported quad
