@@ -46,15 +46,7 @@ DetectMethod HanimcapMethod(bool tracking, int cameras) {
     frame.camera = camera;
     frame.seq = seq;
     frame.gray = gray;
-    const capture::FrameDetections d = trackers->at(camera)->Process(frame);
-    std::vector<DetectedTag> out;
-    for (const capture::TagObservation& t : d.tags) {
-      const bool refined = t.unrefined == capture::RefineFailure::kNone;
-      const TagSource source = t.tracked ? (refined ? TagSource::kTracked : TagSource::kTrackedUnrefined)
-                                         : (refined ? TagSource::kDecoded : TagSource::kDecodedUnrefined);
-      out.push_back({t.id, t.corners, source});
-    }
-    return out;
+    return Reports(trackers->at(camera)->Process(frame));
   };
 }
 
@@ -169,6 +161,14 @@ std::map<std::pair<int, uint64_t>, std::vector<TruthTag>> ReadTruthTags(const st
   return truth;
 }
 
+TagSource ObservationSource(const capture::TagObservation& t) {
+  if (t.predicted == capture::Prediction::kQuad) return TagSource::kPredictedQuad;
+  if (t.predicted == capture::Prediction::kAligned) return TagSource::kAligned;
+  const bool refined = t.unrefined == capture::RefineFailure::kNone;
+  return t.tracked ? (refined ? TagSource::kTracked : TagSource::kTrackedUnrefined)
+                   : (refined ? TagSource::kDecoded : TagSource::kDecodedUnrefined);
+}
+
 const char* TagSourceName(TagSource source) {
   switch (source) {
     case TagSource::kDecoded:
@@ -181,6 +181,10 @@ const char* TagSourceName(TagSource source) {
       return "tracked-unrefined";
     case TagSource::kPeer:
       return "peer";
+    case TagSource::kPredictedQuad:
+      return "predicted-quad";
+    case TagSource::kAligned:
+      return "aligned";
   }
   return "?";
 }
@@ -204,6 +208,20 @@ double DetectScore::corner_rms_px() const { return corners > 0 ? std::sqrt(error
 
 Eigen::Vector2d DetectScore::bias_px() const {
   return corners > 0 ? Eigen::Vector2d(error_sum / corners) : Eigen::Vector2d::Zero();
+}
+
+std::vector<DetectedTag> Reports(const capture::FrameDetections& frame) {
+  std::vector<DetectedTag> out;
+  for (const capture::TagObservation& t : frame.tags) out.push_back({t.id, t.corners, ObservationSource(t)});
+  return out;
+}
+
+DetectScore ScoreDetections(const std::map<std::pair<int, uint64_t>, std::vector<TruthTag>>& truth,
+                            const std::vector<capture::FrameDetections>& frames) {
+  DetectScore score;
+  for (const capture::FrameDetections& d : frames)
+    if (const auto it = truth.find({d.camera, d.seq}); it != truth.end()) ScoreFrame(it->second, Reports(d), &score);
+  return score;
 }
 
 void ScoreFrame(const std::vector<TruthTag>& truth, const std::vector<DetectedTag>& reported, DetectScore* score) {
@@ -369,6 +387,11 @@ std::string DetectResultJson(const DetectBenchResult& r) {
   j["bias_x_px"] = bias.x();
   j["bias_y_px"] = bias.y();
   j["ms_per_frame"] = s.ms_per_frame();
+  AddScoreParts(s, &j);
+  return j.dump();
+}
+
+void AddScoreParts(const DetectScore& s, nlohmann::ordered_json* j) {
   nlohmann::ordered_json sizes = nlohmann::ordered_json::array();
   for (int b = 0; b < kNumSizeBuckets; ++b) {
     const PartScore& p = s.by_size[b];
@@ -383,7 +406,7 @@ std::string DetectResultJson(const DetectBenchResult& r) {
     o["corner_rms_px"] = p.corner_rms_px();
     sizes.push_back(std::move(o));
   }
-  j["by_size"] = std::move(sizes);
+  (*j)["by_size"] = std::move(sizes);
   nlohmann::ordered_json sources = nlohmann::ordered_json::object();
   for (int k = 0; k < kNumTagSources; ++k) {
     const PartScore& p = s.by_source[k];
@@ -391,8 +414,7 @@ std::string DetectResultJson(const DetectBenchResult& r) {
     sources[TagSourceName(TagSource(k))] = {
         {"found", p.found}, {"wrong_ids", p.wrong_ids}, {"corner_rms_px", p.corner_rms_px()}};
   }
-  j["by_source"] = std::move(sources);
-  return j.dump();
+  (*j)["by_source"] = std::move(sources);
 }
 
 std::string DetectResultTable(const std::vector<DetectBenchResult>& results) {

@@ -12,7 +12,10 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 #include <opencv2/core/mat.hpp>
+
+#include "capture/tag_observation.h"
 
 namespace hanimcap::bench {
 
@@ -33,10 +36,12 @@ std::map<std::pair<int, uint64_t>, std::vector<TruthTag>> ReadTruthTags(const st
                                                                         const std::vector<std::string>& cameras);
 
 // Where a report came from: our detector's full search or tracking (each with our refined corners
-// or, kept where that fit failed, apriltag's), or a peer.
-enum class TagSource { kDecoded, kDecodedUnrefined, kTracked, kTrackedUnrefined, kPeer };
-inline constexpr int kNumTagSources = 5;
-const char* TagSourceName(TagSource source);  // "decoded", "decoded-unrefined", "tracked", ...
+// or, kept where that fit failed, apriltag's), a peer, or (sightings a solve used) the search at a
+// body model's prediction: from one of apriltag's undecoded quads, or by aligning the pattern.
+enum class TagSource { kDecoded, kDecodedUnrefined, kTracked, kTrackedUnrefined, kPeer, kPredictedQuad, kAligned };
+inline constexpr int kNumTagSources = 7;
+const char* TagSourceName(TagSource source);  // "decoded", "decoded-unrefined", "tracked", ..., "aligned"
+TagSource ObservationSource(const capture::TagObservation& tag);  // any source but kPeer
 
 struct DetectedTag {
   int id = 0;
@@ -93,6 +98,11 @@ struct DetectScore {
 
 // Scores one frame's reports against its truth (every tag in front of the camera).
 void ScoreFrame(const std::vector<TruthTag>& truth, const std::vector<DetectedTag>& reported, DetectScore* score);
+// A frame's observations as reports, each with its source.
+std::vector<DetectedTag> Reports(const capture::FrameDetections& frame);
+// Every frame of `frames` that has a truth (ReadTruthTags) scored; the others are skipped.
+DetectScore ScoreDetections(const std::map<std::pair<int, uint64_t>, std::vector<TruthTag>>& truth,
+                            const std::vector<capture::FrameDetections>& frames);
 
 // A detector under test, called with each decoded frame of the cameras it sees; a stateful one
 // (tracking) gets each camera's frames consecutively and in order.
@@ -135,6 +145,8 @@ std::vector<DetectBenchResult> RunDetectBench(const DetectBenchOptions& options)
 // "by_source":{"decoded":{"found":N,"wrong_ids":N,"corner_rms_px":...},...}} (sources with reports only;
 // the last bucket's max_px is null).
 std::string DetectResultJson(const DetectBenchResult& result);
+// Its "by_size" array and "by_source" object, added to *j: for other benches that score sightings.
+void AddScoreParts(const DetectScore& score, nlohmann::ordered_json* j);
 // The same figures as tables for people: one line per method, then per method its size buckets.
 std::string DetectResultTable(const std::vector<DetectBenchResult>& results);
 

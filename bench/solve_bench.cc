@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -105,12 +106,13 @@ void ScoreSubject(const hanim::Subject& truth, const solve::SubjectCalibration& 
 
 std::string Join(const std::vector<std::string>& v) { return fmt::format("{}", fmt::join(v, ",")); }
 
-// The session's truth: the subject, its motion and body.
+// The session's truth: the subject, its motion and body, and every frame's tags.
 struct Truth {
   std::string subject_file;
   hanim::Subject subject;
   hanim::Motion motion;
   hanim::Body body;
+  std::map<std::pair<int, uint64_t>, std::vector<TruthTag>> tags;
 };
 
 hanim::Motion ReadTruthMotion(const std::string& session) {
@@ -118,10 +120,11 @@ hanim::Motion ReadTruthMotion(const std::string& session) {
   return hanim::ReadMotionJson(in, session + "/truth/motion.json");
 }
 
-Truth ReadTruth(const std::string& session) {
+Truth ReadTruth(const std::string& session, const std::vector<std::string>& cameras) {
   const std::string subject_file = (fs::path(session) / "truth" / "subject.yaml").string();
   const hanim::Subject subject = hanim::ReadSubject(subject_file);
-  return {subject_file, subject, ReadTruthMotion(session), hanim::MakeBody(subject)};
+  return {subject_file, subject, ReadTruthMotion(session), hanim::MakeBody(subject),
+          ReadTruthTags((fs::path(session) / "truth" / "tags.jsonl").string(), cameras)};
 }
 
 // The camera sets asked for, or all of the rig's cameras, the first two and the first one.
@@ -142,6 +145,8 @@ SolveBenchResult Scored(const std::string& method, const std::vector<std::string
   r.cameras = cameras;
   r.error = solve::EvaluateMotion(truth.body, truth.motion, hanim::MakeBody(solved.subject), solved.solution.motion);
   r.summary = solved.solution.summary;
+  r.predicted = solved.predicted;
+  r.sightings = ScoreDetections(truth.tags, pipeline::SolvedSightings(solved));
   return r;
 }
 
@@ -158,6 +163,7 @@ void SolveCameraSet(const SolveBenchOptions& o, const std::string& session, cons
   s.observer = o.observer;
   s.subject_seconds = o.rom_seconds;
   s.motion.smoothing.enabled = o.smooth;
+  s.predicted_sightings = o.predicted_sightings;
   if (o.true_subject) {
     s.subject_file = truth.subject_file;
     s.markers_file.clear();
@@ -197,11 +203,10 @@ SolveBenchReport RunSolveBench(const SolveBenchOptions& o) {
   const calib::Rig rig = BenchRig(o, truth_rig, &report.pipeline);
   const std::string rig_file = (work / "rig.yaml").string();
   calib::WriteRig(rig, rig_file);
-  const Truth truth = ReadTruth(session);
-
   Stage(o.observer, "detecting the subject's tags");
   const pipeline::SessionDetections detections =
       pipeline::DetectSessionTags(session, markers.tags.front().family, o.quad_decimate, o.observer);
+  const Truth truth = ReadTruth(session, detections.camera_names);
   report.pipeline.images = detections.stats.frames;
   report.pipeline.detect_s = detections.seconds;
   report.pipeline.duration_s = truth.motion.DurationSeconds() + 1 / o.fps;
@@ -232,6 +237,22 @@ std::vector<std::string> SolveBenchJson(const SolveBenchOptions& o, const SolveB
       j["subject_scale_err_max"] = r.subject_scale_err_max;
       j["subject_mount_err_mm"] = r.subject_mount_err_mm;
       j["subject_seconds"] = r.subject_seconds;
+    }
+    if (r.method == "hanimcap") {
+      json sightings = {{"recall_whole", r.sightings.recall_whole()},
+                        {"wrong_ids", r.sightings.wrong_ids},
+                        {"corner_rms_px", r.sightings.corner_rms_px()}};
+      AddScoreParts(r.sightings, &sightings);
+      j["sightings"] = std::move(sightings);
+      const pipeline::PredictedSightingStats& p = r.predicted;
+      j["predicted"] = {{"searched", p.searched},
+                        {"found", p.found_quad + p.found_aligned},
+                        {"kept", r.summary.predicted},
+                        {"dropped", r.summary.predicted_dropped},
+                        {"ms_per_search", p.searched > 0 ? 1e3 * p.search_seconds / p.searched : 0.0},
+                        {"frames_read_back", p.frames_decoded},
+                        {"decode_s", p.decode_seconds},
+                        {"predict_s", r.summary.predict_seconds}};
     }
     json per_joint = json::object();
     for (const solve::JointError& e : r.error.per_joint)
@@ -268,6 +289,10 @@ std::string SolveBenchTable(const SolveBenchReport& report) {
   out +=
       fmt::format("pipeline: {} images, {:.1f} s of motion; detection {:.1f} s + solve {:.1f} s: {:.2f}x real time\n",
                   p.images, p.duration_s, p.detect_s, p.solve_s, p.realtime_factor);
+  std::vector<DetectBenchResult> used;
+  for (const SolveBenchResult& r : report.results)
+    if (r.method == "hanimcap") used.push_back({"sightings-" + std::to_string(r.cameras.size()) + "cams", r.sightings});
+  if (!used.empty()) out += "\nthe sightings each solve used, against the rendered truth:\n" + DetectResultTable(used);
   return out;
 }
 

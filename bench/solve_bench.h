@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/detection_bench.h"
 #include "pipeline/board_session.h"
 #include "pipeline/observer.h"
 #include "pipeline/session_solve.h"
@@ -60,6 +61,7 @@ struct SolveBenchOptions {
   bool baseline = true;  // also triangulate-then-fit, for sets of two cameras or more
   bool smooth = false;   // our solver's smoothing pass
   double quad_decimate = pipeline::SessionSolveOptions{}.quad_decimate;  // the detector's
+  bool predicted_sightings = true;  // pipeline::SessionSolveOptions::predicted_sightings
   std::string work_dir = "out/bench/solve";
   bool reuse = false;           // keep the sessions rendered by an earlier run with the same options
   pipeline::Observer observer;  // progress, and a line per stage ("bench solve: ...")
@@ -74,6 +76,11 @@ struct SolveBenchResult {
   double subject_scale_err_max = 0;  // largest |estimated - true| scale over the segments with child joints
   double subject_mount_err_mm = 0;   // mean distance of the tags' centres at rest from the true ones
   double subject_seconds = 0;
+  // hanimcap rows: every sighting the motion solve used (pipeline::SolvedSightings) scored against
+  // the rendered truth of its frame as bench detect scores detections (by size and by source), and
+  // what the searches at the predictions cost.
+  DetectScore sightings;
+  pipeline::PredictedSightingStats predicted;
 };
 
 struct SolveBenchPipeline {
@@ -95,9 +102,12 @@ struct SolveBenchReport {
 SolveBenchReport RunSolveBench(const SolveBenchOptions& options);
 
 // JSON lines: per result {"bench":"solve","method":...,"scenario":...,"cameras":N,"frames":N,
-// "mpjpe_mm":...,"joint_angle_rmse_deg":...,"ms_per_frame":...,"bridged":N,...}; then one
+// "mpjpe_mm":...,"joint_angle_rmse_deg":...,"ms_per_frame":...,"bridged":N,...; hanimcap rows also
+// "sightings":{"recall_whole":...,"wrong_ids":N,"by_size":[...],"by_source":{...}} and
+// "predicted":{"searched":N,"found":N,"kept":N,"ms_per_search":...}}; then one
 // {"bench":"solve","pipeline":true,...}.
 std::vector<std::string> SolveBenchJson(const SolveBenchOptions& options, const SolveBenchReport& report);
+// The results, then per hanimcap row its sightings by size (as bench detect's table).
 std::string SolveBenchTable(const SolveBenchReport& report);
 
 }  // namespace hanimcap::bench

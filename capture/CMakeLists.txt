@@ -15,6 +15,7 @@ add_library(hanimcap_capture
   tag_code.cc
   tag_detector.cc
   tag_tracker.cc
+  tag_search.cc
   detect_pipeline.cc
   video_file_source.cc
   clock_alignment.cc

@@ -68,32 +68,6 @@ const Family& FindFamily(const std::string& name) {
   return it->second;
 }
 
-// The projective map of the unit square onto the quad (Heckbert's closed form): (0,0) -> q0,
-// (1,0) -> q1, (1,1) -> q2, (0,1) -> q3.
-struct SquareToQuad {
-  double a, b, c, d, e, f, g, h;
-
-  explicit SquareToQuad(const std::array<Vec2, 4>& q) {
-    const double sx = q[0].x() - q[1].x() + q[2].x() - q[3].x();
-    const double sy = q[0].y() - q[1].y() + q[2].y() - q[3].y();
-    const double dx1 = q[1].x() - q[2].x(), dx2 = q[3].x() - q[2].x();
-    const double dy1 = q[1].y() - q[2].y(), dy2 = q[3].y() - q[2].y();
-    const double den = dx1 * dy2 - dx2 * dy1;
-    g = (sx * dy2 - dx2 * sy) / den;
-    h = (dx1 * sy - sx * dy1) / den;
-    a = q[1].x() - q[0].x() + g * q[1].x();
-    b = q[3].x() - q[0].x() + h * q[3].x();
-    c = q[0].x();
-    d = q[1].y() - q[0].y() + g * q[1].y();
-    e = q[3].y() - q[0].y() + h * q[3].y();
-    f = q[0].y();
-  }
-  Vec2 operator()(const Vec2& uv) const {
-    const double w = 1 / (g * uv.x() + h * uv.y() + 1);
-    return Vec2((a * uv.x() + b * uv.y() + c) * w, (d * uv.x() + e * uv.y() + f) * w);
-  }
-};
-
 // Bilinear sample at `uv`; false outside the image.
 bool Sample(const cv::Mat& gray, const SquareToQuad& map, const Vec2& uv, double* value) {
   const Vec2 p = map(uv);
@@ -123,6 +97,22 @@ bool FitLevel(const cv::Mat& gray, const SquareToQuad& map, const std::vector<Ve
 }
 
 }  // namespace
+
+SquareToQuad::SquareToQuad(const std::array<Eigen::Vector2d, 4>& q) {
+  const double sx = q[0].x() - q[1].x() + q[2].x() - q[3].x();
+  const double sy = q[0].y() - q[1].y() + q[2].y() - q[3].y();
+  const double dx1 = q[1].x() - q[2].x(), dx2 = q[3].x() - q[2].x();
+  const double dy1 = q[1].y() - q[2].y(), dy2 = q[3].y() - q[2].y();
+  const double den = dx1 * dy2 - dx2 * dy1;
+  g = (sx * dy2 - dx2 * sy) / den;
+  h = (dx1 * sy - sx * dy1) / den;
+  a = q[1].x() - q[0].x() + g * q[1].x();
+  b = q[3].x() - q[0].x() + h * q[3].x();
+  c = q[0].x();
+  d = q[1].y() - q[0].y() + g * q[1].y();
+  e = q[3].y() - q[0].y() + h * q[3].y();
+  f = q[0].y();
+}
 
 CodeCheck CheckTagCode(const cv::Mat& gray, const std::array<Eigen::Vector2d, 4>& corners, const std::string& family,
                        int id) {

@@ -2,11 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <numbers>
 #include <stdexcept>
 
 #include <apriltag/apriltag.h>
+
+// apriltag 3.3 exports its quad search (apriltag_quad_thresh.c) but declares it in no installed
+// header; its result holds `struct quad`, which apriltag.h declares.
+extern "C" zarray_t* apriltag_quad_thresh(apriltag_detector_t* td, image_u8_t* im);
 
 #include "capture/corner_refine.h"
 #include "util/option_check.h"
@@ -18,6 +23,19 @@ namespace {
 // convention) are within a few tenths of a pixel on sharp tags but worse with blur, so 1 px^2
 // keeps them from outweighing refined corners (whose variance is ~1e-3 px^2).
 constexpr double kUnrefinedCornerVariance = 1.0;
+
+// The quad search leaves each quad's homographies unset (the decode computes them). Should one be
+// set, it is one calloc'd block (apriltag 3.3's matd_create), and libapriltag does not export
+// matd_destroy.
+void DestroyQuads(zarray_t* quads) {
+  for (int i = 0; i < zarray_size(quads); ++i) {
+    struct quad* q;
+    zarray_get_volatile(quads, i, &q);
+    std::free(q->H);
+    std::free(q->Hinv);
+  }
+  zarray_destroy(quads);
+}
 
 }  // namespace
 
@@ -129,6 +147,34 @@ void TagDetector::DetectInRegion(const cv::Mat& gray, const cv::Rect& roi, doubl
     }
     found->push_back(std::move(obs));
   }
+}
+
+std::vector<std::array<Eigen::Vector2d, 4>> TagDetector::FindQuads(const cv::Mat& gray, const cv::Rect& roi) {
+  if (gray.type() != CV_8UC1)
+    throw std::invalid_argument("TagDetector: the image must be 8-bit single-channel gray (CV_8UC1)");
+  std::vector<std::array<Eigen::Vector2d, 4>> out;
+  const cv::Rect r = roi & cv::Rect(0, 0, gray.cols, gray.rows);
+  if (r.width < 4 || r.height < 4) return out;
+  image_u8_t view{r.width, r.height, static_cast<int32_t>(gray.step[0]),
+                  const_cast<uint8_t*>(gray.ptr<uint8_t>(r.y) + r.x)};
+  apriltag_detector_t* td = apriltag_->detector;
+  if (!td->wp) {
+    // The quad search runs on the detector's worker pool, which apriltag_detector_detect makes on
+    // first use (libapriltag does not export workerpool_create): one detection of a blank image.
+    uint8_t blank[16 * 16] = {};
+    image_u8_t tiny{16, 16, 16, blank};
+    apriltag_detections_destroy(apriltag_detector_detect(td, &tiny));
+  }
+  const std::unique_ptr<zarray_t, void (*)(zarray_t*)> quads(apriltag_quad_thresh(td, &view), DestroyQuads);
+  for (int i = 0; i < zarray_size(quads.get()); ++i) {
+    struct quad* q;
+    zarray_get_volatile(quads.get(), i, &q);
+    std::array<Eigen::Vector2d, 4> corners;
+    // apriltag puts the centre of the top-left pixel at (0.5, 0.5); ours is at (0, 0).
+    for (int k = 0; k < 4; ++k) corners[k] = {q->p[k][0] + r.x - 0.5, q->p[k][1] + r.y - 0.5};
+    out.push_back(corners);
+  }
+  return out;
 }
 
 int RemoveDuplicateIds(std::vector<TagObservation>* tags, std::vector<int>* duplicate_ids) {

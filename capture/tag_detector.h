@@ -77,6 +77,11 @@ class TagDetector {
   void DetectInRegion(const cv::Mat& gray, const cv::Rect& roi, double quad_decimate,
                       std::vector<TagObservation>* found, std::array<int, kNumRejections>* rejected);
 
+  // apriltag's quads in `roi` of `gray` at full resolution, before any decoding (so also those too
+  // small or blurred to decode): four corners each, in full-image pixels and OpenCV's convention,
+  // in apriltag's winding but from an arbitrary first corner (no code was read to fix it).
+  std::vector<std::array<Eigen::Vector2d, 4>> FindQuads(const cv::Mat& gray, const cv::Rect& roi);
+
  private:
   struct Apriltag;  // the apriltag 3.3 detector and family
   TagDetectorOptions options_;

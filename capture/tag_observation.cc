@@ -133,10 +133,44 @@ TagObservation ParseTag(const LineReader& r, const Json& j, const std::string& f
     if (!ParseRefineFailure(name, &t.unrefined) || t.unrefined == RefineFailure::kNone)
       r.Fail(uf, "\"" + name + "\" is not a reason the refinement fails for (" + RefineFailureNames() + ")");
   }
+  if (const auto it = j.find("predicted"); it != j.end()) {
+    const std::string pf = field + ".predicted", name = r.String(*it, pf);
+    if (name == PredictionName(Prediction::kQuad)) {
+      t.predicted = Prediction::kQuad;
+    } else if (name == PredictionName(Prediction::kAligned)) {
+      t.predicted = Prediction::kAligned;
+    } else {
+      r.Fail(pf, "\"" + name + "\" is not a way a predicted tag is found (quad, aligned)");
+    }
+  }
   return t;
 }
 
 }  // namespace
+
+const char* PredictionName(Prediction prediction) {
+  switch (prediction) {
+    case Prediction::kNone:
+      return "none";
+    case Prediction::kQuad:
+      return "quad";
+    case Prediction::kAligned:
+      return "aligned";
+  }
+  return "?";
+}
+
+const char* ObservationSourceName(const TagObservation& tag) {
+  switch (tag.predicted) {
+    case Prediction::kQuad:
+      return "predicted-quad";
+    case Prediction::kAligned:
+      return "aligned";
+    case Prediction::kNone:
+      break;
+  }
+  return tag.tracked ? "tracked" : "decoded";
+}
 
 const char* RejectionName(Rejection rejection) {
   switch (rejection) {
@@ -208,6 +242,7 @@ std::string DetectionsToJsonLine(const FrameDetections& frame, const std::string
     tag["hamming"] = t.hamming;
     tag["tracked"] = t.tracked;
     if (t.unrefined != RefineFailure::kNone) tag["unrefined"] = RefineFailureName(t.unrefined);
+    if (t.predicted != Prediction::kNone) tag["predicted"] = PredictionName(t.predicted);
     tags.push_back(std::move(tag));
   }
   j["tags"] = std::move(tags);

@@ -31,6 +31,12 @@ constexpr int kNumRefineFailures = 9;
 // "curved-edge", "moved-too-far" ("none" for kNone).
 const char* RefineFailureName(RefineFailure failure);
 
+// How a tag was found where a body model predicted it (solve's predicted sightings, capture/tag_search.h)
+// rather than by the detector's own search: kQuad, apriltag found its quad there but could not
+// decode it; kAligned, no quad, the tag's own pattern was aligned to the pixels.
+enum class Prediction { kNone, kQuad, kAligned };
+const char* PredictionName(Prediction prediction);  // "none", "quad", "aligned"
+
 struct TagObservation {
   int camera = 0;  // index into the session's cameras
   uint64_t seq = 0;
@@ -44,14 +50,21 @@ struct TagObservation {
   // Covariance of each corner in px^2, from the edge fits that made it. A solver weights the corner
   // by its inverse; a corner that was not refined gets a large isotropic covariance.
   std::array<Eigen::Matrix2d, 4> corner_cov;
-  double margin = 0;     // apriltag's decision_margin (for tracked tags: the margin of our code check)
+  // apriltag's decision_margin; for tracked tags the margin of our code check; for predicted tags
+  // how much better the tag's own code explains the pixels than any other (TagSearchResult::code_gap).
+  double margin = 0;
   int hamming = 0;       // bits corrected in the decode
   bool tracked = false;  // found by following the tag from the last frame, not by a full search
   // kNone: the corners are our refinement's (or apriltag's, where TagDetectorOptions::refine_corners
   // is off). Otherwise why the refinement failed, and the corners are apriltag's, with a covariance
   // that says they are worse.
   RefineFailure unrefined = RefineFailure::kNone;
+  Prediction predicted = Prediction::kNone;
 };
+
+// Where an observation came from, for scoring by source: "decoded" (the detector's search),
+// "tracked", "predicted-quad" or "aligned".
+const char* ObservationSourceName(const TagObservation& tag);
 
 // Why a candidate was not reported as a TagObservation.
 enum class Rejection {
@@ -86,7 +99,8 @@ double ShortestSidePx(const std::array<Eigen::Vector2d, 4>& corners);
 // {"camera":"cam0","seq":12,"t_ns":...,"decoded":true,"full_search":true,
 //  "tags":[{"family":"tag36h11","id":5,"corners":[[u,v],...],"cov":[[xx,xy,yy],...],
 //           "margin":81.2,"hamming":0,"tracked":false}],"duplicate_ids":[],"rejected":{"border":1,...}}
-// A tag kept with apriltag's corners has "unrefined":"<RefineFailureName>" after "tracked".
+// A tag kept with apriltag's corners has "unrefined":"<RefineFailureName>" after "tracked"; a tag found
+// at a prediction has "predicted":"quad"|"aligned" last.
 std::string DetectionsToJsonLine(const FrameDetections& frame, const std::string& camera_name);
 
 // Reads a tags.jsonl written by DetectionsToJsonLine. `cameras` maps names to indices (the

@@ -10,6 +10,7 @@ add_library(hanimcap_pipeline
   motion_files.cc
   record_session.cc
   session_calibration.cc
+  predicted_sightings.cc
   session_solve.cc
   tag_detection.cc
   video_import.cc)

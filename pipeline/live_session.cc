@@ -48,7 +48,10 @@ void WriteLiveMotion(const std::string& dir, const hanim::Subject& subject, cons
                                 {"max_latency_ms", s.max_latency_ms},
                                 {"detect_ms_per_frame", s.detect_ms_per_frame},
                                 {"solve_ms_per_frame", s.solve_ms_per_frame},
-                                {"rms_px", s.rms_px}};
+                                {"rms_px", s.rms_px},
+                                {"predicted_searched", s.predicted_searched},
+                                {"predicted_kept", s.predicted_kept},
+                                {"predict_ms_per_frame", s.predict_ms_per_frame}};
   util::WriteTextFileAtomically(dir + "/stats.json", stats.dump(2) + "\n");
 }
 

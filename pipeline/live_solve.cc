@@ -63,7 +63,8 @@ struct LiveSolver::State {
         input(cameras.size()),
         clocks(static_cast<int>(cameras.size())),
         preview(cameras.size()),
-        tracker(solver, options.motion),
+        search(SearchOptions(options_in, family)),
+        tracker(solver, MotionOptions()),
         newest_t(rig.cameras.size(), std::numeric_limits<int64_t>::min()) {
     for (const capture::CameraInfo& c : cameras) fps = std::max(fps, c.fps);
     if (!(fps > 0)) fps = 30;  // cameras without a nominal rate: the common webcam rate
@@ -87,6 +88,29 @@ struct LiveSolver::State {
     input_ready.notify_all();
     detected_ready.notify_all();
     detected_space.notify_all();
+  }
+
+  static capture::TagSearchOptions SearchOptions(const LiveSolveOptions& o, const std::string& family) {
+    capture::TagSearchOptions search = o.search;
+    search.family = family;
+    return search;
+  }
+  // options.motion, with the predicted sightings searched in the frames of the instant stepping.
+  solve::MotionSolveOptions MotionOptions() {
+    solve::MotionSolveOptions m = options.motion;
+    if (options.predicted_sightings && m.method == solve::SolveMethod::kReprojection)
+      m.find_predicted = [this](const solve::InstantObservations&, const std::vector<solve::PredictedSighting>& p) {
+        std::vector<solve::TagSighting> out;
+        for (size_t c = 0; c < stepping_gray.size(); ++c) {
+          if (stepping_gray[c].empty()) continue;
+          const std::vector<solve::TagSighting> found =
+              SearchPredictedSightings(search, stepping_gray[c], capture::EstimateImageNoise(stepping_gray[c]),
+                                       static_cast<int>(c), p, subject.markers, &predicted);
+          out.insert(out.end(), found.begin(), found.end());
+        }
+        return out;
+      };
+    return m;
   }
 
   void DetectLoop();
@@ -125,6 +149,9 @@ struct LiveSolver::State {
   std::vector<LivePreviewFrame> preview;  // per camera
 
   // The solve thread's own.
+  capture::TagSearch search;
+  std::vector<cv::Mat> stepping_gray;  // per rig camera, its frame of the instant being stepped
+  PredictedSightingStats predicted;
   solve::MotionTracker tracker;
   solve::MotionSolution solution;
   std::vector<capture::FrameDetections> window;  // detected, not yet in a stepped instant
@@ -287,8 +314,13 @@ void LiveSolver::State::Step(const solve::InstantFrames& instant) {
   const solve::SightingTiming timing{
       solve::CameraNeighbours(window), {}, 5 * tolerance_ns, solve::GroupingOptions{}.min_interpolation_dt_ns};
   frame.sightings = solve::InstantSightings(instant, window, camera_names, rig, subject.markers, nullptr, &timing);
+  frame.frames = solve::FramesOfInstant(instant, window, camera_names, rig);
+  stepping_gray.assign(rig.cameras.size(), cv::Mat());
+  for (const size_t k : instant.detections)
+    if (const int c = rig_index[window[k].camera]; c >= 0) stepping_gray[c] = window_frames[k].gray;
   hanim::Pose pose;
   const solve::SolvedFrame solved = tracker.Step(frame, &pose);
+  stepping_gray.clear();
   last_stepped_t = instant.t_ns;
   const Clock::time_point now = Clock::now();
   Clock::time_point first_push = now;
@@ -306,6 +338,10 @@ void LiveSolver::State::Step(const solve::InstantFrames& instant) {
     stats.max_latency_ms = std::max(stats.max_latency_ms, latency);
     stats.solve_ms_per_frame = tracker.summary().ms_per_frame;
     stats.rms_px = tracker.summary().rms_px;
+    stats.predicted_searched = predicted.searched;
+    stats.predicted_kept = tracker.summary().predicted;
+    const int stepped = tracker.summary().solved + tracker.summary().initialised;
+    stats.predict_ms_per_frame = stepped > 0 ? 1e3 * tracker.summary().predict_seconds / stepped : 0;
   }
   solution.frames.push_back(solved);
   hanim::AddFrame(&solution.motion, solved.t_ns, std::move(pose));
@@ -314,6 +350,7 @@ void LiveSolver::State::Step(const solve::InstantFrames& instant) {
 void LiveSolveOptions::Check() const {
   util::CheckOption(quad_decimate >= 1, "LiveSolveOptions::quad_decimate", quad_decimate, "must be at least 1");
   util::CheckOption(max_wait_s >= 0, "LiveSolveOptions::max_wait_s", max_wait_s, "must be 0 or more");
+  search.Check();
 }
 
 LiveSolver::LiveSolver(const calib::Rig& rig, const hanim::Subject& subject, std::vector<capture::CameraInfo> cameras,

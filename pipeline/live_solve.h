@@ -18,6 +18,7 @@
 #include "capture/frame.h"
 #include "capture/frame_source.h"
 #include "capture/tag_observation.h"
+#include "capture/tag_search.h"
 #include "hanim/body.h"
 #include "hanim/markers.h"
 #include "hanim/pose.h"
@@ -40,9 +41,13 @@ struct LiveSolveOptions {
   double max_wait_s = 0.25;
   // The per-frame solve (smoothing is not used: a live solve is causal).
   solve::MotionSolveOptions motion;
+  // Model-predicted sightings, searched in the frames of each instant as it is solved
+  // (SessionSolveOptions::predicted_sightings); `search`'s family is set from the marker set.
+  bool predicted_sightings = true;
+  capture::TagSearchOptions search;
 
-  // Throws std::invalid_argument naming the field for a quad_decimate below 1 or a negative
-  // max_wait_s.
+  // Throws std::invalid_argument naming the field for a quad_decimate below 1, a negative
+  // max_wait_s, or what search.Check() refuses.
   void Check() const;
 };
 
@@ -59,6 +64,9 @@ struct LiveStats {
   double detect_ms_per_frame = 0;  // CPU of the detection thread
   double solve_ms_per_frame = 0;   // CPU per solved instant (MotionTracker's summary)
   double rms_px = 0;               // over the corners of every solved instant
+  int predicted_searched = 0;      // predicted sightings searched for, and found and kept
+  int predicted_kept = 0;
+  double predict_ms_per_frame = 0;  // CPU per solved instant of the predictions, searches and re-solves
 };
 
 // What a preview shows of one camera: its latest frame that went into a stepped instant (for a

@@ -14,6 +14,7 @@
 #include "hanim/markers.h"
 #include "solve/pose_solver.h"
 #include "util/option_check.h"
+#include "util/text_file.h"
 
 namespace hanimcap::pipeline {
 namespace {
@@ -35,14 +36,25 @@ std::string SessionFile(const std::string& given, const std::string& session, co
   return own.string();
 }
 
+// `session` given: with model-predicted sightings searched in its frames (their counts to *predicted).
 solve::MotionSolution SolveFrames(const hanim::Subject& subject, const calib::Rig& rig,
                                   const std::vector<solve::InstantObservations>& instants, double fps,
-                                  const SessionSolveOptions& options, const std::string& label) {
+                                  const SessionSolveOptions& options, const std::string& label,
+                                  const std::string* session = nullptr, PredictedSightingStats* predicted = nullptr) {
   const hanim::Body body = hanim::MakeBody(subject);
   const solve::PoseSolver solver(body, hanim::PlaceTags(body, subject.markers), rig, options.motion.solver);
   solve::MotionSolveOptions motion = options.motion;
   motion.progress = [&](int done, int total) { options.observer.Progress(label, done, total); };
+  std::optional<SessionSightingFinder> finder;
+  if (session && options.predicted_sightings && motion.method == solve::SolveMethod::kReprojection) {
+    capture::TagSearchOptions search = options.search;
+    search.family = MarkerFamily(subject.markers, "the subject's marker set");
+    finder.emplace(*session, subject.markers, search);
+    motion.find_predicted = [&](const solve::InstantObservations& instant,
+                                const std::vector<solve::PredictedSighting>& p) { return finder->Find(instant, p); };
+  }
   solve::MotionSolution solution = solve::SolveMotion(solver, instants, fps, motion);
+  if (finder && predicted) *predicted = finder->stats();
   options.observer.End(label);
   return solution;
 }
@@ -115,6 +127,7 @@ void SessionSolveOptions::Check() const {
   util::CheckOption(uncalibrated_corner_sigma_px > 0, "SessionSolveOptions::uncalibrated_corner_sigma_px",
                     uncalibrated_corner_sigma_px, "must be positive");
   util::CheckOption(quad_decimate >= 1, "SessionSolveOptions::quad_decimate", quad_decimate, "must be at least 1");
+  search.Check();
 }
 
 calib::Rig SelectCameras(const calib::Rig& rig, const std::string& rig_file,
@@ -197,7 +210,8 @@ SessionSolve SolveDetections(const std::string& session, const SessionDetections
   if (options.calibrate_subject && CalibrateSubjectOnFirstSeconds(detections.fps, options, &out))
     GroupIntoInstants(detections.fps, options, &out);  // with the cameras' time offsets
   if (options.solve_motion)
-    out.solution = SolveFrames(out.subject, out.rig, out.instants, detections.fps, options, "solve");
+    out.solution =
+        SolveFrames(out.subject, out.rig, out.instants, detections.fps, options, "solve", &session, &out.predicted);
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() + detections.seconds;
   return out;
 }
@@ -212,6 +226,48 @@ SessionSolve SolveSession(const std::string& session, const SessionSolveOptions&
     family = MarkerFamily(hanim::ReadSubject(options.subject_file).markers, options.subject_file);
   }
   return SolveDetections(session, DetectSessionTags(session, family, options.quad_decimate, options.observer), options);
+}
+
+std::vector<capture::FrameDetections> SolvedSightings(const SessionSolve& solve) {
+  std::vector<capture::FrameDetections> out;
+  for (const solve::InstantObservations& instant : solve.solution.instants) {
+    for (const solve::InstantFrame& frame : instant.frames) {
+      if (frame.rig_camera < 0) continue;
+      capture::FrameDetections d;
+      d.camera = frame.camera;
+      d.seq = frame.seq;
+      d.t_ns = frame.t_ns;
+      d.decoded = frame.decoded;
+      for (const solve::TagSighting& s : instant.sightings) {
+        if (s.rig_camera != frame.rig_camera) continue;
+        const hanim::TagMount& mount = solve.subject.markers.tags.at(s.tag);
+        capture::TagObservation t;
+        t.camera = frame.camera;
+        t.seq = frame.seq;
+        t.t_ns = frame.t_ns;
+        t.family = mount.family;
+        t.id = mount.id;
+        t.corners = s.corners;
+        t.corner_cov = s.corner_cov;
+        t.margin = s.margin;
+        t.tracked = s.tracked;
+        t.predicted = s.predicted;
+        d.tags.push_back(t);
+      }
+      std::sort(d.tags.begin(), d.tags.end(),
+                [](const capture::TagObservation& a, const capture::TagObservation& b) { return a.id < b.id; });
+      out.push_back(std::move(d));
+    }
+  }
+  return out;
+}
+
+void WriteSolvedSightings(const SessionSolve& solve, const std::string& path) {
+  const std::vector<capture::FrameDetections> frames = SolvedSightings(solve);
+  util::WriteFileAtomically(path, [&](std::ostream& file) {
+    for (const capture::FrameDetections& d : frames)
+      file << capture::DetectionsToJsonLine(d, solve.camera_names.at(d.camera)) << '\n';
+  });
 }
 
 }  // namespace hanimcap::pipeline

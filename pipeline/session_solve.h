@@ -13,6 +13,7 @@
 #include "capture/tag_observation.h"
 #include "hanim/subject.h"
 #include "pipeline/observer.h"
+#include "pipeline/predicted_sightings.h"
 #include "solve/instant_observations.h"
 #include "solve/motion_solver.h"
 #include "solve/subject_calibration.h"
@@ -45,6 +46,12 @@ struct SessionSolveOptions {
   double quad_decimate = 1;
   // Sightings moved to their instant's time (solve::GroupingOptions::interpolate_to_instant).
   bool interpolate_to_instant = true;
+  // Model-predicted sightings in the motion solve (solve::MotionSolveOptions::prediction): each tag a
+  // frame's detections lack looked for where the solved pose puts it, with `search` (its family
+  // set from the marker set). Off: the detections alone, for comparison. Not used while the
+  // nominal subject's poses are solved for subject calibration: its tags land centimetres off.
+  bool predicted_sightings = true;
+  capture::TagSearchOptions search;
   // Only these cameras (names) of the rig; empty: all.
   std::vector<std::string> cameras;
   Observer observer;  // progress, and a line per stage ("solve: ...")
@@ -65,8 +72,9 @@ struct SessionSolve {
   std::vector<solve::InstantObservations> instants;  // the instants solved
   solve::GroupingStats grouping;
   solve::MotionSolution solution;
-  double detect_seconds = 0;  // wall time of decoding and detection
-  double seconds = 0;         // wall time of the whole solve
+  PredictedSightingStats predicted;  // the searches of the motion solve
+  double detect_seconds = 0;         // wall time of decoding and detection
+  double seconds = 0;                // wall time of the whole solve
 };
 
 // The detection step alone, so that one detection can serve several solves (bench solve: 4, 2 and
@@ -99,5 +107,15 @@ SessionSolve SolveSession(const std::string& session, const SessionSolveOptions&
 // The same from detections already made of `session` (its folder gives the default files).
 SessionSolve SolveDetections(const std::string& session, const SessionDetections& detections,
                              const SessionSolveOptions& options);
+
+// Every sighting the motion solve used, as detections (capture::FrameDetections, one per frame of
+// each instant, in time order): the detected ones as moved to their instant's time, the predicted
+// ones as found, each with its source (TagObservation::tracked and predicted). A frame that
+// did not decode is there with decoded false.
+std::vector<capture::FrameDetections> SolvedSightings(const SessionSolve& solve);
+// SolvedSightings written to `path` in the tags.jsonl format (capture::DetectionsToJsonLine), so
+// that anyone can score what the solve saw. Throws std::runtime_error naming the file when it
+// cannot be written (an earlier file of that name is then left as it was).
+void WriteSolvedSightings(const SessionSolve& solve, const std::string& path);
 
 }  // namespace hanimcap::pipeline

@@ -92,6 +92,25 @@ std::vector<FrameNeighbours> CameraNeighbours(const std::vector<capture::FrameDe
   return out;
 }
 
+std::vector<InstantFrame> FramesOfInstant(const InstantFrames& instant,
+                                          const std::vector<capture::FrameDetections>& detections,
+                                          const std::vector<std::string>& camera_names, const calib::Rig& rig) {
+  std::vector<InstantFrame> out;
+  for (const size_t k : instant.detections) {
+    const capture::FrameDetections& d = detections[k];
+    out.push_back({rig.Find(camera_names.at(d.camera)), d.camera, d.seq, d.t_ns, d.decoded});
+  }
+  std::sort(out.begin(), out.end(),
+            [](const InstantFrame& a, const InstantFrame& b) { return a.rig_camera < b.rig_camera; });
+  return out;
+}
+
+void SortSightings(std::vector<TagSighting>* sightings) {
+  std::sort(sightings->begin(), sightings->end(), [](const TagSighting& a, const TagSighting& b) {
+    return a.rig_camera != b.rig_camera ? a.rig_camera < b.rig_camera : a.tag < b.tag;
+  });
+}
+
 std::vector<TagSighting> InstantSightings(const InstantFrames& instant,
                                           const std::vector<capture::FrameDetections>& detections,
                                           const std::vector<std::string>& camera_names, const calib::Rig& rig,
@@ -123,7 +142,7 @@ std::vector<TagSighting> InstantSightings(const InstantFrames& instant,
         if (stats) ++stats->unknown_tags;
         continue;
       }
-      TagSighting s{camera, index, tag.corners, tag.corner_cov};
+      TagSighting s{camera, index, tag.corners, tag.corner_cov, tag.margin, tag.tracked, tag.predicted};
       if (const capture::TagObservation* seen = other ? FindTag(*other, tag) : nullptr) {
         const double f = static_cast<double>(dt) / static_cast<double>(other->t_ns - d.t_ns);
         for (int c = 0; c < 4; ++c) s.corners[c] += f * (seen->corners[c] - tag.corners[c]);
@@ -132,9 +151,7 @@ std::vector<TagSighting> InstantSightings(const InstantFrames& instant,
       sightings.push_back(s);
     }
   }
-  std::sort(sightings.begin(), sightings.end(), [](const TagSighting& a, const TagSighting& b) {
-    return a.rig_camera != b.rig_camera ? a.rig_camera < b.rig_camera : a.tag < b.tag;
-  });
+  SortSightings(&sightings);
   if (stats) stats->sightings += static_cast<int>(sightings.size());
   return sightings;
 }
@@ -158,6 +175,7 @@ std::vector<InstantObservations> GroupObservations(const std::vector<capture::Fr
     out[i].t_ns = instants[i].t_ns - reference_shift;
     out[i].sightings =
         InstantSightings(instants[i], detections, camera_names, rig, markers, &counts, timing ? &*timing : nullptr);
+    out[i].frames = FramesOfInstant(instants[i], detections, camera_names, rig);
   }
   counts.frames = static_cast<int>(out.size());
   if (stats) *stats = counts;

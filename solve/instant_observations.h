@@ -23,6 +23,19 @@ struct TagSighting {
   int tag = 0;                                // index into the marker set's tags (and so into hanim::PlaceTags' result)
   std::array<Eigen::Vector2d, 4> corners;     // pixels, OpenCV's convention, apriltag's order
   std::array<Eigen::Matrix2d, 4> corner_cov;  // px^2, from the detector
+  // Where it came from (capture::ObservationSourceName), and its margin, as the detection says.
+  double margin = 0;
+  bool tracked = false;
+  capture::Prediction predicted = capture::Prediction::kNone;
+};
+
+// One camera's frame of an instant: what a search in its image needs to find it again.
+struct InstantFrame {
+  int rig_camera = 0;
+  int camera = 0;  // the session's camera index
+  uint64_t seq = 0;
+  int64_t t_ns = 0;  // the frame's own, on its camera's clock
+  bool decoded = true;
 };
 
 // What every camera saw of the subject at one instant: one pose's worth of observations.
@@ -30,6 +43,7 @@ struct InstantObservations {
   int instant = 0;                     // index of the instant in the session, from 0
   int64_t t_ns = 0;                    // the instant, on the reference camera's clock (the rig's first camera)
   std::vector<TagSighting> sightings;  // sorted by (rig_camera, tag)
+  std::vector<InstantFrame> frames;    // the frames it was grouped from, by rig_camera
 };
 
 struct GroupingOptions {
@@ -114,6 +128,14 @@ struct SightingTiming {
 // The sightings of the marker set's tags in `instant`'s decoded detections, sorted by (camera, tag),
 // moved to the instant's time when `timing` is given; `stats` adds to sightings, unknown_tags and
 // interpolated.
+// The frames of `instant` (InstantObservations::frames).
+std::vector<InstantFrame> FramesOfInstant(const InstantFrames& instant,
+                                          const std::vector<capture::FrameDetections>& detections,
+                                          const std::vector<std::string>& camera_names, const calib::Rig& rig);
+
+// Sorts sightings by (rig_camera, tag), the order InstantObservations keeps them in.
+void SortSightings(std::vector<TagSighting>* sightings);
+
 std::vector<TagSighting> InstantSightings(const InstantFrames& instant,
                                           const std::vector<capture::FrameDetections>& detections,
                                           const std::vector<std::string>& camera_names, const calib::Rig& rig,

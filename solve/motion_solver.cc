@@ -37,6 +37,7 @@ void MotionSolveOptions::Check() const {
   triangulation.Check();
   fit.Check();
   smoothing.Check();
+  prediction.Check();
   util::CheckOption(lost_rms_px > 0, "MotionSolveOptions::lost_rms_px", lost_rms_px, "must be positive");
   util::CheckOption(lost_rms_mm > 0, "MotionSolveOptions::lost_rms_mm", lost_rms_mm, "must be positive");
 }
@@ -81,6 +82,13 @@ MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<InstantOb
     if (options.progress) options.progress(static_cast<int>(i) + 1, static_cast<int>(instants.size()));
   }
   out.summary = tracker.summary();
+  out.instants = instants;
+  for (size_t i = 0; i < instants.size(); ++i) {
+    const std::vector<TagSighting>& more = out.frames[i].predicted;
+    if (more.empty()) continue;
+    out.instants[i].sightings.insert(out.instants[i].sightings.end(), more.begin(), more.end());
+    SortSightings(&out.instants[i].sightings);
+  }
 
   // Bridging: between two solved instants the poses are interpolated in time, before the first and
   // after the last the nearest is held; with no solved frame at all, the default pose stands.
@@ -112,7 +120,7 @@ MotionSolution SolveMotion(const PoseSolver& solver, const std::vector<InstantOb
 
   if (options.smoothing.enabled) {
     const double s0 = util::ThreadCpuSeconds();
-    SmoothMotion(solver, instants, options.smoothing, &poses);
+    SmoothMotion(solver, out.instants, options.smoothing, &poses);
     out.summary.smoothing_seconds = util::ThreadCpuSeconds() - s0;
   }
 

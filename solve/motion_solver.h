@@ -12,6 +12,7 @@
 #include "solve/instant_observations.h"
 #include "solve/pose_init.h"
 #include "solve/pose_solver.h"
+#include "solve/sighting_prediction.h"
 #include "solve/triangulate.h"
 
 namespace hanimcap::solve {
@@ -46,6 +47,12 @@ enum class SolveMethod {
   kTriangulateThenFit,
 };
 
+// What a search of an instant's images finds of the sightings the pose predicts (the caller has
+// the images; pipeline/predicted_sightings.h searches a session's): the sightings found, their
+// corners and covariances from the search, `predicted` saying how.
+using PredictedSightingFinder =
+    std::function<std::vector<TagSighting>(const InstantObservations&, const std::vector<PredictedSighting>&)>;
+
 struct MotionSolveOptions {
   SolveMethod method = SolveMethod::kReprojection;
   PoseSolverOptions solver;
@@ -61,12 +68,18 @@ struct MotionSolveOptions {
   double lost_rms_px = 3.0;
   // kTriangulateThenFit's test: the fitted tag centres this far from the triangulated ones (RMS).
   double lost_rms_mm = 20.0;
+  // Model-predicted sightings (kReprojection only): after a frame is solved from its detections, the
+  // tags it lacks are predicted in every camera and looked for by `find_predicted`, and the frame is
+  // solved again with what is found (prediction.rounds times), each found sighting that disagrees
+  // with the new pose dropped again. Off when find_predicted is empty or prediction.enabled false.
+  SightingPredictionOptions prediction;
+  PredictedSightingFinder find_predicted;
   // Called after every frame with the frames done and the total.
   std::function<void(int done, int total)> progress;
 
   // Throws std::invalid_argument naming the field for a lost_rms_px or lost_rms_mm that is not
   // positive, and for what the nested options' Check() refuse (solver, init, triangulation, fit,
-  // smoothing).
+  // smoothing, prediction).
   void Check() const;
 };
 
@@ -81,6 +94,11 @@ struct SolvedFrame {
   // fit's residual in rms_mm.
   PoseSolveStats stats;
   double rms_mm = 0;
+  // Sightings found at the pose's prediction and kept (they count in stats), and those found but
+  // refused (not where predicted, SightingPredictionOptions::max_moved_sigmas) or dropped again
+  // because the pose solved with them disagreed.
+  std::vector<TagSighting> predicted;
+  int predicted_dropped = 0;
 };
 
 struct MotionSolveSummary {
@@ -92,11 +110,17 @@ struct MotionSolveSummary {
   double solve_seconds = 0;  // thread CPU time of the per-frame solves
   double ms_per_frame = 0;   // solve_seconds over the solved frames
   double smoothing_seconds = 0;
+  int predicted = 0;           // sightings found at predictions and kept
+  int predicted_dropped = 0;   // found, then refused or dropped by the re-solve
+  int predictions = 0;         // sightings predicted and searched for
+  double predict_seconds = 0;  // thread CPU time of the predictions, searches and re-solves
 };
 
 struct MotionSolution {
   hanim::Motion motion;             // t_ns from 0 at the first frame
   std::vector<SolvedFrame> frames;  // one per motion frame
+  // The instants as solved: the input's with each frame's predicted sightings added.
+  std::vector<InstantObservations> instants;
   MotionSolveSummary summary;
 };
 

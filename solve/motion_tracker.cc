@@ -95,18 +95,22 @@ SolvedFrame MotionTracker::Step(const InstantObservations& instant, hanim::Pose*
   if (static_cast<int>(instant.sightings.size()) < options_.min_sightings) return Bridge(instant, f, pose);
 
   const double cpu0 = util::ThreadCpuSeconds();
-  std::vector<bool> seen = solver_.MovedJoints(instant);
   const bool tracking = last_ && instant.t_ns - last_->t_ns <= kMaxGapNs;
   hanim::Pose prediction;
   if (tracking) prediction = Prediction(instant.t_ns);
   hanim::Pose solved;
   if (options_.method == SolveMethod::kTriangulateThenFit) {
     if (!FitPoints(instant, tracking, prediction, &f, &solved)) return Bridge(instant, f, pose);
-  } else {
-    SolveCorners(instant, tracking, prediction, &f, &solved);
+    summary_.solve_seconds += util::ThreadCpuSeconds() - cpu0;
+    Keep(instant, solver_.MovedJoints(instant), std::move(solved), &f, pose);
+    Count(f);
+    return f;
   }
+  SolveCorners(instant, tracking, prediction, &f, &solved);
   summary_.solve_seconds += util::ThreadCpuSeconds() - cpu0;
-  Keep(instant, std::move(seen), std::move(solved), &f, pose);
+  const InstantObservations used =
+      AddPredictedSightings(instant, f.status == FrameStatus::kSolved ? &prediction : nullptr, &f, &solved);
+  Keep(instant, solver_.MovedJoints(used), std::move(solved), &f, pose);
   Count(f);
   return f;
 }
@@ -174,6 +178,65 @@ void MotionTracker::SolveCorners(const InstantObservations& instant, bool tracki
       f->status = FrameStatus::kInitialised;
     }
   }
+}
+
+InstantObservations MotionTracker::AddPredictedSightings(const InstantObservations& instant, const hanim::Pose* prior,
+                                                         SolvedFrame* f, hanim::Pose* solved) {
+  const SightingPredictionOptions& o = options_.prediction;
+  if (!options_.find_predicted || !o.enabled) return instant;
+  const double cpu0 = util::ThreadCpuSeconds();
+  InstantObservations current = instant;
+  const auto with = [&](const std::vector<TagSighting>& more) {
+    InstantObservations out = current;
+    out.sightings.insert(out.sightings.end(), more.begin(), more.end());
+    SortSightings(&out.sightings);
+    return out;
+  };
+  for (int round = 0; round < o.rounds; ++round) {
+    const std::vector<PredictedSighting> predicted = PredictSightings(
+        solver_.body(), solver_.tags(), solver_.rig(), current, *solved, last_ ? &last_->pose : nullptr, o);
+    summary_.predictions += static_cast<int>(predicted.size());
+    if (predicted.empty()) break;
+    std::vector<TagSighting> found;
+    for (const TagSighting& s : options_.find_predicted(current, predicted)) {
+      const auto p =
+          std::lower_bound(predicted.begin(), predicted.end(), s, [](const PredictedSighting& a, const TagSighting& b) {
+            return std::pair(a.rig_camera, a.tag) < std::pair(b.rig_camera, b.tag);
+          });
+      const bool as_predicted = p != predicted.end() && p->rig_camera == s.rig_camera && p->tag == s.tag &&
+                                PredictionDistanceSigmas(*p, s) <= o.max_moved_sigmas;
+      if (as_predicted)
+        found.push_back(s);
+      else
+        ++f->predicted_dropped;
+    }
+    if (found.empty()) break;
+    InstantObservations next = with(found);
+    hanim::Pose pose;
+    PoseSolveStats stats = solver_.Solve(next, *solved, prior, &pose);
+    // Identity comes from the body model: a sighting the pose solved with it cannot explain is
+    // not the tag it was taken for (or the model is wrong there), and goes.
+    std::vector<TagSighting> kept;
+    for (const TagSighting& s : found) {
+      if (SightingResidualChi2(solver_.body(), solver_.tags(), solver_.rig(), pose, s,
+                               solver_.options().min_corner_sigma_px) <= o.max_residual_chi2)
+        kept.push_back(s);
+    }
+    f->predicted_dropped += static_cast<int>(found.size() - kept.size());
+    if (kept.empty()) break;
+    if (kept.size() != found.size()) {
+      next = with(kept);
+      stats = solver_.Solve(next, *solved, prior, &pose);
+    }
+    f->stats = stats;
+    *solved = std::move(pose);
+    current = std::move(next);
+    f->predicted.insert(f->predicted.end(), kept.begin(), kept.end());
+  }
+  summary_.predicted += static_cast<int>(f->predicted.size());
+  summary_.predicted_dropped += f->predicted_dropped;
+  summary_.predict_seconds += util::ThreadCpuSeconds() - cpu0;
+  return current;
 }
 
 void MotionTracker::Keep(const InstantObservations& instant, std::vector<bool> seen, hanim::Pose solved, SolvedFrame* f,

@@ -58,6 +58,11 @@ class MotionTracker {
   // or the track was lost (the better of both kept).
   void SolveCorners(const InstantObservations& instant, bool tracking, const hanim::Pose& prediction, SolvedFrame* f,
                     hanim::Pose* solved) const;
+  // The sightings `solved` predicts that options.find_predicted finds, rounds times: each round's
+  // found sightings added, the frame solved again (from *solved, with the prediction's prior when
+  // `prior`), those the new pose disagrees with dropped. Returns the instant with the sightings kept.
+  InstantObservations AddPredictedSightings(const InstantObservations& instant, const hanim::Pose* prior,
+                                            SolvedFrame* f, hanim::Pose* solved);
   // A solved frame's confidence and reprojection sums; its pose becomes the last solved one.
   void Keep(const InstantObservations& instant, std::vector<bool> seen, hanim::Pose solved, SolvedFrame* f,
             hanim::Pose* pose);

@@ -152,6 +152,7 @@ void AddBenchSolveCommand(CLI::App& bench) {
     std::vector<std::string> camera_sets;
     bool quiet = false;
     bool no_baseline = false;
+    bool no_predicted = false;
     bool table = false;
   };
   auto args = std::make_shared<Args>();
@@ -183,6 +184,8 @@ void AddBenchSolveCommand(CLI::App& bench) {
                   "A camera set, comma-separated names (repeatable); default: all, the first two, the first one");
   cmd->add_flag("--no-baseline", args->no_baseline, "Skip triangulate-then-fit");
   cmd->add_flag("--smooth", o.smooth, "Our solver's smoothing pass");
+  cmd->add_flag("--no-predicted-sightings", args->no_predicted,
+                "Solve from the detections alone, without the search at the body model's predictions");
   cmd->add_option("--quad-decimate", o.quad_decimate, "The detector's quad search decimation (1: full resolution)")
       ->check(CLI::Range(1.0, 4.0))
       ->capture_default_str();
@@ -196,6 +199,7 @@ void AddBenchSolveCommand(CLI::App& bench) {
     const TerminalObserver terminal(args->quiet);
     options.observer = terminal.observer();
     options.baseline = !args->no_baseline;
+    options.predicted_sightings = !args->no_predicted;
     for (const std::string& set : args->camera_sets) {
       options.camera_sets.push_back(SplitList(set));
       if (options.camera_sets.back().empty()) throw UsageError("--cameras: an empty camera set");

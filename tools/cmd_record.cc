@@ -117,6 +117,7 @@ struct LiveArgs {
   std::string markers;
   std::string subject;
   bool no_preview = false;
+  bool no_predicted_sightings = false;
 };
 
 bool HaveDisplay() { return getenv("DISPLAY") || getenv("WAYLAND_DISPLAY"); }
@@ -128,6 +129,7 @@ void Live(const LiveArgs& args) {
   o.rig_file = args.rig;
   o.markers_file = args.markers;
   o.subject_file = args.subject;
+  o.solve.predicted_sightings = !args.no_predicted_sightings;
   const bool preview = !args.no_preview && HaveDisplay();
   if (preview) {
     cv::namedWindow("hanimcap live", cv::WINDOW_AUTOSIZE);  // the mosaic at its own size (at most 1600 px wide)
@@ -152,8 +154,10 @@ void Live(const LiveArgs& args) {
     std::fprintf(
         stderr,
         "live: %d instants, %d solved (%d frames skipped by the solver, every frame recorded); latency %.0f ms "
-        "mean, %.0f ms max; reprojection RMS %.2f px; motion in %s/motion.{json,bvh,x3d}\n",
-        s.instants, s.solved, s.skipped, s.latency_ms, s.max_latency_ms, s.rms_px, live.motion_dir.c_str());
+        "mean, %.0f ms max; reprojection RMS %.2f px; %d of %d predicted sightings found and kept (%.2f ms per "
+        "instant); motion in %s/motion.{json,bvh,x3d}\n",
+        s.instants, s.solved, s.skipped, s.latency_ms, s.max_latency_ms, s.rms_px, s.predicted_kept,
+        s.predicted_searched, s.predict_ms_per_frame, live.motion_dir.c_str());
   Report(live.recorded, o.record.out);
 }
 
@@ -192,6 +196,8 @@ void AddLiveCommand(CLI::App& app) {
   cmd->add_option("--markers", args->markers, "Marker set (markers.yaml)");
   cmd->add_option("--subject", args->subject, "Subject (subject.yaml from `hanimcap calibrate-subject`)");
   cmd->add_flag("--no-preview", args->no_preview, "No preview window even where there is a display");
+  cmd->add_flag("--no-predicted-sightings", args->no_predicted_sightings,
+                "Solve from the detections alone: no search for the tags the body model predicts");
   cmd->callback([args] { Live(*args); });
 }
 

@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "capture/tag_search.h"
 #include "hanim/subject.h"
 #include "pipeline/motion_files.h"
 #include "pipeline/session_solve.h"
@@ -31,6 +32,7 @@ struct InputArgs {
   double subject_seconds = pipeline::SessionSolveOptions{}.subject_seconds;
   bool time_offsets = false;
   bool no_time_interpolation = false;
+  bool no_predicted_sightings = false;
   double quad_decimate = pipeline::SessionSolveOptions{}.quad_decimate;
   double min_tag_side = solve::SubjectCalibrationOptions{}.min_tag_side_px;
   bool quiet = false;
@@ -56,6 +58,8 @@ void AddInputOptions(CLI::App* cmd, InputArgs* a) {
       "Also estimate each camera's time offset when calibrating the subject (rigs not hardware-synchronised)");
   cmd->add_flag("--no-time-interpolation", a->no_time_interpolation,
                 "Use each camera's sightings as seen, not moved to the instant's time (free-running cameras)");
+  cmd->add_flag("--no-predicted-sightings", a->no_predicted_sightings,
+                "Solve from the detections alone: no search for the tags the body model predicts (for comparison)");
   cmd->add_option("--quad-decimate", a->quad_decimate,
                   "The tag detector's quad search decimation: 1 finds the most small tags; 1.5 detects faster")
       ->check(CLI::Range(1.0, 4.0))
@@ -77,6 +81,7 @@ pipeline::SessionSolveOptions MakeOptions(const InputArgs& a) {
   o.subject_calibration.min_tag_side_px = a.min_tag_side;
   o.quad_decimate = a.quad_decimate;
   o.interpolate_to_instant = !a.no_time_interpolation;
+  o.predicted_sightings = !a.no_predicted_sightings;
   return o;
 }
 
@@ -104,6 +109,23 @@ void PrintSummary(const std::string& session, const pipeline::SessionSolve& s) {
               m.solved, m.initialised, m.bridged);
   std::printf("  reprojection RMS %.3f px; %.2f ms per frame solved (one core), detection %.1f s, total %.1f s\n",
               m.rms_px, m.ms_per_frame, s.detect_seconds, s.seconds);
+  if (s.predicted.searched > 0)
+    std::printf(
+        "  predicted sightings: %d searched, %d found (%d from apriltag's quads, %d aligned), %d kept "
+        "(%.2f ms per search, %d frames read back in %.1f s)\n",
+        s.predicted.searched, s.predicted.found_quad + s.predicted.found_aligned, s.predicted.found_quad,
+        s.predicted.found_aligned, m.predicted, 1e3 * s.predicted.search_seconds / s.predicted.searched,
+        s.predicted.frames_decoded, s.predicted.decode_seconds);
+  if (s.predicted.searched > 0) {
+    std::string failed;
+    for (int f = 1; f < capture::kNumSearchFailures; ++f)
+      if (const int n = s.predicted.failed[f]; n > 0)
+        failed += fmt::format("{}{} {}", failed.empty() ? "" : ", ", n,
+                              capture::SearchFailureName(capture::SearchFailure(f)));
+    if (m.predicted_dropped > 0)
+      failed += fmt::format("{}{} refused or dropped by the re-solve", failed.empty() ? "" : ", ", m.predicted_dropped);
+    if (!failed.empty()) std::printf("    not kept: %s\n", failed.c_str());
+  }
   if (s.grouping.unknown_tags > 0)
     std::printf("  %d detections of tags not in the marker set ignored\n", s.grouping.unknown_tags);
 }
@@ -119,6 +141,7 @@ void AddSolveCommand(CLI::App& app) {
     bool calibrate_subject = false;
     bool smooth = false;
     std::string hanim;
+    std::string sightings_out;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("solve", "Solve the H-Anim motion of a session (writes X3D, VRML, BVH or JSON)");
@@ -130,6 +153,8 @@ void AddSolveCommand(CLI::App& app) {
   cmd->add_option("--subject-out", args->subject_out, "Write the subject solved with (subject.yaml)");
   cmd->add_flag("--smooth", args->smooth, "A smoothing pass over the whole motion after the per-frame solve");
   cmd->add_option("--hanim", args->hanim, "Joint names in the files: 1.1 or 2.0 (default: per format)");
+  cmd->add_option("--sightings-out", args->sightings_out,
+                  "Write every sighting the solve used (tags.jsonl format, each with its source)");
   cmd->callback([args] {
     pipeline::SessionSolveOptions options = MakeOptions(args->in);
     options.calibrate_subject = args->calibrate_subject;
@@ -148,6 +173,7 @@ void AddSolveCommand(CLI::App& app) {
     write.scene.info = {"authorName=hanimcap solve", "session=" + fs::path(args->in.session).filename().string()};
     for (const std::string& out : args->outs) pipeline::WriteMotionFile(out, body, &s.solution.motion, write);
     if (!args->subject_out.empty()) hanim::WriteSubject(s.subject, args->subject_out);
+    if (!args->sightings_out.empty()) pipeline::WriteSolvedSightings(s, args->sightings_out);
     if (!args->report.empty()) {
       report::SolveReportOptions report;
       report.observer = options.observer;
@@ -158,6 +184,7 @@ void AddSolveCommand(CLI::App& app) {
     if (s.subject_calibration) PrintSubjectCalibration(*s.subject_calibration);
     for (const std::string& out : args->outs) std::printf("  wrote %s\n", out.c_str());
     if (!args->subject_out.empty()) std::printf("  wrote %s\n", args->subject_out.c_str());
+    if (!args->sightings_out.empty()) std::printf("  wrote %s\n", args->sightings_out.c_str());
     if (!args->report.empty()) std::printf("  report: %s/index.html\n", args->report.c_str());
   });
 }

@@ -34,6 +34,8 @@ TagObservation Tag(int camera, uint64_t seq, int64_t t_ns, int id, double base) 
   t.hamming = id % 2;
   t.tracked = id % 3 == 0;
   if (id % 4 == 0) t.unrefined = RefineFailure::kCurvedEdge;
+  if (id % 5 == 1) t.predicted = Prediction::kQuad;
+  if (id % 5 == 2) t.predicted = Prediction::kAligned;
   return t;
 }
 
@@ -85,6 +87,7 @@ void ExpectSame(const FrameDetections& a, const FrameDetections& b) {
     EXPECT_EQ(s.hamming, t.hamming);
     EXPECT_EQ(s.tracked, t.tracked);
     EXPECT_EQ(s.unrefined, t.unrefined);
+    EXPECT_EQ(s.predicted, t.predicted);
   }
 }
 
@@ -120,6 +123,21 @@ TEST(TagObservation, RefineFailureNamesAreTheFilesWords) {
   EXPECT_STREQ(RefineFailureName(RefineFailure::kMovedTooFar), "moved-too-far");
 }
 
+// The words of tags.jsonl's "predicted", and each source's name in the benches' tables.
+TEST(TagObservation, PredictionAndSourceNames) {
+  EXPECT_STREQ(PredictionName(Prediction::kNone), "none");
+  EXPECT_STREQ(PredictionName(Prediction::kQuad), "quad");
+  EXPECT_STREQ(PredictionName(Prediction::kAligned), "aligned");
+  TagObservation t;
+  EXPECT_STREQ(ObservationSourceName(t), "decoded");
+  t.tracked = true;
+  EXPECT_STREQ(ObservationSourceName(t), "tracked");
+  t.predicted = Prediction::kQuad;
+  EXPECT_STREQ(ObservationSourceName(t), "predicted-quad");
+  t.predicted = Prediction::kAligned;
+  EXPECT_STREQ(ObservationSourceName(t), "aligned");
+}
+
 TEST(TagObservation, RejectionNames) {
   EXPECT_STREQ(RejectionName(Rejection::kBorder), "border");
   EXPECT_STREQ(RejectionName(Rejection::kWeakDecode), "weak-decode");
@@ -150,6 +168,10 @@ TEST(TagObservation, LineLayout) {
   // A tag kept with apriltag's corners says why; refined ones leave the field out.
   f.tags[0].unrefined = RefineFailure::kUnevenContrast;
   EXPECT_NE(DetectionsToJsonLine(f, "cam0").find(R"("tracked":false,"unrefined":"uneven-contrast"})"),
+            std::string::npos);
+  // A tag found at a body model's prediction says how, last.
+  f.tags[0].predicted = Prediction::kAligned;
+  EXPECT_NE(DetectionsToJsonLine(f, "cam0").find(R"("unrefined":"uneven-contrast","predicted":"aligned"})"),
             std::string::npos);
   f.decoded = false;
   f.error = "bad";
@@ -232,6 +254,9 @@ TEST_F(TagObservationFile, MalformedLinesNameFileLineAndField) {
       {with([](auto& j) { j["tags"][1]["unrefined"] = "none"; }),
        ":2: tags[1].unrefined: \"none\" is not a reason the refinement fails for (not-refinable, outside-image, "
        "no-edge, no-corner, low-contrast, uneven-contrast, curved-edge, moved-too-far)"},
+      {with([](auto& j) { j["tags"][1]["predicted"] = "guessed"; }),
+       ":2: tags[1].predicted: \"guessed\" is not a way a predicted tag is found (quad, aligned)"},
+      {with([](auto& j) { j["tags"][1]["predicted"] = 1; }), ":2: tags[1].predicted: expected a string, found 1"},
       {with([](auto& j) {
          j["duplicate_ids"] = {4, "5"};
        }),

@@ -97,21 +97,29 @@ TEST(LiveSolver, SolvesAsTheOfflineSolveOfTheSameFrames) {
   EXPECT_EQ(st.skipped, 0);
   EXPECT_EQ(st.late, 0);
   EXPECT_EQ(st.detected, FrameCount(r));
-  // The online grouping forms the offline instants, with the same sightings.
+  // The online grouping forms the offline instants, with the same detected sightings. The predicted
+  // ones are searched in the same frames, from poses that differ by the instants' times (below): a
+  // tag at the edge of a threshold may go either way.
   ASSERT_EQ(online.frames.size(), offline.instants.size());
   EXPECT_EQ(st.instants, static_cast<int>(offline.instants.size()));
   EXPECT_EQ(online.summary.frames, st.instants);
+  int predicted_online = 0, predicted_offline = 0;
   for (size_t i = 0; i < offline.instants.size(); ++i) {
-    EXPECT_EQ(online.frames[i].stats.sightings, offline.solution.frames[i].stats.sightings) << i;
-    EXPECT_EQ(online.frames[i].status, offline.solution.frames[i].status) << i;
+    const solve::SolvedFrame &a = online.frames[i], &b = offline.solution.frames[i];
+    EXPECT_EQ(a.stats.sightings - a.predicted.size(), b.stats.sightings - b.predicted.size()) << i;
+    EXPECT_EQ(a.status, b.status) << i;
+    predicted_online += static_cast<int>(a.predicted.size());
+    predicted_offline += static_cast<int>(b.predicted.size());
   }
+  EXPECT_GT(predicted_offline, 0);
+  EXPECT_NEAR(predicted_online, predicted_offline, 0.02 * predicted_offline);
+  EXPECT_EQ(st.predicted_kept, predicted_online);
   EXPECT_EQ(e_live.frames, e_offline.frames);
   // Same instants and sightings, the same causal pass (no instant is bridged, so SolveMotion's
   // interpolation changes nothing); what differs is each instant's time: the host clock through the
   // running median of the clock shift, against the reference camera's device clock shifted by the
   // whole session's median. The times move the constant-velocity prediction, which is the solve's
-  // start and its weak prior's centre. Measured: MPJPE live 13.889 mm, offline 13.979 mm (0.09 mm,
-  // 0.7 %); RMS 0.1254 px both.
+  // start and its weak prior's centre. Measured: MPJPE 4.482 mm both; RMS 0.1777 px both.
   EXPECT_NEAR(e_live.mpjpe_mm, e_offline.mpjpe_mm, 0.25);
   EXPECT_NEAR(online.summary.rms_px, offline.solution.summary.rms_px, 0.002);
 }

@@ -42,9 +42,10 @@ TEST(SolveSession, SolvesTheBundledWalkWithTheTrueRigAndSubject) {
   EXPECT_LT(s.solution.summary.rms_px, 0.2);  // measured 0.13 px: the render's corner noise
   EXPECT_FALSE(s.subject_calibration.has_value());
   EXPECT_TRUE(stages.empty());  // nothing to say without a subject calibration
-  // Measured 17.3 mm: the shanks' and feet's tags are small (6-12 px) and mostly unseen, and they
-  // make most of it.
-  EXPECT_LT(Mpjpe(s.subject, s.solution.motion), 20);
+  // Measured 6.2 mm (10.2 mm from the detections alone): the shanks' and feet's tags are small
+  // (6-12 px), and the search at their predictions finds most of them.
+  EXPECT_GT(s.solution.summary.predicted, 0);
+  EXPECT_LT(Mpjpe(s.subject, s.solution.motion), 8);
 }
 
 TEST(SolveSession, CalibratesTheSubjectAloneWhenAsked) {

@@ -47,14 +47,15 @@ class ImportCli : public test_util::TempDirTest {
     return path;
   }
 
-  // Solves SESSION with the rendered rig, marker set and true subject, and scores it against the
-  // rendered truth: MPJPE, mm.
+  // Solves SESSION with the rendered rig, marker set and true subject, from its detections alone
+  // (what the import changes; the predicted sightings' few extra tags in 10 frames would hide it),
+  // and scores it against the rendered truth: MPJPE, mm.
   double SolveAndScore(const fs::path& session) {
     const std::string motion = session.string() + ".json";
     const fs::path truth = original_ / "truth" / "subject.yaml";
-    auto r =
-        Hanimcap("solve " + session.string() + " --rig " + (original_ / "rig.yaml").string() + " --markers " +
-                 (original_ / "markers.yaml").string() + " --subject " + truth.string() + " --quiet --out " + motion);
+    auto r = Hanimcap("solve " + session.string() + " --rig " + (original_ / "rig.yaml").string() + " --markers " +
+                      (original_ / "markers.yaml").string() + " --subject " + truth.string() +
+                      " --no-predicted-sightings --quiet --out " + motion);
     EXPECT_EQ(r.exit_code, 0) << r.output;
     r = Hanimcap("eval " + original_.string() + " " + motion + " --subject " + truth.string(), false);
     EXPECT_EQ(r.exit_code, 0) << r.output;
@@ -103,10 +104,10 @@ TEST_F(ImportCli, ImportedVideosDetectAndSolveLikeTheRenderedSession) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(fs::is_regular_file(both / "tags.jsonl"));
 
-  // Measured (desk2's two cameras see the legs poorly, hence the tens of mm): the original 31.5 mm;
-  // imported from the AVI and MP4 33.5 mm (their MJPEG and MPEG-4 loss on top of the render's JPEG
-  // q90); with cam1 started 2 frames late and its offset 42.3 mm (2 frames from one camera only),
-  // without the offset 221.2 mm (every cam1 frame paired with the wrong cam0 frame).
+  // Measured (desk2's two cameras see the legs poorly, hence the tens of mm): the original 29.0 mm;
+  // imported from the AVI and MP4 32.6 mm (their MJPEG and MPEG-4 loss on top of the render's JPEG
+  // q90); with cam1 started 2 frames late and its offset 39.3 mm (2 frames from one camera only),
+  // without the offset 191.5 mm (every cam1 frame paired with the wrong cam0 frame).
   const double original = SolveAndScore(original_);
   const double imported = SolveAndScore(both);
   const double with_offset = SolveAndScore(offset);

@@ -1,0 +1,171 @@
+// The search for a known tag at a predicted place, on renders of the tagged humanoid far enough
+// away that most tags are 6-14 px, too small for apriltag to decode.
+#include "capture/tag_search.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+#include "capture/tag_detector.h"
+#include "tests/capture/tag_test_util.h"
+
+namespace hanimcap::capture {
+namespace {
+
+// 1280x720 at f = 450 px, 3 m from the subject: tags of 6-12 px, the studio-sized case; four
+// instants of a walk, read noise 2 DN, JPEG quality 90.
+const std::vector<tag_test::RenderedFrame>& SmallTagFrames() {
+  static const std::vector<tag_test::RenderedFrame> frames = [] {
+    tag_test::Scene scene(tag_test::Camera(1280, 720, 450, {0.4, 1.2, 3.0}, {0, 0.9, 0}));
+    std::vector<tag_test::RenderedFrame> out;
+    for (int i : {10, 25, 40, 55}) out.push_back(scene.Render({tag_test::MotionPose("walk", i)}));
+    return out;
+  }();
+  return frames;
+}
+const cv::Mat& FirstImage() { return SmallTagFrames().front().gray; }
+
+std::vector<int> AllIds(const tag_test::RenderedFrame& frame) {
+  std::vector<int> ids;
+  for (const tag_test::TrueTag& t : frame.truth) ids.push_back(t.id);
+  return ids;
+}
+
+bool WhollyVisible(const tag_test::TrueTag& t) { return t.visibility >= 0.99; }
+
+// The truth moved by a random offset per corner of `sigma_px` (the prediction's error).
+PredictedTag Prediction(const tag_test::TrueTag& t, double sigma_px, std::mt19937* rng) {
+  std::normal_distribution<double> noise(0, sigma_px);
+  PredictedTag p;
+  p.id = t.id;
+  p.sigma_px = sigma_px;
+  const Eigen::Vector2d shift(noise(*rng), noise(*rng));  // mostly a shift, as a pose error gives
+  for (int k = 0; k < 4; ++k) p.corners[k] = t.corners[k] + shift + 0.3 * Eigen::Vector2d(noise(*rng), noise(*rng));
+  return p;
+}
+
+TEST(TagSearch, FindsTagsOf8PxAndMoreThatApriltagCannotDecodeWithinASixthOfAPixel) {
+  TagSearch search;
+  std::mt19937 rng(3);
+  int tried = 0, found = 0, wrong = 0, decoded = 0;
+  double sum_sq = 0;
+  int corners = 0;
+  TagDetectorOptions plain;
+  plain.quad_decimate = 1;
+  plain.min_side_px = 4;
+  TagDetector detector(plain);
+  for (const tag_test::RenderedFrame& frame : SmallTagFrames()) {
+    const double noise = EstimateImageNoise(frame.gray);
+    FrameDetections d;
+    detector.Detect(frame.gray, &d);
+    for (const tag_test::TrueTag& t : frame.truth) {
+      if (!WhollyVisible(t) || t.shortest_side < 8) continue;
+      ++tried;
+      decoded += std::any_of(d.tags.begin(), d.tags.end(), [&](const TagObservation& o) { return o.id == t.id; });
+      // A prediction 1.5 px off per coordinate: what a pose carried from the frame before gives.
+      const TagSearchResult r = search.Find(frame.gray, noise, Prediction(t, 1.5, &rng), AllIds(frame));
+      if (!r.found()) continue;
+      ++found;
+      for (int k = 0; k < 4; ++k) {
+        const double e = (r.tag.corners[k] - t.corners[k]).norm();
+        wrong += e > 1.5;
+        sum_sq += e * e;
+        ++corners;
+      }
+    }
+  }
+  ASSERT_GE(tried, 20);  // 22
+  EXPECT_LE(decoded, tried / 2);  // the case this is for: apriltag decodes 10 of 22
+  EXPECT_GE(found, tried * 95 / 100);  // measured: 22 of 22
+  EXPECT_EQ(wrong, 0);
+  // Measured 0.130 px RMS (2-D) on tags of 8-12 px.
+  EXPECT_LT(std::sqrt(sum_sq / std::max(corners, 1)), 0.15);
+}
+
+TEST(TagSearch, RefusesAnotherTagPredictedInItsPlace) {
+  TagSearch search;
+  std::mt19937 rng(4);
+  int tried = 0, accepted = 0;
+  for (const tag_test::RenderedFrame& frame : SmallTagFrames()) {
+    const double noise = EstimateImageNoise(frame.gray);
+    const std::vector<int> ids = AllIds(frame);
+    for (const tag_test::TrueTag& t : frame.truth) {
+      if (!WhollyVisible(t) || t.shortest_side < 6) continue;
+      // The body model is wrong: it expects another of the subject's tags here.
+      PredictedTag p = Prediction(t, 1.5, &rng);
+      p.id = ids[(std::find(ids.begin(), ids.end(), t.id) - ids.begin() + 1) % ids.size()];
+      ++tried;
+      accepted += search.Find(frame.gray, noise, p, ids).found();
+    }
+  }
+  ASSERT_GE(tried, 30);  // 41
+  EXPECT_EQ(accepted, 0);
+}
+
+TEST(TagSearch, RefusesAPredictionWhereNoTagIs) {
+  TagSearch search;
+  std::mt19937 rng(5);
+  int tried = 0, accepted = 0;
+  for (const tag_test::RenderedFrame& frame : SmallTagFrames()) {
+    const double noise = EstimateImageNoise(frame.gray);
+    for (const tag_test::TrueTag& t : frame.truth) {
+      if (!WhollyVisible(t) || t.shortest_side < 6) continue;
+      // Two and a half tag sizes to the side: body, clothes or the room, or another tag's corner.
+      PredictedTag p = Prediction(t, 1.5, &rng);
+      const Eigen::Vector2d away(2.5 * t.shortest_side, 0);
+      for (Eigen::Vector2d& c : p.corners) c += away;
+      ++tried;
+      accepted += search.Find(frame.gray, noise, p, AllIds(frame)).found();
+    }
+  }
+  ASSERT_GE(tried, 30);  // 41
+  EXPECT_EQ(accepted, 0);
+}
+
+TEST(TagSearch, NeverReadsOutsideTheImage) {
+  TagSearch search;
+  PredictedTag p;
+  p.id = 0;
+  p.sigma_px = 5;
+  p.corners = {Eigen::Vector2d(-30, 20), Eigen::Vector2d(-20, 20), Eigen::Vector2d(-20, 10), Eigen::Vector2d(-30, 10)};
+  EXPECT_EQ(search.Find(FirstImage(), 2, p, {}).failure, SearchFailure::kOutsideImage);
+  for (Eigen::Vector2d& c : p.corners) c.x() += 32;  // half in view: its samples would leave it
+  EXPECT_FALSE(search.Find(FirstImage(), 2, p, {}).found());
+}
+
+TEST(TagSearch, NamesTheFieldOfABadOptionAndRefusesAnUnknownCode) {
+  TagSearchOptions o;
+  o.min_code_gap = 0;
+  EXPECT_THROW(
+      {
+        try {
+          o.Check();
+        } catch (const std::invalid_argument& e) {
+          EXPECT_NE(std::string(e.what()).find("TagSearchOptions::min_code_gap"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      std::invalid_argument);
+  TagSearch search;
+  PredictedTag p;
+  p.id = 587;  // tag36h11 has 587 codes
+  EXPECT_THROW(search.Find(FirstImage(), 2, p, {}), std::invalid_argument);
+}
+
+TEST(EstimateImageNoise, GivesTheSigmaOfGaussianNoiseOnAFlatImage) {
+  cv::Mat gray(400, 400, CV_8UC1);
+  std::mt19937 rng(1);
+  std::normal_distribution<double> noise(0, 3);
+  for (int y = 0; y < gray.rows; ++y)
+    for (int x = 0; x < gray.cols; ++x)
+      gray.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(std::lround(128 + noise(rng)));
+  // Rounding to whole DN adds 1/12 DN^2: sqrt(9 + 1/12) = 3.01; the median of 40,000 samples is
+  // within 2 % of it.
+  EXPECT_NEAR(EstimateImageNoise(gray), 3.01, 0.06);
+}
+
+}  // namespace
+}  // namespace hanimcap::capture
