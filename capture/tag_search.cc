@@ -33,14 +33,14 @@ using MatX = Eigen::MatrixXd;
 // `start + width_at_border` of the tag image, so the grid's column c is image column c - 1.
 struct Layout {
   const apriltag_family_t* tf = nullptr;
-  int image_cells = 0;         // apriltag's total_width
-  int square_cells = 0;        // width_at_border
-  int square_start = 0;        // first image cell of the black square
-  int grid = 0;                // image_cells + 2
-  MatX fixed;                  // grid x grid, 1 white, 0 black, data cells 0
-  std::vector<int> bit_col;    // grid cell of data bit i, most significant first as in the codes
+  int image_cells = 0;       // apriltag's total_width
+  int square_cells = 0;      // width_at_border
+  int square_start = 0;      // first image cell of the black square
+  int grid = 0;              // image_cells + 2
+  MatX fixed;                // grid x grid, 1 white, 0 black, data cells 0
+  std::vector<int> bit_col;  // grid cell of data bit i, most significant first as in the codes
   std::vector<int> bit_row;
-  std::array<std::vector<int>, 4> turned;  // turned[r][i]: the bit at bit i's cell turned r quarters; -1: none
+  std::array<std::vector<int>, 4> turned;        // turned[r][i]: the bit at bit i's cell turned r quarters; -1: none
   std::array<std::vector<int>, 4> turned_white;  // where turned[r][i] is -1: the fixed cell's value there
 
   // Bit i of code `id`'s pattern turned `r` quarter turns: 1 white.
@@ -176,8 +176,8 @@ bool Convex(const Quad& q) {
 // square of the black square), and the pattern expected there at one blur.
 struct Samples {
   int n = 0;
-  std::vector<Vec2> uv;  // row-major, rows down the printed tag
-  MatX bx, by;           // BlurBasis of the columns and rows
+  std::vector<Vec2> uv;      // row-major, rows down the printed tag
+  MatX bx, by;               // BlurBasis of the columns and rows
   Eigen::VectorXd expected;  // the own code's pattern at every sample, 0 black .. 1 white
 };
 
@@ -405,8 +405,7 @@ void TagSearchOptions::Check() const {
                     "must be positive and finite");
   util::CheckOption(positive(min_contrast), "TagSearchOptions::min_contrast", min_contrast,
                     "must be positive and finite");
-  util::CheckOption(positive(min_side_px), "TagSearchOptions::min_side_px", min_side_px,
-                    "must be positive and finite");
+  util::CheckOption(positive(min_side_px), "TagSearchOptions::min_side_px", min_side_px, "must be positive and finite");
   util::CheckOption(positive(min_code_gap), "TagSearchOptions::min_code_gap", min_code_gap,
                     "must be positive and finite");
 }
@@ -441,8 +440,8 @@ double EstimateImageNoise(const cv::Mat& gray) {
     const uint8_t* b = gray.ptr<uint8_t>(y);
     const uint8_t* c = gray.ptr<uint8_t>(y + 1);
     for (int x = 1; x + 1 < gray.cols; ++x) {
-      const int l = a[x - 1] - 2 * a[x] + a[x + 1] - 2 * (b[x - 1] - 2 * b[x] + b[x + 1]) + c[x - 1] - 2 * c[x] +
-                    c[x + 1];
+      const int l =
+          a[x - 1] - 2 * a[x] + a[x + 1] - 2 * (b[x - 1] - 2 * b[x] + b[x + 1]) + c[x - 1] - 2 * c[x] + c[x + 1];
       ++histogram[std::abs(l)];
       ++count;
     }
@@ -495,11 +494,11 @@ TagSearchResult TagSearch::Find(const cv::Mat& gray, double noise_dn, const Pred
   }
   const double grow = std::min(options_.max_growth_px, options_.window_sigmas * predicted.sigma_px) +
                       cell_px * (layout.image_cells - layout.square_cells) / 2.0 + 3 * coarse_px + 2;
-  const cv::Rect box = cv::Rect(cv::Point(static_cast<int>(std::floor(lo.x() - grow)),
-                                          static_cast<int>(std::floor(lo.y() - grow))),
-                                cv::Point(static_cast<int>(std::ceil(hi.x() + grow)) + 1,
-                                          static_cast<int>(std::ceil(hi.y() + grow)) + 1)) &
-                       cv::Rect(0, 0, gray.cols, gray.rows);
+  const cv::Rect box =
+      cv::Rect(
+          cv::Point(static_cast<int>(std::floor(lo.x() - grow)), static_cast<int>(std::floor(lo.y() - grow))),
+          cv::Point(static_cast<int>(std::ceil(hi.x() + grow)) + 1, static_cast<int>(std::ceil(hi.y() + grow)) + 1)) &
+      cv::Rect(0, 0, gray.cols, gray.rows);
   if (box.width < 4 || box.height < 4) return out;
 
   // The start: one of apriltag's quads that matches the prediction, or the prediction.

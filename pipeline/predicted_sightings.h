@@ -21,12 +21,12 @@ namespace hanimcap::pipeline {
 
 struct PredictedSightingStats {
   int searched = 0;
-  int found_quad = 0;     // found, started from one of apriltag's quads
-  int found_aligned = 0;  // found by aligning the pattern alone
+  int found_quad = 0;                                     // found, started from one of apriltag's quads
+  int found_aligned = 0;                                  // found by aligning the pattern alone
   std::array<int, capture::kNumSearchFailures> failed{};  // by capture::SearchFailure
-  int frames_decoded = 0;                                  // frames read back for a search
-  double decode_seconds = 0;                               // thread CPU time of reading and decoding them
-  double search_seconds = 0;                               // thread CPU time of the searches
+  int frames_decoded = 0;                                 // frames read back for a search
+  double decode_seconds = 0;                              // thread CPU time of reading and decoding them
+  double search_seconds = 0;                              // thread CPU time of the searches
 };
 
 // Searches `gray` (rig camera `rig_camera`'s frame, its noise `noise_dn`) for every prediction of

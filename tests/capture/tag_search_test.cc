@@ -77,8 +77,8 @@ TEST(TagSearch, FindsTagsOf8PxAndMoreThatApriltagCannotDecodeWithinASixthOfAPixe
       }
     }
   }
-  ASSERT_GE(tried, 20);  // 22
-  EXPECT_LE(decoded, tried / 2);  // the case this is for: apriltag decodes 10 of 22
+  ASSERT_GE(tried, 20);                // 22
+  EXPECT_LE(decoded, tried / 2);       // the case this is for: apriltag decodes 10 of 22
   EXPECT_GE(found, tried * 95 / 100);  // measured: 22 of 22
   EXPECT_EQ(wrong, 0);
   // Measured 0.130 px RMS (2-D) on tags of 8-12 px.
