@@ -12,6 +12,7 @@
 #include "bench/bench_session.h"
 #include "bench/calibration_bench.h"
 #include "calib/rig.h"
+#include "capture/tag_search.h"
 #include "hanim/builtin_motions.h"
 #include "hanim/motion_json.h"
 #include "hanim/subject.h"
@@ -174,7 +175,11 @@ void SolveCameraSet(const SolveBenchOptions& o, const std::string& session, cons
   const pipeline::SessionSolve ours = pipeline::SolveDetections(session, detections, s);
   SolveBenchResult r = Scored("hanimcap", cameras, truth, ours);
   if (ours.subject_calibration) ScoreSubject(truth.subject, *ours.subject_calibration, &r);
-  if (cameras.size() == rig_cameras) report->pipeline.solve_s = ours.solution.summary.solve_seconds;
+  if (cameras.size() == rig_cameras) {
+    const solve::MotionSolveSummary& m = ours.solution.summary;
+    report->pipeline.solve_s = m.solve_seconds + m.predict_seconds;
+    report->pipeline.predict_s = m.predict_seconds;
+  }
   report->results.push_back(r);
   if (!o.baseline || cameras.size() < 2) return;
   const std::string subject_file =
@@ -245,11 +250,16 @@ std::vector<std::string> SolveBenchJson(const SolveBenchOptions& o, const SolveB
       AddScoreParts(r.sightings, &sightings);
       j["sightings"] = std::move(sightings);
       const pipeline::PredictedSightingStats& p = r.predicted;
+      json failed = json::object();
+      for (int f = 1; f < capture::kNumSearchFailures; ++f)
+        failed[capture::SearchFailureName(capture::SearchFailure(f))] = p.failed[f];
       j["predicted"] = {{"searched", p.searched},
                         {"found", p.found_quad + p.found_aligned},
                         {"kept", r.summary.predicted},
+                        {"skipped", r.summary.predictions_skipped},
                         {"dropped", r.summary.predicted_dropped},
                         {"ms_per_search", p.searched > 0 ? 1e3 * p.search_seconds / p.searched : 0.0},
+                        {"failed", failed},
                         {"frames_read_back", p.frames_decoded},
                         {"decode_s", p.decode_seconds},
                         {"predict_s", r.summary.predict_seconds}};
@@ -268,6 +278,7 @@ std::vector<std::string> SolveBenchJson(const SolveBenchOptions& o, const SolveB
                        {"duration_s", p.duration_s},
                        {"detect_s", p.detect_s},
                        {"solve_s", p.solve_s},
+                       {"predict_s", p.predict_s},
                        {"realtime_factor", p.realtime_factor},
                        {"true_rig", o.true_rig},
                        {"quad_decimate", o.quad_decimate},
@@ -286,9 +297,10 @@ std::string SolveBenchTable(const SolveBenchReport& report) {
                        r.summary.bridged, r.method == "hanimcap" ? fmt::format("{:.2f}", r.subject_mount_err_mm) : "");
   }
   const SolveBenchPipeline& p = report.pipeline;
-  out +=
-      fmt::format("pipeline: {} images, {:.1f} s of motion; detection {:.1f} s + solve {:.1f} s: {:.2f}x real time\n",
-                  p.images, p.duration_s, p.detect_s, p.solve_s, p.realtime_factor);
+  out += fmt::format(
+      "pipeline: {} images, {:.1f} s of motion; detection {:.1f} s + solve {:.1f} s (predicted sightings "
+      "{:.1f} s of it): {:.2f}x real time\n",
+      p.images, p.duration_s, p.detect_s, p.solve_s, p.predict_s, p.realtime_factor);
   std::vector<DetectBenchResult> used;
   for (const SolveBenchResult& r : report.results)
     if (r.method == "hanimcap") used.push_back({"sightings-" + std::to_string(r.cameras.size()) + "cams", r.sightings});

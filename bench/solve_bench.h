@@ -87,7 +87,8 @@ struct SolveBenchPipeline {
   int images = 0;
   double duration_s = 0;           // of the recorded motion
   double detect_s = 0;             // wall: decoding and detection, all cameras (one thread per camera)
-  double solve_s = 0;              // thread CPU of the all-camera solve
+  double solve_s = 0;              // thread CPU of the all-camera solve, its predicted sightings included
+  double predict_s = 0;            // of which the predicted sightings' (frames read back, searches, re-solves)
   double realtime_factor = 0;      // duration / (detect + solve): above 1 is faster than real time
   double rig_position_err_mm = 0;  // the calibrated rig against the truth (largest, in the floor's world)
   double rig_rotation_err_deg = 0;

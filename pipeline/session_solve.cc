@@ -90,11 +90,16 @@ void GroupIntoInstants(double fps, const SessionSolveOptions& options, SessionSo
 // The subject calibrated from the instants of the first subject_seconds, which are solved first with
 // the subject as given; it replaces out's subject. Returns whether it moved a camera's clock (time
 // offsets estimated), after which the instants must be grouped again.
-bool CalibrateSubjectOnFirstSeconds(double fps, const SessionSolveOptions& options, SessionSolve* out) {
-  const int64_t end = out->instants.front().t_ns + std::llround(options.subject_seconds * 1e9);
+std::vector<solve::InstantObservations> FirstSeconds(const SessionSolveOptions& options, const SessionSolve& out) {
+  const int64_t end = out.instants.front().t_ns + std::llround(options.subject_seconds * 1e9);
   std::vector<solve::InstantObservations> first;
-  for (const solve::InstantObservations& f : out->instants)
+  for (const solve::InstantObservations& f : out.instants)
     if (f.t_ns <= end) first.push_back(f);
+  return first;
+}
+
+bool CalibrateSubjectOnFirstSeconds(double fps, const SessionSolveOptions& options, SessionSolve* out) {
+  const std::vector<solve::InstantObservations> first = FirstSeconds(options, *out);
   SessionSolveOptions uncalibrated = options;
   uncalibrated.motion.solver.min_corner_sigma_px =
       std::max(options.motion.solver.min_corner_sigma_px, options.uncalibrated_corner_sigma_px);
@@ -117,6 +122,31 @@ bool CalibrateSubjectOnFirstSeconds(double fps, const SessionSolveOptions& optio
     shifted = true;
   }
   return shifted;
+}
+
+// The tags only the search at the predictions finds (the small ones: shanks, feet) had no sighting
+// in the first calibration, and kept their nominal mounts, centimetres and degrees off. The first
+// seconds solved again with the calibrated subject and its predicted sightings, the subject is
+// calibrated again from `nominal` (the priors stay the marker set's) with every sighting found.
+void RecalibrateSubjectWithPredictedSightings(const std::string& session, double fps, const hanim::Subject& nominal,
+                                              const SessionSolveOptions& options, SessionSolve* out) {
+  const std::vector<solve::InstantObservations> first = FirstSeconds(options, *out);
+  SessionSolveOptions calibrated = options;
+  calibrated.motion.smoothing.enabled = false;
+  const solve::MotionSolution poses =
+      SolveFrames(out->subject, out->rig, first, fps, calibrated, "subject poses with predicted sightings", &session);
+  Stage(options.observer,
+        fmt::format("calibrating the subject again with {} predicted sightings", poses.summary.predicted));
+  solve::SubjectCalibrationOptions again = options.subject_calibration;
+  again.estimate_time_offsets = false;  // estimated by the first pass, and in the instants' times since
+  solve::SubjectCalibration sc = solve::CalibrateSubject(nominal, out->rig, poses.instants, poses.motion.frames, again);
+  sc.time_offset_s = out->subject_calibration->time_offset_s;
+  sc.time_offset_sigma_s = out->subject_calibration->time_offset_sigma_s;
+  out->subject = sc.subject;
+  out->subject.loa = options.loa;
+  Stage(options.observer, fmt::format("subject calibrated: reprojection RMS {:.3f} -> {:.3f} px over {} frames",
+                                      sc.stats.rms_px_before, sc.stats.rms_px_after, sc.stats.frames));
+  out->subject_calibration = std::move(sc);
 }
 
 }  // namespace
@@ -207,8 +237,11 @@ SessionSolve SolveDetections(const std::string& session, const SessionDetections
   GroupIntoInstants(detections.fps, options, &out);
   if (out.instants.empty())
     throw std::runtime_error("the session " + session + " has no frames from the rig's cameras");
+  const hanim::Subject nominal = out.subject;
   if (options.calibrate_subject && CalibrateSubjectOnFirstSeconds(detections.fps, options, &out))
     GroupIntoInstants(detections.fps, options, &out);  // with the cameras' time offsets
+  if (options.calibrate_subject && options.predicted_sightings)
+    RecalibrateSubjectWithPredictedSightings(session, detections.fps, nominal, options, &out);
   if (options.solve_motion)
     out.solution =
         SolveFrames(out.subject, out.rig, out.instants, detections.fps, options, "solve", &session, &out.predicted);

@@ -48,8 +48,11 @@ struct SessionSolveOptions {
   bool interpolate_to_instant = true;
   // Model-predicted sightings in the motion solve (solve::MotionSolveOptions::prediction): each tag a
   // frame's detections lack looked for where the solved pose puts it, with `search` (its family
-  // set from the marker set). Off: the detections alone, for comparison. Not used while the
-  // nominal subject's poses are solved for subject calibration: its tags land centimetres off.
+  // set from the marker set). Not used while the nominal subject's poses are solved for subject
+  // calibration (its tags land centimetres off); instead, once the subject is calibrated, its
+  // first seconds are solved again with them and the subject calibrated again, so that the tags
+  // only the search finds get their mounts calibrated too. Off: the detections alone, for
+  // comparison.
   bool predicted_sightings = true;
   capture::TagSearchOptions search;
   // Only these cameras (names) of the rig; empty: all.

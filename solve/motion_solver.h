@@ -110,10 +110,11 @@ struct MotionSolveSummary {
   double solve_seconds = 0;  // thread CPU time of the per-frame solves
   double ms_per_frame = 0;   // solve_seconds over the solved frames
   double smoothing_seconds = 0;
-  int predicted = 0;           // sightings found at predictions and kept
-  int predicted_dropped = 0;   // found, then refused or dropped by the re-solve
-  int predictions = 0;         // sightings predicted and searched for
-  double predict_seconds = 0;  // thread CPU time of the predictions, searches and re-solves
+  int predicted = 0;            // sightings found at predictions and kept
+  int predicted_dropped = 0;    // found, then refused or dropped by the re-solve
+  int predictions = 0;          // sightings predicted and searched for
+  int predictions_skipped = 0;  // predicted but not searched for: missed in the frames before
+  double predict_seconds = 0;   // thread CPU time of the predictions, searches and re-solves
 };
 
 struct MotionSolution {

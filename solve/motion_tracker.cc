@@ -193,8 +193,8 @@ InstantObservations MotionTracker::AddPredictedSightings(const InstantObservatio
     return out;
   };
   for (int round = 0; round < o.rounds; ++round) {
-    const std::vector<PredictedSighting> predicted = PredictSightings(
-        solver_.body(), solver_.tags(), solver_.rig(), current, *solved, last_ ? &last_->pose : nullptr, o);
+    const std::vector<PredictedSighting> predicted = NotBackingOff(PredictSightings(
+        solver_.body(), solver_.tags(), solver_.rig(), current, *solved, last_ ? &last_->pose : nullptr, o));
     summary_.predictions += static_cast<int>(predicted.size());
     if (predicted.empty()) break;
     std::vector<TagSighting> found;
@@ -210,7 +210,10 @@ InstantObservations MotionTracker::AddPredictedSightings(const InstantObservatio
       else
         ++f->predicted_dropped;
     }
-    if (found.empty()) break;
+    if (found.empty()) {
+      CountMisses(predicted, {});
+      break;
+    }
     InstantObservations next = with(found);
     hanim::Pose pose;
     PoseSolveStats stats = solver_.Solve(next, *solved, prior, &pose);
@@ -218,11 +221,12 @@ InstantObservations MotionTracker::AddPredictedSightings(const InstantObservatio
     // not the tag it was taken for (or the model is wrong there), and goes.
     std::vector<TagSighting> kept;
     for (const TagSighting& s : found) {
-      if (SightingResidualChi2(solver_.body(), solver_.tags(), solver_.rig(), pose, s,
-                               solver_.options().min_corner_sigma_px) <= o.max_residual_chi2)
+      if (SightingResidualChi2(solver_.body(), solver_.tags(), solver_.rig(), pose, s, o.held_sigma_px) <=
+          o.max_residual_chi2)
         kept.push_back(s);
     }
     f->predicted_dropped += static_cast<int>(found.size() - kept.size());
+    CountMisses(predicted, kept);
     if (kept.empty()) break;
     if (kept.size() != found.size()) {
       next = with(kept);
@@ -237,6 +241,31 @@ InstantObservations MotionTracker::AddPredictedSightings(const InstantObservatio
   summary_.predicted_dropped += f->predicted_dropped;
   summary_.predict_seconds += util::ThreadCpuSeconds() - cpu0;
   return current;
+}
+
+std::vector<PredictedSighting> MotionTracker::NotBackingOff(std::vector<PredictedSighting> predicted) {
+  const size_t tags = solver_.tags().size();
+  misses_.resize(solver_.rig().cameras.size() * tags, 0);
+  retry_frame_.resize(misses_.size(), 0);
+  const int frame = summary_.frames;  // this frame's index: it is counted after its step
+  const auto waiting = [&](const PredictedSighting& p) { return retry_frame_[p.rig_camera * tags + p.tag] > frame; };
+  const auto end = std::remove_if(predicted.begin(), predicted.end(), waiting);
+  summary_.predictions_skipped += static_cast<int>(predicted.end() - end);
+  predicted.erase(end, predicted.end());
+  return predicted;
+}
+
+void MotionTracker::CountMisses(const std::vector<PredictedSighting>& searched, const std::vector<TagSighting>& kept) {
+  const size_t tags = solver_.tags().size();
+  const int frame = summary_.frames;
+  for (const PredictedSighting& p : searched) {
+    const size_t key = p.rig_camera * tags + p.tag;
+    const bool hit = std::any_of(kept.begin(), kept.end(),
+                                 [&](const TagSighting& s) { return s.rig_camera == p.rig_camera && s.tag == p.tag; });
+    misses_[key] = hit ? 0 : std::min(misses_[key] + 1, 16);
+    const int wait = misses_[key] > 0 ? (1 << (misses_[key] - 1)) - 1 : 0;
+    retry_frame_[key] = frame + 1 + std::min(wait, options_.prediction.max_skipped_frames);
+  }
 }
 
 void MotionTracker::Keep(const InstantObservations& instant, std::vector<bool> seen, hanim::Pose solved, SolvedFrame* f,

@@ -63,6 +63,10 @@ class MotionTracker {
   // `prior`), those the new pose disagrees with dropped. Returns the instant with the sightings kept.
   InstantObservations AddPredictedSightings(const InstantObservations& instant, const hanim::Pose* prior,
                                             SolvedFrame* f, hanim::Pose* solved);
+  // The predictions whose (camera, tag) is not backing off after misses
+  // (SightingPredictionOptions::max_skipped_frames), and the misses' count after a search.
+  std::vector<PredictedSighting> NotBackingOff(std::vector<PredictedSighting> predicted);
+  void CountMisses(const std::vector<PredictedSighting>& searched, const std::vector<TagSighting>& kept);
   // A solved frame's confidence and reprojection sums; its pose becomes the last solved one.
   void Keep(const InstantObservations& instant, std::vector<bool> seen, hanim::Pose solved, SolvedFrame* f,
             hanim::Pose* pose);
@@ -74,6 +78,8 @@ class MotionTracker {
   MotionSolveSummary summary_;
   double sum_sq_px_ = 0;
   int corners_ = 0;
+  // Per (rig camera, tag): the searches missed in a row, and the frame (index) to search again.
+  std::vector<int> misses_, retry_frame_;
 };
 
 }  // namespace hanimcap::solve

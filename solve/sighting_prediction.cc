@@ -29,6 +29,10 @@ void SightingPredictionOptions::Check() const {
   util::CheckOption(std::isfinite(border_px) && border_px >= 0, "SightingPredictionOptions::border_px", border_px,
                     "must be finite and not negative");
   util::CheckOption(rounds >= 0, "SightingPredictionOptions::rounds", rounds, "must not be negative (0: off)");
+  util::CheckOption(max_skipped_frames >= 0, "SightingPredictionOptions::max_skipped_frames", max_skipped_frames,
+                    "must not be negative (0: search every frame)");
+  util::CheckOption(max_skipped_frames >= 0, "SightingPredictionOptions::max_skipped_frames", max_skipped_frames,
+                    "must not be negative (0: search every frame)");
   util::CheckOption(PositiveFinite(max_residual_chi2), "SightingPredictionOptions::max_residual_chi2",
                     max_residual_chi2, "must be positive and finite");
   util::CheckOption(PositiveFinite(max_moved_sigmas), "SightingPredictionOptions::max_moved_sigmas", max_moved_sigmas,
@@ -84,7 +88,8 @@ std::vector<PredictedSighting> PredictSightings(const hanim::Body& body, const s
       if (!ProjectTag(cam, w, &p.corners) || capture::ShortestSidePx(p.corners) < options.min_side_px) continue;
       const bool inside = std::all_of(p.corners.begin(), p.corners.end(), [&](const Eigen::Vector2d& uv) {
         return uv.x() >= options.border_px && uv.y() >= options.border_px &&
-               uv.x() <= cam.camera.width - 1 - options.border_px && uv.y() <= cam.camera.height - 1 - options.border_px;
+               uv.x() <= cam.camera.width - 1 - options.border_px &&
+               uv.y() <= cam.camera.height - 1 - options.border_px;
       });
       if (!inside) continue;
       p.sigma_px = options.held_sigma_px;
@@ -105,9 +110,8 @@ double PredictionDistanceSigmas(const PredictedSighting& predicted, const TagSig
   return std::sqrt(sq / 4) / (std::numbers::sqrt2 * predicted.sigma_px);
 }
 
-double SightingResidualChi2(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
-                            const calib::Rig& rig, const hanim::Pose& pose, const TagSighting& s,
-                            double min_sigma_px) {
+double SightingResidualChi2(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags, const calib::Rig& rig,
+                            const hanim::Pose& pose, const TagSighting& s, double min_sigma_px) {
   std::vector<hanim::Rigid> world;
   hanim::SegmentTransforms(body, pose, &world);
   std::array<Eigen::Vector2d, 4> at;

@@ -33,11 +33,16 @@ struct SightingPredictionOptions {
   double border_px = 4;
   // Searches and re-solves per frame: each round predicts from the pose the last one solved.
   int rounds = 1;
+  // A tag a camera's search missed k frames in a row is not searched for in that camera for the
+  // next min(2^(k-1) - 1, max_skipped_frames) frames: most misses are tags the body covers, which
+  // the prediction does not model, and every search costs as much as a hit. 0: search every frame.
+  int max_skipped_frames = 7;
   // A found sighting is dropped again when, after the re-solve, the chi-square of its 8 corner
-  // coordinates about where the pose puts them (each corner whitened by its covariance, floored at
-  // the solver's corner sigma) exceeds this: the body model and the pixels disagree, so one of them
-  // is wrong. 26.1 is chi-square's 99.9 % quantile at 8 degrees of freedom: one true sighting in a
-  // thousand dropped.
+  // coordinates about where the pose puts them (each corner whitened by its covariance plus
+  // held_sigma_px squared: the model's own error, which the search's covariance does not know)
+  // exceeds this: the body model and the pixels disagree, so one of them is wrong. 26.1 is
+  // chi-square's 99.9 % quantile at 8 degrees of freedom: one true sighting in a thousand dropped,
+  // while another tag lies a tag's side or more away.
   double max_residual_chi2 = 26.1;
   // A found sighting is refused before any solve when its corners' RMS distance from the predicted
   // ones exceeds this many of the prediction's sigmas (per coordinate, so sqrt(2) sigma per corner
@@ -47,7 +52,8 @@ struct SightingPredictionOptions {
   double max_moved_sigmas = 3.0;
 
   // Throws std::invalid_argument naming the field for a sigma, angle, size or threshold that is not
-  // positive and finite (border_px may be 0), a max_tilt_deg of 90 or more, or rounds below 0.
+  // positive and finite (border_px may be 0), a max_tilt_deg of 90 or more, or rounds or
+  // max_skipped_frames below 0.
   void Check() const;
 };
 
@@ -80,8 +86,7 @@ double PredictionDistanceSigmas(const PredictedSighting& predicted, const TagSig
 
 // The chi-square of `s`'s 8 corner coordinates about where `pose` puts them, each corner whitened
 // by its covariance plus min_sigma_px squared; infinity when the tag does not project.
-double SightingResidualChi2(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags,
-                            const calib::Rig& rig, const hanim::Pose& pose, const TagSighting& s,
-                            double min_sigma_px);
+double SightingResidualChi2(const hanim::Body& body, const std::vector<hanim::PlacedTag>& tags, const calib::Rig& rig,
+                            const hanim::Pose& pose, const TagSighting& s, double min_sigma_px);
 
 }  // namespace hanimcap::solve

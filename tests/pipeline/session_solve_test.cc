@@ -62,9 +62,13 @@ TEST(SolveSession, CalibratesTheSubjectAloneWhenAsked) {
   EXPECT_EQ(s.subject_calibration->stats.frames, 60);
   EXPECT_LT(s.subject_calibration->stats.rms_px_after, s.subject_calibration->stats.rms_px_before / 10);
   EXPECT_EQ(s.solution.motion.num_frames(), 0);
-  ASSERT_EQ(stages.size(), 2u);
+  // Calibrated once from the nominal subject's poses, then again from the calibrated subject's
+  // with the sightings found at its predictions.
+  ASSERT_EQ(stages.size(), 4u);
   EXPECT_EQ(stages[0], "solve: calibrating the subject on 60 frames (2.0 s)");
   EXPECT_EQ(stages[1].rfind("solve: subject calibrated: reprojection RMS ", 0), 0u) << stages[1];
+  EXPECT_EQ(stages[2].rfind("solve: calibrating the subject again with ", 0), 0u) << stages[2];
+  EXPECT_EQ(stages[3].rfind("solve: subject calibrated: reprojection RMS ", 0), 0u) << stages[3];
 }
 
 TEST(SolveSession, SaysWhichFileIsMissingAndWhatToPass) {

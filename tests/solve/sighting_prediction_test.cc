@@ -102,7 +102,8 @@ TEST(PredictSightings, RefusesOptionsThatFailTheirCheck) {
   using test_util::CheckMessageWith;
   EXPECT_EQ(test_util::CheckMessage(Options{}), "");
   EXPECT_NE(CheckMessageWith<Options>([](Options& o) { o.max_tilt_deg = 90; }).find("max_tilt_deg"), std::string::npos);
-  EXPECT_NE(CheckMessageWith<Options>([](Options& o) { o.held_sigma_px = 0; }).find("held_sigma_px"), std::string::npos);
+  EXPECT_NE(CheckMessageWith<Options>([](Options& o) { o.held_sigma_px = 0; }).find("held_sigma_px"),
+            std::string::npos);
   EXPECT_NE(CheckMessageWith<Options>([](Options& o) { o.rounds = -1; }).find("rounds"), std::string::npos);
   EXPECT_NE(CheckMessageWith<Options>([](Options& o) { o.max_moved_sigmas = NAN; }).find("max_moved_sigmas"),
             std::string::npos);
@@ -245,6 +246,47 @@ TEST(MotionTracker, RefusesFoundSightingsThatAreNotWhereTheyWerePredicted) {
   EXPECT_GE(offered, 20);
   EXPECT_EQ(searching.summary().predicted, 0);
   EXPECT_EQ(searching.summary().predicted_dropped, offered);
+}
+
+// A tag a camera's search keeps missing (here: the finder never finds anything, as for a tag the
+// body covers) is searched for after 1, 2, 4 and 8 frames, then every 8th: at most 6 searches in
+// 24 frames instead of 24. With max_skipped_frames 0 every prediction is searched for.
+TEST(MotionTracker, BacksOffFromTagsItsSearchKeepsMissing) {
+  const HiddenLegs walk(24);
+  const solve::PoseSolver solver(walk.scene.body, walk.scene.tags, walk.scene.rig);
+  std::map<CameraTag, std::vector<int>> asked;
+  int frame = 0;
+  solve::MotionSolveOptions options;
+  options.find_predicted = [&](const solve::InstantObservations&, const std::vector<solve::PredictedSighting>& p) {
+    for (const solve::PredictedSighting& s : p) asked[{s.rig_camera, s.tag}].push_back(frame);
+    return std::vector<solve::TagSighting>{};
+  };
+  const auto run = [&](int max_skipped) {
+    asked.clear();
+    options.prediction.max_skipped_frames = max_skipped;
+    solve::MotionTracker tracker(solver, options);
+    for (frame = 0; frame < static_cast<int>(walk.detected.size()); ++frame) {
+      hanim::Pose pose;
+      tracker.Step(walk.detected[frame], &pose);
+    }
+    return tracker.summary();
+  };
+  const solve::MotionSolveSummary every = run(0);
+  EXPECT_EQ(every.predictions_skipped, 0);
+  int throughout = 0;  // tags predicted in every frame
+  for (const auto& [key, frames] : asked) throughout += frames.size() == walk.detected.size();
+  EXPECT_GE(throughout, 10);
+
+  const solve::MotionSolveSummary backing_off = run(7);
+  int as_scheduled = 0;
+  for (const auto& [key, frames] : asked) {
+    EXPECT_LE(frames.size(), 6u) << "camera " << key.first << " tag " << key.second;
+    as_scheduled += frames == std::vector<int>{0, 1, 3, 7, 15, 23};
+  }
+  // Nothing is ever found, so both runs solve the same poses and predict the same tags.
+  EXPECT_EQ(as_scheduled, throughout);
+  EXPECT_LT(backing_off.predictions, every.predictions / 2);
+  EXPECT_EQ(backing_off.predictions + backing_off.predictions_skipped, every.predictions);
 }
 
 }  // namespace
