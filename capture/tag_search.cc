@@ -455,6 +455,47 @@ double EstimateImageNoise(const cv::Mat& gray) {
   return std::max(0.5, median / (6 * 0.6745));
 }
 
+namespace {
+
+// The scales a search works at: the tag's cell, and the blur the pattern is seen through: the
+// pixel's area (a variance of 1/12 px^2), the bilinear interpolation of the samples (1/6 on average)
+// and the lens's; and a coarse pass's, wide enough to see the square from a prediction a few pixels
+// off.
+struct Scales {
+  double cell_px = 0;
+  double fine_px = 0;
+  double coarse_px = 0;
+};
+
+Scales ScalesOf(const Layout& layout, const TagSearchOptions& options, const PredictedTag& predicted) {
+  Scales s;
+  s.cell_px = SidePx(predicted.corners) / layout.square_cells;
+  s.fine_px = std::sqrt(0.25 + options.blur_sigma_px * options.blur_sigma_px);
+  s.coarse_px = std::max(s.fine_px, 1.2 * s.cell_px);
+  return s;
+}
+
+}  // namespace
+
+cv::Rect TagSearch::SearchWindow(cv::Size image, const PredictedTag& predicted) const {
+  for (const Vec2& c : predicted.corners)
+    if (!c.allFinite()) return {};
+  if (!(std::isfinite(predicted.sigma_px) && predicted.sigma_px > 0)) return {};
+  const Layout& layout = FindLayout(options_.family);
+  const Scales scales = ScalesOf(layout, options_, predicted);
+  Eigen::Vector2d lo = predicted.corners[0], hi = predicted.corners[0];
+  for (const Vec2& c : predicted.corners) {
+    lo = lo.cwiseMin(c);
+    hi = hi.cwiseMax(c);
+  }
+  const double grow = std::min(options_.max_growth_px, options_.window_sigmas * predicted.sigma_px) +
+                      scales.cell_px * (layout.image_cells - layout.square_cells) / 2.0 + 3 * scales.coarse_px + 2;
+  return cv::Rect(cv::Point(static_cast<int>(std::floor(lo.x() - grow)), static_cast<int>(std::floor(lo.y() - grow))),
+                  cv::Point(static_cast<int>(std::ceil(hi.x() + grow)) + 1,
+                            static_cast<int>(std::ceil(hi.y() + grow)) + 1)) &
+         cv::Rect(0, 0, image.width, image.height);
+}
+
 TagSearch::TagSearch(const TagSearchOptions& options)
     : options_(options), quads_([&] {
         options.Check();
@@ -480,25 +521,9 @@ TagSearchResult TagSearch::Find(const cv::Mat& gray, double noise_dn, const Pred
   if (!(std::isfinite(predicted.sigma_px) && predicted.sigma_px > 0 && std::isfinite(noise_dn) && noise_dn > 0))
     throw std::invalid_argument("TagSearch: the prediction's sigma and the noise must be positive and finite");
 
-  // The blur the pattern is seen through: the pixel's area (a variance of 1/12 px^2), the bilinear
-  // interpolation of the samples (1/6 on average) and the lens's; and a coarse pass's, wide enough to
-  // see the square from a prediction a few pixels off.
-  const double side_px = SidePx(predicted.corners);
-  const double cell_px = side_px / layout.square_cells;
-  const double fine_px = std::sqrt(0.25 + options_.blur_sigma_px * options_.blur_sigma_px);
-  const double coarse_px = std::max(fine_px, 1.2 * cell_px);
-  Eigen::Vector2d lo = predicted.corners[0], hi = predicted.corners[0];
-  for (const Vec2& c : predicted.corners) {
-    lo = lo.cwiseMin(c);
-    hi = hi.cwiseMax(c);
-  }
-  const double grow = std::min(options_.max_growth_px, options_.window_sigmas * predicted.sigma_px) +
-                      cell_px * (layout.image_cells - layout.square_cells) / 2.0 + 3 * coarse_px + 2;
-  const cv::Rect box =
-      cv::Rect(
-          cv::Point(static_cast<int>(std::floor(lo.x() - grow)), static_cast<int>(std::floor(lo.y() - grow))),
-          cv::Point(static_cast<int>(std::ceil(hi.x() + grow)) + 1, static_cast<int>(std::ceil(hi.y() + grow)) + 1)) &
-      cv::Rect(0, 0, gray.cols, gray.rows);
+  const Scales scales = ScalesOf(layout, options_, predicted);
+  const double cell_px = scales.cell_px, fine_px = scales.fine_px, coarse_px = scales.coarse_px;
+  const cv::Rect box = SearchWindow(gray.size(), predicted);
   if (box.width < 4 || box.height < 4) return out;
 
   // The start: one of apriltag's quads that matches the prediction, or the prediction.

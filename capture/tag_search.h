@@ -104,6 +104,10 @@ class TagSearch {
   TagSearchResult Find(const cv::Mat& gray, double noise_dn, const PredictedTag& predicted,
                        const std::vector<int>& others);
 
+  // The pixels Find reads for `predicted` in an image of `image`'s size (clipped to it; empty for a
+  // prediction that is not finite): the predicted quad's box grown as TagSearchOptions says.
+  cv::Rect SearchWindow(cv::Size image, const PredictedTag& predicted) const;
+
   const TagSearchOptions& options() const { return options_; }
 
  private:

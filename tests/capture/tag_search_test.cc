@@ -136,6 +136,39 @@ TEST(TagSearch, NeverReadsOutsideTheImage) {
   EXPECT_FALSE(search.Find(FirstImage(), 2, p, {}).found());
 }
 
+// Everything outside a search's window replaced by noise (other tags, the room, anything) leaves
+// every result as it was, bit for bit: the search reads its window and nothing else.
+TEST(TagSearch, ReadsNothingOutsideItsWindow) {
+  TagSearch search;
+  std::mt19937 rng(6);
+  int tried = 0, found = 0;
+  for (const tag_test::RenderedFrame& frame : SmallTagFrames()) {
+    const double noise = EstimateImageNoise(frame.gray);
+    for (const tag_test::TrueTag& t : frame.truth) {
+      if (!WhollyVisible(t) || t.shortest_side < 6) continue;
+      const PredictedTag p = Prediction(t, 1.5, &rng);
+      const cv::Rect window = search.SearchWindow(frame.gray.size(), p);
+      ASSERT_FALSE(window.empty());
+      cv::Mat scrambled(frame.gray.size(), CV_8UC1);
+      cv::randu(scrambled, 0, 256);
+      frame.gray(window).copyTo(scrambled(window));
+      const TagSearchResult a = search.Find(frame.gray, noise, p, AllIds(frame));
+      const TagSearchResult b = search.Find(scrambled, noise, p, AllIds(frame));
+      ++tried;
+      found += a.found();
+      EXPECT_EQ(a.failure, b.failure) << t.id;
+      EXPECT_EQ(a.tag.corners, b.tag.corners) << t.id;
+      EXPECT_EQ(a.residual_rms, b.residual_rms) << t.id;
+    }
+  }
+  ASSERT_GE(tried, 30);  // 41
+  EXPECT_GE(found, 20);
+  // A prediction that is not finite has no window.
+  PredictedTag p;
+  p.corners.fill(Eigen::Vector2d(NAN, 3));
+  EXPECT_TRUE(search.SearchWindow(FirstImage().size(), p).empty());
+}
+
 TEST(TagSearch, NamesTheFieldOfABadOptionAndRefusesAnUnknownCode) {
   TagSearchOptions o;
   o.min_code_gap = 0;
