@@ -125,9 +125,6 @@ struct SightingTiming {
   int64_t min_dt_ns = 0;                    // GroupingOptions::min_interpolation_dt_ns
 };
 
-// The sightings of the marker set's tags in `instant`'s decoded detections, sorted by (camera, tag),
-// moved to the instant's time when `timing` is given; `stats` adds to sightings, unknown_tags and
-// interpolated.
 // The frames of `instant` (InstantObservations::frames).
 std::vector<InstantFrame> FramesOfInstant(const InstantFrames& instant,
                                           const std::vector<capture::FrameDetections>& detections,
@@ -136,6 +133,9 @@ std::vector<InstantFrame> FramesOfInstant(const InstantFrames& instant,
 // Sorts sightings by (rig_camera, tag), the order InstantObservations keeps them in.
 void SortSightings(std::vector<TagSighting>* sightings);
 
+// The sightings of the marker set's tags in `instant`'s decoded detections, sorted by (camera, tag),
+// moved to the instant's time when `timing` is given; `stats` adds to sightings, unknown_tags and
+// interpolated.
 std::vector<TagSighting> InstantSightings(const InstantFrames& instant,
                                           const std::vector<capture::FrameDetections>& detections,
                                           const std::vector<std::string>& camera_names, const calib::Rig& rig,

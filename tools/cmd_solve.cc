@@ -100,6 +100,25 @@ void PrintSubjectCalibration(const solve::SubjectCalibration& c) {
   }
 }
 
+// What the search at the body model's predictions found, and why the rest was not kept.
+void PrintPredictedSightings(const pipeline::SessionSolve& s) {
+  const pipeline::PredictedSightingStats& p = s.predicted;
+  const solve::MotionSolveSummary& m = s.solution.summary;
+  if (p.searched == 0) return;
+  std::printf(
+      "  predicted sightings: %d searched (%d more skipped after misses), %d found (%d from apriltag's quads, "
+      "%d aligned), %d kept (%.2f ms per search, %d frames read back in %.1f s)\n",
+      p.searched, m.predictions_skipped, p.found_quad + p.found_aligned, p.found_quad, p.found_aligned, m.predicted,
+      1e3 * p.search_seconds / p.searched, p.frames_decoded, p.decode_seconds);
+  std::vector<std::string> not_kept;
+  for (int f = 1; f < capture::kNumSearchFailures; ++f)
+    if (p.failed[f] > 0)
+      not_kept.push_back(fmt::format("{} {}", p.failed[f], capture::SearchFailureName(capture::SearchFailure(f))));
+  if (m.predicted_dropped > 0)
+    not_kept.push_back(fmt::format("{} refused or dropped by the re-solve", m.predicted_dropped));
+  if (!not_kept.empty()) std::printf("    not kept: %s\n", fmt::format("{}", fmt::join(not_kept, ", ")).c_str());
+}
+
 void PrintSummary(const std::string& session, const pipeline::SessionSolve& s) {
   const solve::MotionSolveSummary& m = s.solution.summary;
   std::printf("hanimcap solve: %s: %d frames from %zu camera%s, LOA %d (%d joints)\n", session.c_str(), m.frames,
@@ -109,23 +128,7 @@ void PrintSummary(const std::string& session, const pipeline::SessionSolve& s) {
               m.solved, m.initialised, m.bridged);
   std::printf("  reprojection RMS %.3f px; %.2f ms per frame solved (one core), detection %.1f s, total %.1f s\n",
               m.rms_px, m.ms_per_frame, s.detect_seconds, s.seconds);
-  if (s.predicted.searched > 0)
-    std::printf(
-        "  predicted sightings: %d searched, %d found (%d from apriltag's quads, %d aligned), %d kept "
-        "(%.2f ms per search, %d frames read back in %.1f s)\n",
-        s.predicted.searched, s.predicted.found_quad + s.predicted.found_aligned, s.predicted.found_quad,
-        s.predicted.found_aligned, m.predicted, 1e3 * s.predicted.search_seconds / s.predicted.searched,
-        s.predicted.frames_decoded, s.predicted.decode_seconds);
-  if (s.predicted.searched > 0) {
-    std::string failed;
-    for (int f = 1; f < capture::kNumSearchFailures; ++f)
-      if (const int n = s.predicted.failed[f]; n > 0)
-        failed += fmt::format("{}{} {}", failed.empty() ? "" : ", ", n,
-                              capture::SearchFailureName(capture::SearchFailure(f)));
-    if (m.predicted_dropped > 0)
-      failed += fmt::format("{}{} refused or dropped by the re-solve", failed.empty() ? "" : ", ", m.predicted_dropped);
-    if (!failed.empty()) std::printf("    not kept: %s\n", failed.c_str());
-  }
+  PrintPredictedSightings(s);
   if (s.grouping.unknown_tags > 0)
     std::printf("  %d detections of tags not in the marker set ignored\n", s.grouping.unknown_tags);
 }
