@@ -10,8 +10,7 @@ h=./build/tools/hanimcap
 rec=tests/recordings
 mkdir -p out
 "$h" calibrate "$rec/calib3" --board "$rec/calib3/board.yaml" --out out/rig.yaml --report out/calibration
-# Most of walk3's tags are 14 px or more: the smaller ones' depth would bias the subject's scales.
-"$h" calibrate-subject "$rec/walk3" --rig out/rig.yaml --min-tag-side 14 --out out/subject.yaml
+"$h" calibrate-subject "$rec/walk3" --rig out/rig.yaml --out out/subject.yaml
 "$h" solve "$rec/walk3" --rig out/rig.yaml --subject out/subject.yaml \
   --out out/walk3.x3d --out out/walk3.bvh --out out/walk3.json --report out/report
 echo
