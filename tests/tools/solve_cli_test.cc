@@ -71,17 +71,16 @@ TEST_F(SolveCli, WritesLoa1AndLoa2MotionsThatValidateAndScore) {
     EXPECT_EQ(motion.t_ns.front(), 0);
 
     // Scored on the LOA 1 joints against the truth, with the true subject. The studio's cameras see
-    // most tags at 9-16 px, where the detector finds few (docs/BENCHMARKS.md): the trunk and arms are
-    // seen and land within a millimetre at LOA 1 (measured 0.04-0.53 mm) and a few at LOA 2 (0.3-2.1
-    // mm: the extra vertebrae, which no tag tells apart, share the trunk's bend), but few tags of the
-    // right shank and none of its foot are found in these frames: the knee is 25-27 deg off and the
-    // right ankle and foot 12-14 cm, which make most of the 14.8 (LOA 1) and 16.2 mm over all joints.
+    // most tags at 9-16 px, where the detector decodes few (docs/BENCHMARKS.md); the search at the
+    // body model's predictions finds most of the rest, the shanks' and feet's too. Measured at LOA 1
+    // 0.5 mm over all joints (the worst, a foot, 3.3 mm), at LOA 2 1.1 mm (the extra vertebrae,
+    // which no tag tells apart, share the trunk's bend); 14.8 and 16.2 mm from the detections alone.
     const nlohmann::json e = Eval(stem.string() + ".json", truth_subject);
     EXPECT_EQ(e["frames"].get<int>(), 6);
     for (const char* joint :
-         {"HumanoidRoot", "vl5", "skullbase", "r_shoulder", "l_elbow", "r_wrist", "l_hip", "l_knee"})
+         {"HumanoidRoot", "vl5", "skullbase", "r_shoulder", "l_elbow", "r_wrist", "l_hip", "l_knee", "r_ankle"})
       EXPECT_LT(e["per_joint"][joint]["mpjpe_mm"].get<double>(), loa == 1 ? 1.0 : 5.0) << joint << ": " << e.dump();
-    EXPECT_LT(e["mpjpe_mm"].get<double>(), 25) << e.dump();
+    EXPECT_LT(e["mpjpe_mm"].get<double>(), loa == 1 ? 1.5 : 3.0) << e.dump();
   }
   if (!HaveProgram("xmllint") || !fs::exists(kSchema)) GTEST_SKIP() << "no xmllint or no " << kSchema;
   const fs::path log = dir_ / "xmllint.txt";
@@ -92,6 +91,35 @@ TEST_F(SolveCli, WritesLoa1AndLoa2MotionsThatValidateAndScore) {
   const std::string v((std::istreambuf_iterator<char>(log_in)), std::istreambuf_iterator<char>());
   EXPECT_NE(v.find((dir_ / "loa1.x3d").string() + " validates"), std::string::npos) << v;
   EXPECT_NE(v.find((dir_ / "loa2.x3d").string() + " validates"), std::string::npos) << v;
+}
+
+// --sightings-out writes every sighting the solve used, a tags.jsonl line per camera and frame,
+// the predicted ones marked; --no-predicted-sightings solves from the detections alone.
+TEST_F(SolveCli, WritesTheSightingsItUsedWithTheirSource) {
+  const std::string subject = " --subject " + (session_ / "truth" / "subject.yaml").string();
+  const auto sightings = [&](const std::string& flags, int* lines, int* predicted) {
+    const fs::path file = dir_ / "sightings.jsonl";
+    const auto r = Hanimcap("solve " + session_.string() + subject + " --out " + (dir_ / "m.json").string() +
+                            " --sightings-out " + file.string() + flags);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    *lines = *predicted = 0;
+    std::ifstream in(file);
+    for (std::string line; std::getline(in, line);) {
+      ++*lines;
+      const nlohmann::json frame = nlohmann::json::parse(line);
+      for (const nlohmann::json& t : frame["tags"]) *predicted += t.contains("predicted");
+    }
+    return r.output;
+  };
+  int lines = 0, predicted = 0;
+  std::string out = sightings("", &lines, &predicted);
+  EXPECT_EQ(lines, 24);  // 6 frames of 4 cameras
+  EXPECT_GT(predicted, 0);
+  EXPECT_NE(out.find("predicted sightings: "), std::string::npos) << out;
+  out = sightings(" --no-predicted-sightings", &lines, &predicted);
+  EXPECT_EQ(lines, 24);
+  EXPECT_EQ(predicted, 0);
+  EXPECT_EQ(out.find("predicted sightings: "), std::string::npos) << out;
 }
 
 TEST_F(SolveCli, BadInputIsRefusedWithAMessage) {
