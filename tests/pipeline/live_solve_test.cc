@@ -64,6 +64,7 @@ TEST(LiveSolver, SolvesAsTheOfflineSolveOfTheSameFrames) {
 
   LiveSolveOptions options;
   options.queue_depth = 64;  // holds every frame: nothing skipped, so the figures compare
+  options.max_wait_s = 600;  // and every instant waits for all its cameras, however slow the machine
   const auto t0 = std::chrono::steady_clock::now();
   LiveSolver live(TruthRig(), subject, r.cameras, options);
   PushAll(&live, r, true);
