@@ -105,7 +105,8 @@ SolveBenchReport RunSolveBench(const SolveBenchOptions& options);
 // JSON lines: per result {"bench":"solve","method":...,"scenario":...,"cameras":N,"frames":N,
 // "mpjpe_mm":...,"joint_angle_rmse_deg":...,"ms_per_frame":...,"bridged":N,...; hanimcap rows also
 // "sightings":{"recall_whole":...,"wrong_ids":N,"by_size":[...],"by_source":{...}} and
-// "predicted":{"searched":N,"found":N,"kept":N,"ms_per_search":...}}; then one
+// "predicted":{"searched":N,"found":N,"kept":N,"skipped":N,"dropped":N,"ms_per_search":...,
+// "failed":{"outside":N,...},...}}; then one
 // {"bench":"solve","pipeline":true,...}.
 std::vector<std::string> SolveBenchJson(const SolveBenchOptions& options, const SolveBenchReport& report);
 // The results, then per hanimcap row its sightings by size (as bench detect's table).
