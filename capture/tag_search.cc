@@ -386,27 +386,26 @@ bool MatchQuad(const std::vector<Quad>& quads, const Quad& predicted, double gat
 void TagSearchOptions::Check() const {
   util::CheckOption(IsDetectableFamily(family), "TagSearchOptions::family", family,
                     "must be one of " + DetectableFamilyNames());
-  const auto non_negative = [](double v) { return std::isfinite(v) && v >= 0; };
-  const auto positive = [](double v) { return std::isfinite(v) && v > 0; };
-  util::CheckOption(non_negative(window_sigmas), "TagSearchOptions::window_sigmas", window_sigmas,
+  util::CheckOption(util::IsFiniteNotNegative(window_sigmas), "TagSearchOptions::window_sigmas", window_sigmas,
                     "must be finite and not negative");
-  util::CheckOption(non_negative(max_growth_px), "TagSearchOptions::max_growth_px", max_growth_px,
+  util::CheckOption(util::IsFiniteNotNegative(max_growth_px), "TagSearchOptions::max_growth_px", max_growth_px,
                     "must be finite and not negative");
-  util::CheckOption(non_negative(blur_sigma_px), "TagSearchOptions::blur_sigma_px", blur_sigma_px,
+  util::CheckOption(util::IsFiniteNotNegative(blur_sigma_px), "TagSearchOptions::blur_sigma_px", blur_sigma_px,
                     "must be finite and not negative");
-  util::CheckOption(positive(quad_match_sigmas), "TagSearchOptions::quad_match_sigmas", quad_match_sigmas,
+  util::CheckOption(util::IsPositiveFinite(quad_match_sigmas), "TagSearchOptions::quad_match_sigmas", quad_match_sigmas,
                     "must be positive and finite");
-  util::CheckOption(positive(max_corner_sigmas), "TagSearchOptions::max_corner_sigmas", max_corner_sigmas,
+  util::CheckOption(util::IsPositiveFinite(max_corner_sigmas), "TagSearchOptions::max_corner_sigmas", max_corner_sigmas,
                     "must be positive and finite");
   util::CheckOption(max_iterations >= 1, "TagSearchOptions::max_iterations", max_iterations, "must be at least 1");
-  util::CheckOption(non_negative(model_error), "TagSearchOptions::model_error", model_error,
+  util::CheckOption(util::IsFiniteNotNegative(model_error), "TagSearchOptions::model_error", model_error,
                     "must be finite and not negative");
-  util::CheckOption(positive(max_residual_ratio), "TagSearchOptions::max_residual_ratio", max_residual_ratio,
+  util::CheckOption(util::IsPositiveFinite(max_residual_ratio), "TagSearchOptions::max_residual_ratio",
+                    max_residual_ratio, "must be positive and finite");
+  util::CheckOption(util::IsPositiveFinite(min_contrast), "TagSearchOptions::min_contrast", min_contrast,
                     "must be positive and finite");
-  util::CheckOption(positive(min_contrast), "TagSearchOptions::min_contrast", min_contrast,
+  util::CheckOption(util::IsPositiveFinite(min_side_px), "TagSearchOptions::min_side_px", min_side_px,
                     "must be positive and finite");
-  util::CheckOption(positive(min_side_px), "TagSearchOptions::min_side_px", min_side_px, "must be positive and finite");
-  util::CheckOption(positive(min_code_gap), "TagSearchOptions::min_code_gap", min_code_gap,
+  util::CheckOption(util::IsPositiveFinite(min_code_gap), "TagSearchOptions::min_code_gap", min_code_gap,
                     "must be positive and finite");
 }
 

@@ -90,6 +90,15 @@ void GroupIntoInstants(double fps, const SessionSolveOptions& options, SessionSo
 // The subject calibrated from the instants of the first subject_seconds, which are solved first with
 // the subject as given; it replaces out's subject. Returns whether it moved a camera's clock (time
 // offsets estimated), after which the instants must be grouped again.
+// out's subject calibration's subject becomes the one to solve with (at the LOA asked), said.
+void UseCalibratedSubject(const SessionSolveOptions& options, SessionSolve* out) {
+  const solve::SubjectCalibration& sc = *out->subject_calibration;
+  out->subject = sc.subject;
+  out->subject.loa = options.loa;
+  Stage(options.observer, fmt::format("subject calibrated: reprojection RMS {:.3f} -> {:.3f} px over {} frames",
+                                      sc.stats.rms_px_before, sc.stats.rms_px_after, sc.stats.frames));
+}
+
 std::vector<solve::InstantObservations> FirstSeconds(const SessionSolveOptions& options, const SessionSolve& out) {
   const int64_t end = out.instants.front().t_ns + std::llround(options.subject_seconds * 1e9);
   std::vector<solve::InstantObservations> first;
@@ -109,11 +118,8 @@ bool CalibrateSubjectOnFirstSeconds(double fps, const SessionSolveOptions& optio
                                       1e-9 * static_cast<double>(first.back().t_ns - first.front().t_ns)));
   out->subject_calibration =
       solve::CalibrateSubject(out->subject, out->rig, first, nominal.motion.frames, options.subject_calibration);
+  UseCalibratedSubject(options, out);
   const solve::SubjectCalibration& sc = *out->subject_calibration;
-  out->subject = sc.subject;
-  out->subject.loa = options.loa;
-  Stage(options.observer, fmt::format("subject calibrated: reprojection RMS {:.3f} -> {:.3f} px over {} frames",
-                                      sc.stats.rms_px_before, sc.stats.rms_px_after, sc.stats.frames));
   bool shifted = false;
   for (size_t c = 0; c < sc.time_offset_s.size(); ++c) {
     if (sc.time_offset_s[c] == 0) continue;
@@ -142,11 +148,8 @@ void RecalibrateSubjectWithPredictedSightings(const std::string& session, double
   solve::SubjectCalibration sc = solve::CalibrateSubject(nominal, out->rig, poses.instants, poses.motion.frames, again);
   sc.time_offset_s = out->subject_calibration->time_offset_s;
   sc.time_offset_sigma_s = out->subject_calibration->time_offset_sigma_s;
-  out->subject = sc.subject;
-  out->subject.loa = options.loa;
-  Stage(options.observer, fmt::format("subject calibrated: reprojection RMS {:.3f} -> {:.3f} px over {} frames",
-                                      sc.stats.rms_px_before, sc.stats.rms_px_after, sc.stats.frames));
   out->subject_calibration = std::move(sc);
+  UseCalibratedSubject(options, out);
 }
 
 }  // namespace

@@ -67,7 +67,10 @@ double BridgedConfidence(double solved_confidence, int64_t gap_ns) {
 }
 
 MotionTracker::MotionTracker(const PoseSolver& solver, const MotionSolveOptions& options)
-    : solver_(solver), options_(options) {
+    : solver_(solver),
+      options_(options),
+      misses_(solver.rig().cameras.size() * solver.tags().size(), 0),
+      retry_frame_(misses_.size(), 0) {
   options_.Check();
   options_.progress = nullptr;
 }
@@ -245,8 +248,6 @@ InstantObservations MotionTracker::AddPredictedSightings(const InstantObservatio
 
 std::vector<PredictedSighting> MotionTracker::NotBackingOff(std::vector<PredictedSighting> predicted) {
   const size_t tags = solver_.tags().size();
-  misses_.resize(solver_.rig().cameras.size() * tags, 0);
-  retry_frame_.resize(misses_.size(), 0);
   const int frame = summary_.frames;  // this frame's index: it is counted after its step
   const auto waiting = [&](const PredictedSighting& p) { return retry_frame_[p.rig_camera * tags + p.tag] > frame; };
   const auto end = std::remove_if(predicted.begin(), predicted.end(), waiting);

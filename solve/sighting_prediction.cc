@@ -11,32 +11,28 @@
 namespace hanimcap::solve {
 namespace {
 
-bool PositiveFinite(double v) { return std::isfinite(v) && v > 0; }
-
 Eigen::Vector2d Centre(const std::array<Eigen::Vector2d, 4>& c) { return (c[0] + c[1] + c[2] + c[3]) / 4; }
 
 }  // namespace
 
 void SightingPredictionOptions::Check() const {
-  util::CheckOption(PositiveFinite(held_sigma_px), "SightingPredictionOptions::held_sigma_px", held_sigma_px,
+  util::CheckOption(util::IsPositiveFinite(held_sigma_px), "SightingPredictionOptions::held_sigma_px", held_sigma_px,
                     "must be positive and finite");
-  util::CheckOption(PositiveFinite(free_sigma_px), "SightingPredictionOptions::free_sigma_px", free_sigma_px,
+  util::CheckOption(util::IsPositiveFinite(free_sigma_px), "SightingPredictionOptions::free_sigma_px", free_sigma_px,
                     "must be positive and finite");
-  util::CheckOption(PositiveFinite(max_tilt_deg) && max_tilt_deg < 90, "SightingPredictionOptions::max_tilt_deg",
-                    max_tilt_deg, "must be positive and below 90");
-  util::CheckOption(PositiveFinite(min_side_px), "SightingPredictionOptions::min_side_px", min_side_px,
+  util::CheckOption(util::IsPositiveFinite(max_tilt_deg) && max_tilt_deg < 90,
+                    "SightingPredictionOptions::max_tilt_deg", max_tilt_deg, "must be positive and below 90");
+  util::CheckOption(util::IsPositiveFinite(min_side_px), "SightingPredictionOptions::min_side_px", min_side_px,
                     "must be positive and finite");
-  util::CheckOption(std::isfinite(border_px) && border_px >= 0, "SightingPredictionOptions::border_px", border_px,
+  util::CheckOption(util::IsFiniteNotNegative(border_px), "SightingPredictionOptions::border_px", border_px,
                     "must be finite and not negative");
   util::CheckOption(rounds >= 0, "SightingPredictionOptions::rounds", rounds, "must not be negative (0: off)");
   util::CheckOption(max_skipped_frames >= 0, "SightingPredictionOptions::max_skipped_frames", max_skipped_frames,
                     "must not be negative (0: search every frame)");
-  util::CheckOption(max_skipped_frames >= 0, "SightingPredictionOptions::max_skipped_frames", max_skipped_frames,
-                    "must not be negative (0: search every frame)");
-  util::CheckOption(PositiveFinite(max_residual_chi2), "SightingPredictionOptions::max_residual_chi2",
+  util::CheckOption(util::IsPositiveFinite(max_residual_chi2), "SightingPredictionOptions::max_residual_chi2",
                     max_residual_chi2, "must be positive and finite");
-  util::CheckOption(PositiveFinite(max_moved_sigmas), "SightingPredictionOptions::max_moved_sigmas", max_moved_sigmas,
-                    "must be positive and finite");
+  util::CheckOption(util::IsPositiveFinite(max_moved_sigmas), "SightingPredictionOptions::max_moved_sigmas",
+                    max_moved_sigmas, "must be positive and finite");
 }
 
 std::vector<std::array<Eigen::Vector3d, 4>> TagCornersAt(const hanim::Body& body,

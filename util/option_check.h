@@ -3,12 +3,17 @@
 // change ("TagDetectorOptions::quad_decimate = 0: must be at least 1").
 #pragma once
 
+#include <cmath>
 #include <ios>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
 
 namespace hanimcap::util {
+
+// The rules most thresholds and sigmas obey; NaN and infinity obey neither.
+inline bool IsPositiveFinite(double v) { return std::isfinite(v) && v > 0; }
+inline bool IsFiniteNotNegative(double v) { return std::isfinite(v) && v >= 0; }
 
 // Throws std::invalid_argument "<field> = <value>: <rule>" unless `holds`. `field` names the struct
 // as well ("IntrinsicsOptions::max_views"); `rule` says what is allowed ("must be at least 4").

@@ -11,6 +11,7 @@
 
 #include "capture/tag_detector.h"
 #include "tests/capture/tag_test_util.h"
+#include "tests/option_check_util.h"
 
 namespace hanimcap::capture {
 namespace {
@@ -45,6 +46,22 @@ PredictedTag Prediction(const tag_test::TrueTag& t, double sigma_px, std::mt1993
   const Eigen::Vector2d shift(noise(*rng), noise(*rng));  // mostly a shift, as a pose error gives
   for (int k = 0; k < 4; ++k) p.corners[k] = t.corners[k] + shift + 0.3 * Eigen::Vector2d(noise(*rng), noise(*rng));
   return p;
+}
+
+// visit(frame, noise, tag) for every wholly visible tag of 6 px or more in SmallTagFrames(); returns
+// how many (41).
+template <typename Visit>
+int ForEachWholeTagOf6PxOrMore(const Visit& visit) {
+  int tags = 0;
+  for (const tag_test::RenderedFrame& frame : SmallTagFrames()) {
+    const double noise = EstimateImageNoise(frame.gray);
+    for (const tag_test::TrueTag& t : frame.truth) {
+      if (!WhollyVisible(t) || t.shortest_side < 6) continue;
+      ++tags;
+      visit(frame, noise, t);
+    }
+  }
+  return tags;
 }
 
 TEST(TagSearch, FindsTagsOf8PxAndMoreThatApriltagCannotDecodeWithinASixthOfAPixel) {
@@ -88,19 +105,15 @@ TEST(TagSearch, FindsTagsOf8PxAndMoreThatApriltagCannotDecodeWithinASixthOfAPixe
 TEST(TagSearch, RefusesAnotherTagPredictedInItsPlace) {
   TagSearch search;
   std::mt19937 rng(4);
-  int tried = 0, accepted = 0;
-  for (const tag_test::RenderedFrame& frame : SmallTagFrames()) {
-    const double noise = EstimateImageNoise(frame.gray);
-    const std::vector<int> ids = AllIds(frame);
-    for (const tag_test::TrueTag& t : frame.truth) {
-      if (!WhollyVisible(t) || t.shortest_side < 6) continue;
-      // The body model is wrong: it expects another of the subject's tags here.
-      PredictedTag p = Prediction(t, 1.5, &rng);
-      p.id = ids[(std::find(ids.begin(), ids.end(), t.id) - ids.begin() + 1) % ids.size()];
-      ++tried;
-      accepted += search.Find(frame.gray, noise, p, ids).found();
-    }
-  }
+  int accepted = 0;
+  const int tried =
+      ForEachWholeTagOf6PxOrMore([&](const tag_test::RenderedFrame& frame, double noise, const tag_test::TrueTag& t) {
+        // The body model is wrong: it expects another of the subject's tags here.
+        const std::vector<int> ids = AllIds(frame);
+        PredictedTag p = Prediction(t, 1.5, &rng);
+        p.id = ids[(std::find(ids.begin(), ids.end(), t.id) - ids.begin() + 1) % ids.size()];
+        accepted += search.Find(frame.gray, noise, p, ids).found();
+      });
   ASSERT_GE(tried, 30);  // 41
   EXPECT_EQ(accepted, 0);
 }
@@ -108,19 +121,15 @@ TEST(TagSearch, RefusesAnotherTagPredictedInItsPlace) {
 TEST(TagSearch, RefusesAPredictionWhereNoTagIs) {
   TagSearch search;
   std::mt19937 rng(5);
-  int tried = 0, accepted = 0;
-  for (const tag_test::RenderedFrame& frame : SmallTagFrames()) {
-    const double noise = EstimateImageNoise(frame.gray);
-    for (const tag_test::TrueTag& t : frame.truth) {
-      if (!WhollyVisible(t) || t.shortest_side < 6) continue;
-      // Two and a half tag sizes to the side: body, clothes or the room, or another tag's corner.
-      PredictedTag p = Prediction(t, 1.5, &rng);
-      const Eigen::Vector2d away(2.5 * t.shortest_side, 0);
-      for (Eigen::Vector2d& c : p.corners) c += away;
-      ++tried;
-      accepted += search.Find(frame.gray, noise, p, AllIds(frame)).found();
-    }
-  }
+  int accepted = 0;
+  const int tried =
+      ForEachWholeTagOf6PxOrMore([&](const tag_test::RenderedFrame& frame, double noise, const tag_test::TrueTag& t) {
+        // Two and a half tag sizes to the side: body, clothes or the room, or another tag's corner.
+        PredictedTag p = Prediction(t, 1.5, &rng);
+        const Eigen::Vector2d away(2.5 * t.shortest_side, 0);
+        for (Eigen::Vector2d& c : p.corners) c += away;
+        accepted += search.Find(frame.gray, noise, p, AllIds(frame)).found();
+      });
   ASSERT_GE(tried, 30);  // 41
   EXPECT_EQ(accepted, 0);
 }
@@ -141,26 +150,22 @@ TEST(TagSearch, NeverReadsOutsideTheImage) {
 TEST(TagSearch, ReadsNothingOutsideItsWindow) {
   TagSearch search;
   std::mt19937 rng(6);
-  int tried = 0, found = 0;
-  for (const tag_test::RenderedFrame& frame : SmallTagFrames()) {
-    const double noise = EstimateImageNoise(frame.gray);
-    for (const tag_test::TrueTag& t : frame.truth) {
-      if (!WhollyVisible(t) || t.shortest_side < 6) continue;
-      const PredictedTag p = Prediction(t, 1.5, &rng);
-      const cv::Rect window = search.SearchWindow(frame.gray.size(), p);
-      ASSERT_FALSE(window.empty());
-      cv::Mat scrambled(frame.gray.size(), CV_8UC1);
-      cv::randu(scrambled, 0, 256);
-      frame.gray(window).copyTo(scrambled(window));
-      const TagSearchResult a = search.Find(frame.gray, noise, p, AllIds(frame));
-      const TagSearchResult b = search.Find(scrambled, noise, p, AllIds(frame));
-      ++tried;
-      found += a.found();
-      EXPECT_EQ(a.failure, b.failure) << t.id;
-      EXPECT_EQ(a.tag.corners, b.tag.corners) << t.id;
-      EXPECT_EQ(a.residual_rms, b.residual_rms) << t.id;
-    }
-  }
+  int found = 0;
+  const int tried =
+      ForEachWholeTagOf6PxOrMore([&](const tag_test::RenderedFrame& frame, double noise, const tag_test::TrueTag& t) {
+        const PredictedTag p = Prediction(t, 1.5, &rng);
+        const cv::Rect window = search.SearchWindow(frame.gray.size(), p);
+        ASSERT_FALSE(window.empty());
+        cv::Mat scrambled(frame.gray.size(), CV_8UC1);
+        cv::randu(scrambled, 0, 256);
+        frame.gray(window).copyTo(scrambled(window));
+        const TagSearchResult a = search.Find(frame.gray, noise, p, AllIds(frame));
+        const TagSearchResult b = search.Find(scrambled, noise, p, AllIds(frame));
+        found += a.found();
+        EXPECT_EQ(a.failure, b.failure) << t.id;
+        EXPECT_EQ(a.tag.corners, b.tag.corners) << t.id;
+        EXPECT_EQ(a.residual_rms, b.residual_rms) << t.id;
+      });
   ASSERT_GE(tried, 30);  // 41
   EXPECT_GE(found, 20);
   // A prediction that is not finite has no window.
@@ -170,18 +175,10 @@ TEST(TagSearch, ReadsNothingOutsideItsWindow) {
 }
 
 TEST(TagSearch, NamesTheFieldOfABadOptionAndRefusesAnUnknownCode) {
-  TagSearchOptions o;
-  o.min_code_gap = 0;
-  EXPECT_THROW(
-      {
-        try {
-          o.Check();
-        } catch (const std::invalid_argument& e) {
-          EXPECT_NE(std::string(e.what()).find("TagSearchOptions::min_code_gap"), std::string::npos) << e.what();
-          throw;
-        }
-      },
-      std::invalid_argument);
+  EXPECT_NE(test_util::CheckMessageWith<TagSearchOptions>([](TagSearchOptions& o) {
+              o.min_code_gap = 0;
+            }).find("TagSearchOptions::min_code_gap"),
+            std::string::npos);
   TagSearch search;
   PredictedTag p;
   p.id = 587;  // tag36h11 has 587 codes
