@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <random>
 #include <stdexcept>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "capture/tag_detector.h"
 #include "tests/capture/tag_test_util.h"
@@ -183,6 +185,66 @@ TEST(TagSearch, NamesTheFieldOfABadOptionAndRefusesAnUnknownCode) {
   PredictedTag p;
   p.id = 587;  // tag36h11 has 587 codes
   EXPECT_THROW(search.Find(FirstImage(), 2, p, {}), std::invalid_argument);
+}
+
+// Real photographs and camera frames (tests/data/real/tags, sources in SOURCES.md): every tag our
+// detector finds is predicted 1.5 px off, as a pose carried from the frame before would put it,
+// and searched for as that tag and as another of the image's tags.
+TEST(TagSearch, OnRealPhotographsFindsTheDetectedTagsAndRefusesOtherIds) {
+  const std::filesystem::path corpus = std::filesystem::path(HANIMCAP_SOURCE_DIR) / "tests/data/real/tags";
+  TagSearch search;
+  TagDetectorOptions full;
+  full.quad_decimate = 1;
+  TagDetector detector(full);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> shift(0, 1.5);
+  int tried = 0, found = 0, wrong_accepted = 0, images = 0;
+  double sum_sq = 0;
+  int corners = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(corpus)) {
+    const std::string ext = entry.path().extension().string();
+    if (ext != ".jpg" && ext != ".png") continue;
+    const cv::Mat gray = cv::imread(entry.path().string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(gray.empty()) << entry.path();
+    FrameDetections d;
+    detector.Detect(gray, &d);
+    if (d.tags.empty()) continue;
+    ++images;
+    const double noise = EstimateImageNoise(gray);
+    std::vector<int> ids;
+    for (const TagObservation& t : d.tags) ids.push_back(t.id);
+    for (const TagObservation& t : d.tags) {
+      PredictedTag p;
+      p.id = t.id;
+      p.sigma_px = 1.5;
+      const Eigen::Vector2d off(shift(rng), shift(rng));
+      for (int k = 0; k < 4; ++k) p.corners[k] = t.corners[k] + off;
+      ++tried;
+      const TagSearchResult r = search.Find(gray, noise, p, ids);
+      if (r.found()) {
+        ++found;
+        for (int k = 0; k < 4; ++k) {
+          sum_sq += (r.tag.corners[k] - t.corners[k]).squaredNorm();
+          ++corners;
+        }
+      }
+      // Another id: the image's next tag, or a code the image does not show.
+      p.id = ids.size() > 1 ? ids[(std::find(ids.begin(), ids.end(), t.id) - ids.begin() + 1) % ids.size()]
+                            : (t.id + 1) % 587;
+      std::vector<int> others = ids;
+      others.push_back(p.id);
+      wrong_accepted += search.Find(gray, noise, p, others).found();
+    }
+  }
+  ASSERT_GE(images, 20);  // 23 with tags
+  ASSERT_GE(tried, 200);  // 252
+  EXPECT_EQ(wrong_accepted, 0);
+  // Measured 171 of 252 found. The misses are nearly all a residual 2-4 times the noise and model
+  // sigma (the pattern model, a Gaussian blur, fits real lenses and JPEG less well than renders;
+  // 77 of 81), the rest tags too large for a window of 40 px growth or cut by the border.
+  EXPECT_GE(found, tried * 6 / 10);
+  // Measured 0.40 px RMS from the detector's refined corners (both carry their own error).
+  EXPECT_LT(std::sqrt(sum_sq / std::max(corners, 1)), 0.5);
 }
 
 TEST(EstimateImageNoise, GivesTheSigmaOfGaussianNoiseOnAFlatImage) {
